@@ -1,0 +1,55 @@
+cmake_minimum_required(VERSION 3.18)
+project(glvl VERSION 0.1.0 DESCRIPTION "Global-local visual localization of UAVs on geo-referenced maps"
+        LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)  # static layers also link into the Python module
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(GLVL_BUILD_TESTS "Build the Catch2 tests" ON)
+option(GLVL_BUILD_APPS "Build the command-line tools" ON)
+option(GLVL_BUILD_PYTHON "Build the pybind11 module" OFF)
+
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+include(GNUInstallDirs)
+include(glvlDependencies)  # find_package() of every dependency; shared with glvlConfig.cmake
+
+add_compile_options(-Wall -Wextra)
+
+include(glvlTargets)       # glvl_add_library(): one target per layer and plugin
+add_subdirectory(libglvl)
+add_subdirectory(plugins)
+
+# The umbrella target: everything a user of the library links.
+add_library(glvl INTERFACE)
+add_library(glvl::glvl ALIAS glvl)
+target_link_libraries(glvl INTERFACE ${GLVL_LIBRARIES})
+install(TARGETS glvl EXPORT glvlTargets)
+
+if(GLVL_BUILD_APPS)
+  add_subdirectory(apps)
+endif()
+if(GLVL_BUILD_PYTHON)
+  add_subdirectory(bindings/python)
+endif()
+if(GLVL_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+# find_package(glvl) support.
+include(CMakePackageConfigHelpers)
+set(GLVL_CMAKE_DIR "${CMAKE_INSTALL_LIBDIR}/cmake/glvl")
+install(EXPORT glvlTargets NAMESPACE glvl:: DESTINATION "${GLVL_CMAKE_DIR}")
+configure_package_config_file(cmake/glvlConfig.cmake.in "${CMAKE_CURRENT_BINARY_DIR}/glvlConfig.cmake"
+                              INSTALL_DESTINATION "${GLVL_CMAKE_DIR}")
+write_basic_package_version_file("${CMAKE_CURRENT_BINARY_DIR}/glvlConfigVersion.cmake"
+                                 COMPATIBILITY SameMinorVersion)
+install(FILES "${CMAKE_CURRENT_BINARY_DIR}/glvlConfig.cmake"
+              "${CMAKE_CURRENT_BINARY_DIR}/glvlConfigVersion.cmake"
+              cmake/glvlDependencies.cmake
+        DESTINATION "${GLVL_CMAKE_DIR}")

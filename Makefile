@@ -1,0 +1,45 @@
+# glvl set-up and everyday commands. The README names two of them:
+#   make demo   installs what is missing, builds, and localizes the bundled brighton frames
+#   make test   installs what is missing, builds, and runs every test (C++ and Python)
+# Both are safe to run again: installed packages and an up-to-date build are skipped.
+# As a non-root user, the package step runs through sudo.
+
+BUILD ?= build
+JOBS ?= $(shell nproc)
+SUDO ?= $(shell [ "$$(id -u)" = 0 ] || echo sudo)
+CMAKE_ARGS ?=
+
+# Debian packages needed to build, test and run glvl.
+DEBIAN_PACKAGES = cmake ninja-build g++ make pkg-config \
+  libopencv-dev libeigen3-dev libceres-dev libgeographiclib-dev libgdal-dev libyaml-cpp-dev \
+  pybind11-dev catch2 python3-dev python3-numpy python3-pytest
+
+.PHONY: all deps configure build test demo clean
+
+all: build
+
+# Installs the Debian packages that are not installed yet (nothing when all are there).
+deps:
+	@missing=$$(for p in $(DEBIAN_PACKAGES); do \
+	    dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q '^install ok installed' || echo $$p; \
+	  done); \
+	if [ -n "$$missing" ]; then \
+	  echo "glvl: installing Debian packages:" $$missing; \
+	  $(SUDO) apt-get update -qq && \
+	  $(SUDO) env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $$missing; \
+	fi
+
+configure: deps
+	@[ -f $(BUILD)/build.ninja ] || cmake -S . -B $(BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release $(CMAKE_ARGS)
+
+build: configure
+	cmake --build $(BUILD) -j $(JOBS)
+
+test: build
+	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
+
+demo: build
+	$(BUILD)/apps/localize/glvl-localize info --map data/brighton/map/odm_orthophoto.tif
+
+clean:
+	rm -rf $(BUILD)

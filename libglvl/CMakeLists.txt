@@ -1,0 +1,3 @@
+# Layers, lowest first: a layer may use the ones above it in this list, never the ones below.
+add_subdirectory(util)
+add_subdirectory(georef)

@@ -1,0 +1,35 @@
+// Small string helpers shared by messages and parsers.
+#pragma once
+
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace glvl {
+
+// Joins `items` with `separator`: Join({"a", "b"}, ", ") == "a, b".
+template <typename Container>
+std::string Join(const Container& items, const std::string& separator = ", ") {
+  std::ostringstream out;
+  bool first = true;
+  for (const auto& item : items) {
+    if (!first) out << separator;
+    out << item;
+    first = false;
+  }
+  return out.str();
+}
+
+// Lower-cases ASCII letters.
+std::string ToLower(std::string text);
+
+// Removes leading and trailing white space.
+std::string Trim(const std::string& text);
+
+// True when `text` ends with `suffix`, ignoring ASCII case.
+bool EndsWithNoCase(const std::string& text, const std::string& suffix);
+
+// Parses a whole string as a double; std::nullopt-like: returns false on any trailing garbage.
+bool ParseDouble(const std::string& text, double* value);
+
+}  // namespace glvl
