@@ -29,3 +29,6 @@ endfunction()
 
 add_subdirectory(util)
 add_subdirectory(georef)
+add_subdirectory(feature)
+add_subdirectory(estimators)
+add_subdirectory(plugins)
