@@ -2,7 +2,6 @@
 #pragma once
 
 #include <catch2/catch.hpp>
-
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -52,8 +51,8 @@ inline std::string SharedPath(const std::string& relative) {
 }  // namespace glvl::test
 
 // Checks that `expr` throws `type` with a message containing `substring`.
-#define GLVL_CHECK_THROWS(expr, type, substring)               \
-  do {                                                         \
-    CHECK_THROWS_AS(expr, type);                               \
-    CHECK_THROWS_WITH(expr, Catch::Contains(substring));       \
+#define GLVL_CHECK_THROWS(expr, type, substring)         \
+  do {                                                   \
+    CHECK_THROWS_AS(expr, type);                         \
+    CHECK_THROWS_WITH(expr, Catch::Contains(substring)); \
   } while (false)

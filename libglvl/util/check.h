@@ -18,22 +18,23 @@ namespace glvl {
 
 // Builds a message from stream insertions: GLVL_MESSAGE("x = " << x).
 #define GLVL_MESSAGE(stream_expr) \
-  ([&]() {                          \
-    std::ostringstream glvl_out_;   \
-    glvl_out_ << stream_expr;       \
-    return glvl_out_.str();         \
+  ([&]() {                        \
+    std::ostringstream glvl_out_; \
+    glvl_out_ << stream_expr;     \
+    return glvl_out_.str();       \
   }())
 
 // Throws std::invalid_argument with the streamed message when `cond` is false.
-//   GLVL_CHECK_ARG(max_features > 0, "SiftOptions.max_features = " << max_features << ", must be > 0");
-#define GLVL_CHECK_ARG(cond, stream_expr)                         \
-  do {                                                            \
+//   GLVL_CHECK_ARG(max_features > 0, "SiftOptions.max_features = " << max_features << ", must be >
+//   0");
+#define GLVL_CHECK_ARG(cond, stream_expr)                                \
+  do {                                                                   \
     if (!(cond)) throw std::invalid_argument(GLVL_MESSAGE(stream_expr)); \
   } while (false)
 
 // Throws std::runtime_error with the streamed message when `cond` is false.
-#define GLVL_CHECK_IO(cond, stream_expr)                        \
-  do {                                                          \
+#define GLVL_CHECK_IO(cond, stream_expr)                              \
+  do {                                                                \
     if (!(cond)) throw std::runtime_error(GLVL_MESSAGE(stream_expr)); \
   } while (false)
 
@@ -44,8 +45,8 @@ namespace glvl {
 #define GLVL_CHECK(cond)                                                                   \
   do {                                                                                     \
     if (!(cond))                                                                           \
-      throw std::logic_error(GLVL_MESSAGE(__FILE__ << ":" << __LINE__                      \
-                                                   << ": internal check failed: " #cond)); \
+      throw std::logic_error(                                                              \
+          GLVL_MESSAGE(__FILE__ << ":" << __LINE__ << ": internal check failed: " #cond)); \
   } while (false)
 
 // Validates an options struct: throws std::invalid_argument with its IsValid() message.

@@ -91,7 +91,8 @@ T ConvertScalar(const YAML::Node& node, const std::string& where) {
       }
     }
   }
-  GLVL_THROW_ARG(where << " = " << Describe(node) << LineOf(node) << ", expected " << TypeName<T>());
+  GLVL_THROW_ARG(where << " = " << Describe(node) << LineOf(node) << ", expected "
+                       << TypeName<T>());
 }
 
 template <typename T>
@@ -133,8 +134,9 @@ YAML::Node ParseOrThrow(const std::string& text, const std::string& source) {
                           << ": not valid YAML or JSON: " << e.msg);
   }
   if (root.IsNull()) return YAML::Node(YAML::NodeType::Map);  // an empty file is an empty config
-  GLVL_CHECK_ARG(root.IsMap(), source << ": the top level must be a block of 'key: value' lines, not "
-                                      << Describe(root));
+  GLVL_CHECK_ARG(root.IsMap(), source
+                                   << ": the top level must be a block of 'key: value' lines, not "
+                                   << Describe(root));
   return root;
 }
 
@@ -193,7 +195,8 @@ template <typename T>
 T Config::Require(const std::string& key) {
   state_->known.insert(key);
   const YAML::Node node = Lookup(state_->node, key);
-  GLVL_CHECK_ARG(node.IsDefined() && !node.IsNull(), Where() << ": missing required key '" << key << "'");
+  GLVL_CHECK_ARG(node.IsDefined() && !node.IsNull(),
+                 Where() << ": missing required key '" << key << "'");
   T value{};
   Decode(node, Where(key), &value);
   return value;
@@ -204,9 +207,9 @@ void Config::Set(const std::string& key, const T& value) {
   state_->node[key] = Encode(value);
 }
 
-#define GLVL_INSTANTIATE_CONFIG(T)                               \
-  template void Config::Read<T>(const std::string&, T*);         \
-  template T Config::Require<T>(const std::string&);             \
+#define GLVL_INSTANTIATE_CONFIG(T)                       \
+  template void Config::Read<T>(const std::string&, T*); \
+  template T Config::Require<T>(const std::string&);     \
   template void Config::Set<T>(const std::string&, const T&);
 GLVL_INSTANTIATE_CONFIG(bool)
 GLVL_INSTANTIATE_CONFIG(int)

@@ -75,7 +75,8 @@ class Config {
   void Accept(const std::string& key);
 
   // Throws std::invalid_argument when the block holds a key that was neither read nor accepted:
-  //   "run.yaml: detector: unknown key 'max_feature'; known keys: contrast_threshold, max_features, name"
+  //   "run.yaml: detector: unknown key 'max_feature'; known keys: contrast_threshold, max_features,
+  //   name"
   void CheckNoUnknownKeys() const;
 
   // Overlays `overrides` on this block, recursively: a key in both whose values are both blocks

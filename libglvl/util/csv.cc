@@ -11,8 +11,8 @@ namespace glvl {
 namespace {
 
 std::vector<std::string> Tokenize(const std::string& line) {
-  const int flags = CSLT_HONOURSTRINGS | CSLT_ALLOWEMPTYTOKENS | CSLT_STRIPLEADSPACES |
-                    CSLT_STRIPENDSPACES;
+  const int flags =
+      CSLT_HONOURSTRINGS | CSLT_ALLOWEMPTYTOKENS | CSLT_STRIPLEADSPACES | CSLT_STRIPENDSPACES;
   char** tokens = CSLTokenizeString2(line.c_str(), ",", flags);
   std::vector<std::string> fields;
   for (int i = 0; tokens != nullptr && tokens[i] != nullptr; ++i) fields.push_back(tokens[i]);
@@ -42,8 +42,9 @@ CsvTable CsvTable::Read(const std::string& path) {
       continue;
     }
     GLVL_CHECK_ARG(fields.size() <= table.columns_.size(),
-                   path << ":" << line_number << ": " << fields.size() << " fields, but the header has "
-                        << table.columns_.size() << " (" << Join(table.columns_) << ")");
+                   path << ":" << line_number << ": " << fields.size()
+                        << " fields, but the header has " << table.columns_.size() << " ("
+                        << Join(table.columns_) << ")");
     table.cells_.push_back(std::move(fields));
     table.lines_.push_back(line_number);
   }

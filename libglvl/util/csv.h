@@ -13,8 +13,8 @@ namespace glvl {
 
 class CsvTable {
  public:
-  // Reads `path`. Throws std::runtime_error when it cannot be read and std::invalid_argument when it
-  // has no header or a row has more fields than the header.
+  // Reads `path`. Throws std::runtime_error when it cannot be read and std::invalid_argument when
+  // it has no header or a row has more fields than the header.
   static CsvTable Read(const std::string& path);
 
   const std::string& path() const { return path_; }

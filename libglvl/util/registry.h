@@ -86,8 +86,8 @@ class Registry {
   std::string UnknownMessage(const std::string& name, const std::string& where) const {
     std::vector<std::string> names;
     for (const auto& [known, entry] : entries_) names.push_back(known);
-    return GLVL_MESSAGE(where << ": unknown " << kind_ << " '" << name << "'; registered: "
-                              << (names.empty() ? "none" : Join(names)));
+    return GLVL_MESSAGE(where << ": unknown " << kind_ << " '" << name
+                              << "'; registered: " << (names.empty() ? "none" : Join(names)));
   }
 
   std::string kind_;

@@ -18,7 +18,8 @@ detector:
   weights: [0.5, 1.5]
   upright: true
 label: "hello: world"
-)", "run.yaml");
+)",
+                                "run.yaml");
   Config detector = config.Block("detector");
   CHECK(detector.Require<std::string>("name") == "sift");
   CHECK(detector.Get("max_features", 10) == 2000);
@@ -93,8 +94,9 @@ TEST_CASE("Config: unknown keys are rejected with the list of known keys", "[uti
   detector.Accept("name");
   int max_features = 4000;
   detector.Read("max_features", &max_features);
-  GLVL_CHECK_THROWS(detector.CheckNoUnknownKeys(), std::invalid_argument,
-                    "run.yaml: detector: unknown key 'max_feature'; known keys: max_features, name");
+  GLVL_CHECK_THROWS(
+      detector.CheckNoUnknownKeys(), std::invalid_argument,
+      "run.yaml: detector: unknown key 'max_feature'; known keys: max_features, name");
   // The top level knows only "detector" so far.
   config.CheckNoUnknownKeys();
 }

@@ -50,8 +50,9 @@ TEST_CASE("Registry: unknown name, missing name and unknown option are errors", 
   GLVL_CHECK_THROWS(registry.Create(unknown), std::invalid_argument,
                     "run.yaml: shape.name: unknown shape 'triangle'; registered: circle, square");
   Config missing = Config::Parse("shape:\n  side: 2\n", "run.yaml").Block("shape");
-  GLVL_CHECK_THROWS(registry.Create(missing), std::invalid_argument,
-                    "run.yaml: shape: missing key 'name' (the shape to use); registered: circle, square");
+  GLVL_CHECK_THROWS(
+      registry.Create(missing), std::invalid_argument,
+      "run.yaml: shape: missing key 'name' (the shape to use); registered: circle, square");
   Config typo = Config::Parse("shape:\n  name: square\n  sides: 2\n", "run.yaml").Block("shape");
   GLVL_CHECK_THROWS(registry.Create(typo), std::invalid_argument,
                     "run.yaml: shape: unknown key 'sides'; known keys: name, side");

@@ -1,0 +1,3 @@
+add_executable(glvl-localize main.cc info_command.cc)
+target_link_libraries(glvl-localize PRIVATE glvl_app_common)
+install(TARGETS glvl-localize RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
