@@ -12,7 +12,7 @@ CMAKE_ARGS ?=
 # Debian packages needed to build, test and run glvl.
 DEBIAN_PACKAGES = cmake ninja-build g++ make pkg-config \
   libopencv-dev libeigen3-dev libceres-dev libgeographiclib-dev libgdal-dev libyaml-cpp-dev \
-  pybind11-dev catch2 python3-dev python3-numpy python3-pytest
+  libcli11-dev pybind11-dev catch2 python3-dev python3-numpy python3-pytest
 
 .PHONY: all deps configure build test demo clean
 
