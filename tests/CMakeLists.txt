@@ -29,6 +29,7 @@ endfunction()
 
 add_subdirectory(util)
 add_subdirectory(georef)
+add_subdirectory(camera)
 add_subdirectory(feature)
 add_subdirectory(estimators)
 add_subdirectory(plugins)

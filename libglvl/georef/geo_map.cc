@@ -46,10 +46,7 @@ class GdalErrorScope {
   }
 };
 
-struct DatasetCloser {
-  void operator()(GDALDataset* dataset) const { GDALClose(dataset); }
-};
-using DatasetPtr = std::unique_ptr<GDALDataset, DatasetCloser>;
+using DatasetPtr = GDALDatasetUniquePtr;  // closes with GDALClose()
 
 // A unique /vsimem/ folder for the VRT files of one GeoMap; removed with it.
 std::string NewMemoryFolder() {

@@ -1,0 +1,37 @@
+// FrameMeta: what a flight controller knows about a frame without satellite navigation.
+#pragma once
+
+#include <map>
+#include <optional>
+#include <string>
+
+namespace glvl {
+
+// Every field is optional: the localizer uses what is there and searches over the rest.
+struct FrameMeta {
+  std::optional<double> rel_alt_m;   // height above the ground, metres (barometer / take-off)
+  std::optional<double> yaw_deg;     // camera heading: image up, clockwise from north, degrees
+  std::optional<double> pitch_deg;   // camera pitch, -90 = looking straight down (nadir)
+  std::optional<double> roll_deg;    // camera roll, degrees
+  std::optional<double> focal_35mm;  // EXIF FocalLengthIn35mmFilm (used without a camera file)
+
+  // Fields of `other` that are set replace those of this one.
+  void Update(const FrameMeta& other);
+  // "rel_alt_m=39.8 yaw_deg=45" for logs, "none" when empty.
+  std::string ToString() const;
+};
+
+// Reads what an image file carries, through GDAL's EXIF and XMP metadata: EXIF
+// FocalLengthIn35mmFilm and, for DJI photos, the XMP tags drone-dji:RelativeAltitude,
+// GimbalYawDegree, GimbalPitchDegree and GimbalRollDegree. GPS tags are never read. Returns an
+// empty FrameMeta for an image without such tags; throws std::runtime_error when the file
+// cannot be opened.
+FrameMeta ReadImageMeta(const std::string& image_path);
+
+// Per-frame metadata from a CSV with a `frame` column and any of rel_alt_m, yaw_deg,
+// pitch_deg, roll_deg (empty cells are unset). Keys are frame file names as written.
+// Throws std::invalid_argument naming file, line and column for a bad value, or when there is no
+// `frame` column.
+std::map<std::string, FrameMeta> ReadFrameMetaCsv(const std::string& csv_path);
+
+}  // namespace glvl
