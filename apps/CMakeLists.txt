@@ -6,3 +6,4 @@ target_include_directories(glvl_app_common PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(glvl_app_common PUBLIC glvl CLI11::CLI11)
 
 add_subdirectory(localize)
+add_subdirectory(simulate)
