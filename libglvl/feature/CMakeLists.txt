@@ -1,0 +1,4 @@
+glvl_add_library(feature
+  SOURCES detector.cc features.cc matcher.cc
+  HEADERS detector.h features.h matcher.h
+  PUBLIC_DEPS glvl_util opencv_core opencv_features2d opencv_flann)

@@ -1,0 +1,102 @@
+#include "plugins/orb/orb.h"
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <opencv2/features2d.hpp>
+
+#include "libglvl/util/check.h"
+
+namespace glvl {
+
+bool OrbOptions::IsValid(std::string* error) const {
+  if (max_features <= 0) {
+    *error = GLVL_MESSAGE("OrbOptions.max_features = " << max_features << ", must be > 0");
+  } else if (!(scale_factor > 1) || !std::isfinite(scale_factor)) {
+    *error = GLVL_MESSAGE("OrbOptions.scale_factor = " << scale_factor << ", must be > 1");
+  } else if (levels < 1) {
+    *error = GLVL_MESSAGE("OrbOptions.levels = " << levels << ", must be >= 1");
+  } else if (fast_threshold < 0 || fast_threshold > 255) {
+    *error =
+        GLVL_MESSAGE("OrbOptions.fast_threshold = " << fast_threshold << ", must be in [0, 255]");
+  } else if (edge_threshold < 0) {
+    *error = GLVL_MESSAGE("OrbOptions.edge_threshold = " << edge_threshold << ", must be >= 0");
+  } else if (patch_size < 2) {
+    *error = GLVL_MESSAGE("OrbOptions.patch_size = " << patch_size << ", must be >= 2");
+  } else {
+    return true;
+  }
+  return false;
+}
+
+OrbOptions OrbOptions::FromConfig(Config& block) {
+  OrbOptions options;
+  block.Read("max_features", &options.max_features);
+  block.Read("scale_factor", &options.scale_factor);
+  block.Read("levels", &options.levels);
+  block.Read("fast_threshold", &options.fast_threshold);
+  block.Read("edge_threshold", &options.edge_threshold);
+  block.Read("patch_size", &options.patch_size);
+  block.Accept("name");
+  block.CheckNoUnknownKeys();
+  ThrowIfInvalid(options);
+  return options;
+}
+
+namespace {
+
+// cv::ORB asserts when a pyramid level rounds to zero pixels (images a few pixels wide): this is
+// how many of the first `levels` levels are at least 2 pixels wide, with ORB's own rounding. It
+// changes nothing for images large enough to hold a keypoint.
+int UsableLevels(cv::Size size, float scale_factor, int levels) {
+  const float smaller_side = static_cast<float>(std::min(size.width, size.height));
+  while (levels > 1 &&
+         cvRound(smaller_side / std::pow(scale_factor, static_cast<float>(levels - 1))) < 2) {
+    --levels;
+  }
+  return levels;
+}
+
+class OrbDetector : public Detector {
+ public:
+  explicit OrbDetector(const OrbOptions& options) : options_(options) { ThrowIfInvalid(options_); }
+
+  Features Detect(const cv::Mat& image, const cv::Mat& mask) const override {
+    CheckDetectorInput(image, mask);
+    const float scale_factor = static_cast<float>(options_.scale_factor);
+    const int levels = UsableLevels(image.size(), scale_factor, options_.levels);
+    // cv::ORB tests its coarser levels against a resized mask thresholded at 255, so a mask of 1s
+    // would keep nothing there: pass the mask as 0 and 255.
+    cv::Mat binary_mask;
+    if (!mask.empty()) cv::compare(mask, 0, binary_mask, cv::CMP_NE);
+    // A cv::ORB per call keeps Detect() const and thread-safe; creating one only stores options.
+    cv::Ptr<cv::ORB> orb = cv::ORB::create(
+        options_.max_features, scale_factor, levels, options_.edge_threshold, /*firstLevel=*/0,
+        /*WTA_K=*/2, cv::ORB::HARRIS_SCORE, options_.patch_size, options_.fast_threshold);
+    std::vector<cv::KeyPoint> keypoints;
+    cv::Mat descriptors;
+    orb->detectAndCompute(image, binary_mask, keypoints, descriptors);
+    if (descriptors.empty()) descriptors.create(0, orb->descriptorSize(), CV_8U);
+    // ORB tests a resized mask at its coarser levels, so a keypoint there can land on a masked
+    // pixel at full resolution; FinishDetection() drops it, and any extra kept on tied scores.
+    return FinishDetection(keypoints, descriptors, DescriptorNorm::kHamming, image.size(), mask,
+                           options_.max_features);
+  }
+
+  DescriptorNorm Norm() const override { return DescriptorNorm::kHamming; }
+  std::string Name() const override { return "orb"; }
+
+ private:
+  OrbOptions options_;
+};
+
+}  // namespace
+
+void RegisterOrbPlugin(Registry<Detector>* registry) {
+  registry->Register("orb", "ORB keypoints and 256-bit binary descriptors (OpenCV), Hamming norm",
+                     [](Config& block) -> std::unique_ptr<Detector> {
+                       return std::make_unique<OrbDetector>(OrbOptions::FromConfig(block));
+                     });
+}
+
+}  // namespace glvl

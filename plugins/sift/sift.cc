@@ -1,0 +1,101 @@
+#include "plugins/sift/sift.h"
+
+#include <cmath>
+#include <memory>
+#include <opencv2/features2d.hpp>
+
+#include "libglvl/util/check.h"
+
+namespace glvl {
+
+bool SiftOptions::IsValid(std::string* error) const {
+  if (max_features <= 0) {
+    *error = GLVL_MESSAGE("SiftOptions.max_features = " << max_features << ", must be > 0");
+  } else if (octave_layers < 1) {
+    *error = GLVL_MESSAGE("SiftOptions.octave_layers = " << octave_layers << ", must be >= 1");
+  } else if (!(contrast_threshold >= 0) || !std::isfinite(contrast_threshold)) {
+    *error =
+        GLVL_MESSAGE("SiftOptions.contrast_threshold = " << contrast_threshold << ", must be >= 0");
+  } else if (!(edge_threshold > 0) || !std::isfinite(edge_threshold)) {
+    *error = GLVL_MESSAGE("SiftOptions.edge_threshold = " << edge_threshold << ", must be > 0");
+  } else if (!(sigma > 0) || !std::isfinite(sigma)) {
+    *error = GLVL_MESSAGE("SiftOptions.sigma = " << sigma << ", must be > 0");
+  } else {
+    return true;
+  }
+  return false;
+}
+
+SiftOptions SiftOptions::FromConfig(Config& block) {
+  SiftOptions options;
+  block.Read("max_features", &options.max_features);
+  block.Read("octave_layers", &options.octave_layers);
+  block.Read("contrast_threshold", &options.contrast_threshold);
+  block.Read("edge_threshold", &options.edge_threshold);
+  block.Read("sigma", &options.sigma);
+  block.Read("root_sift", &options.root_sift);
+  block.Accept("name");
+  block.CheckNoUnknownKeys();
+  ThrowIfInvalid(options);
+  return options;
+}
+
+namespace {
+
+// RootSIFT: each row L1-normalised, then its square root taken (SIFT values are non-negative).
+void ToRootSift(cv::Mat* descriptors) {
+  for (int row = 0; row < descriptors->rows; ++row) {
+    float* values = descriptors->ptr<float>(row);
+    double sum = 0;
+    for (int col = 0; col < descriptors->cols; ++col) sum += std::abs(values[col]);
+    if (sum <= 0) continue;
+    const float scale = static_cast<float>(1.0 / sum);
+    for (int col = 0; col < descriptors->cols; ++col) {
+      values[col] = std::sqrt(std::abs(values[col]) * scale);
+    }
+  }
+}
+
+class SiftDetector : public Detector {
+ public:
+  explicit SiftDetector(const SiftOptions& options) : options_(options) {
+    ThrowIfInvalid(options_);
+  }
+
+  Features Detect(const cv::Mat& image, const cv::Mat& mask) const override {
+    CheckDetectorInput(image, mask);
+    // cv::SIFT applies the mask after keeping its nfeatures strongest, so with a mask it would
+    // return fewer features than it could: then it keeps all and FinishDetection() selects.
+    // A cv::SIFT per call keeps Detect() const and thread-safe; creating one only stores options.
+    const int keep = mask.empty() ? options_.max_features : 0;
+    cv::Ptr<cv::SIFT> sift =
+        cv::SIFT::create(keep, options_.octave_layers, options_.contrast_threshold,
+                         options_.edge_threshold, options_.sigma);
+    std::vector<cv::KeyPoint> keypoints;
+    cv::Mat descriptors;
+    sift->detectAndCompute(image, mask, keypoints, descriptors);
+    if (descriptors.empty()) descriptors.create(0, sift->descriptorSize(), CV_32F);
+    Features features = FinishDetection(keypoints, descriptors, DescriptorNorm::kL2, image.size(),
+                                        mask, options_.max_features);
+    if (options_.root_sift) ToRootSift(&features.descriptors);
+    return features;
+  }
+
+  DescriptorNorm Norm() const override { return DescriptorNorm::kL2; }
+  std::string Name() const override { return "sift"; }
+
+ private:
+  SiftOptions options_;
+};
+
+}  // namespace
+
+void RegisterSiftPlugin(Registry<Detector>* registry) {
+  registry->Register("sift",
+                     "SIFT keypoints and descriptors (OpenCV), RootSIFT by default, L2 norm",
+                     [](Config& block) -> std::unique_ptr<Detector> {
+                       return std::make_unique<SiftDetector>(SiftOptions::FromConfig(block));
+                     });
+}
+
+}  // namespace glvl
