@@ -1,0 +1,225 @@
+#include "libglvl/estimators/homography.h"
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <opencv2/calib3d.hpp>
+
+#include "libglvl/util/check.h"
+
+namespace glvl {
+namespace {
+
+// The local Jacobian may squash one direction at most this much relative to the other before the
+// model counts as near-singular. Even a 80-degree oblique view foreshortens by only cos(80) = 0.17.
+constexpr double kMinJacobianAnisotropy = 1e-2;
+
+// The name of a method in messages.
+std::string DisplayName(const std::string& method) {
+  if (method == "magsac") return "MAGSAC++";
+  if (method == "usac") return "USAC";
+  return "RANSAC";
+}
+
+// Checks `options`; `name(field)` is how a field is named in the message.
+bool Validate(const RansacOptions& options, const std::function<std::string(const char*)>& name,
+              std::string* error) {
+  std::string message;
+  if (options.method != "magsac" && options.method != "usac" && options.method != "ransac") {
+    message = GLVL_MESSAGE(name("method")
+                           << " = '" << options.method << "', must be one of magsac, usac, ransac");
+  } else if (!(options.threshold_px > 0) || !std::isfinite(options.threshold_px)) {
+    message = GLVL_MESSAGE(name("threshold_px")
+                           << " = " << options.threshold_px << ", must be a finite number > 0");
+  } else if (!(options.confidence > 0 && options.confidence < 1)) {
+    message = GLVL_MESSAGE(name("confidence")
+                           << " = " << options.confidence << ", must be in (0, 1), such as 0.9999");
+  } else if (options.max_iterations <= 0) {
+    message =
+        GLVL_MESSAGE(name("max_iterations") << " = " << options.max_iterations << ", must be > 0");
+  } else if (options.min_inliers < 4) {
+    message = GLVL_MESSAGE(name("min_inliers")
+                           << " = " << options.min_inliers
+                           << ", must be >= 4 (a homography needs 4 correspondences)");
+  }
+  if (message.empty()) return true;
+  if (error != nullptr) *error = message;
+  return false;
+}
+
+cv::UsacParams MakeUsacParams(const RansacOptions& options) {
+  // The settings that cv::findHomography() picks for the USAC_MAGSAC and USAC_DEFAULT flags
+  // (OpenCV 4.6, usac/ransac_solvers.cpp), spelled out because only UsacParams takes a seed.
+  cv::UsacParams params;
+  params.confidence = options.confidence;
+  params.maxIterations = options.max_iterations;
+  params.threshold = options.threshold_px;
+  params.randomGeneratorState = options.seed;
+  params.isParallel = false;
+  params.sampler = cv::SAMPLING_UNIFORM;
+  params.neighborsSearch = cv::NEIGH_GRID;
+  if (options.method == "magsac") {
+    params.score = cv::SCORE_METHOD_MAGSAC;
+    params.loMethod = cv::LOCAL_OPTIM_SIGMA;
+    params.loSampleSize = 75;
+    params.loIterations = 15;
+  } else {
+    params.score = cv::SCORE_METHOD_MSAC;
+    params.loMethod = cv::LOCAL_OPTIM_INNER_AND_ITER_LO;
+    params.loSampleSize = 16;
+    params.loIterations = 15;
+  }
+  return params;
+}
+
+bool IsFinite(const cv::Matx33d& h) {
+  for (int i = 0; i < 9; ++i) {
+    if (!std::isfinite(h.val[i])) return false;
+  }
+  return true;
+}
+
+// The reason why `h` is not a plausible view of a nadir camera over the inliers, or "".
+std::string CheckGeometry(const cv::Matx33d& h, const std::vector<cv::Point2d>& source,
+                          const std::vector<char>& mask) {
+  cv::Point2d centroid(0, 0);
+  int count = 0;
+  int positive_w = 0;
+  for (std::size_t i = 0; i < source.size(); ++i) {
+    if (!mask[i]) continue;
+    const double w = h(2, 0) * source[i].x + h(2, 1) * source[i].y + h(2, 2);
+    if (w > 0) ++positive_w;
+    centroid += source[i];
+    ++count;
+  }
+  centroid *= 1.0 / count;
+  if (positive_w != 0 && positive_w != count) {
+    return GLVL_MESSAGE("degenerate homography: the line it sends to infinity runs through the "
+                        << "inliers (" << positive_w << " of " << count << " on one side)");
+  }
+  const cv::Matx22d jacobian = HomographyJacobian(h, centroid);
+  cv::Vec2d singular_values;
+  cv::SVD::compute(jacobian, singular_values, cv::SVD::NO_UV);
+  if (!(singular_values[1] >= kMinJacobianAnisotropy * singular_values[0]) ||
+      !(singular_values[0] > 0)) {
+    return GLVL_MESSAGE("near-singular homography: at the inlier centroid it scales one direction "
+                        << singular_values[1] << " and the other " << singular_values[0]
+                        << " (ratio below " << kMinJacobianAnisotropy << ")");
+  }
+  const double block_det = h(0, 0) * h(1, 1) - h(0, 1) * h(1, 0);
+  const double local_det = cv::determinant(jacobian);
+  if (!(block_det > 0) || !(local_det > 0)) {
+    return GLVL_MESSAGE("the homography mirrors the image (determinant of its upper-left 2x2 block "
+                        << block_det << ", of its Jacobian at the inlier centroid " << local_det
+                        << "): a nadir camera view never does");
+  }
+  return "";
+}
+
+}  // namespace
+
+bool RansacOptions::IsValid(std::string* error) const {
+  return Validate(
+      *this, [](const char* field) { return std::string("RansacOptions.") + field; }, error);
+}
+
+RansacOptions RansacOptions::FromConfig(Config& block) {
+  RansacOptions options;
+  block.Read("method", &options.method);
+  block.Read("threshold_px", &options.threshold_px);
+  block.Read("confidence", &options.confidence);
+  block.Read("max_iterations", &options.max_iterations);
+  block.Read("min_inliers", &options.min_inliers);
+  block.Read("seed", &options.seed);
+  block.CheckNoUnknownKeys();
+  std::string error;
+  if (!Validate(
+          options, [&block](const char* field) { return block.Where(field); }, &error)) {
+    throw std::invalid_argument(error);
+  }
+  return options;
+}
+
+cv::Point2d ApplyHomography(const cv::Matx33d& h, const cv::Point2d& p) {
+  const double w = h(2, 0) * p.x + h(2, 1) * p.y + h(2, 2);
+  return {(h(0, 0) * p.x + h(0, 1) * p.y + h(0, 2)) / w,
+          (h(1, 0) * p.x + h(1, 1) * p.y + h(1, 2)) / w};
+}
+
+cv::Matx22d HomographyJacobian(const cv::Matx33d& h, const cv::Point2d& p) {
+  // q = (a p + t) / w with w = h20 x + h21 y + h22, so dq/dp = (a - q [h20 h21]) / w.
+  const double w = h(2, 0) * p.x + h(2, 1) * p.y + h(2, 2);
+  const cv::Point2d q = ApplyHomography(h, p);
+  return cv::Matx22d(h(0, 0) - q.x * h(2, 0), h(0, 1) - q.x * h(2, 1),  //
+                     h(1, 0) - q.y * h(2, 0), h(1, 1) - q.y * h(2, 1)) *
+         (1.0 / w);
+}
+
+HomographyReport EstimateHomography(const std::vector<cv::Point2d>& source,
+                                    const std::vector<cv::Point2d>& target,
+                                    const RansacOptions& options) {
+  GLVL_CHECK_ARG(source.size() == target.size(),
+                 "EstimateHomography: " << source.size() << " source points but " << target.size()
+                                        << " target points");
+  ThrowIfInvalid(options);
+  for (std::size_t i = 0; i < source.size(); ++i) {
+    GLVL_CHECK_ARG(std::isfinite(source[i].x) && std::isfinite(source[i].y) &&
+                       std::isfinite(target[i].x) && std::isfinite(target[i].y),
+                   "EstimateHomography: correspondence " << i << " is not finite: " << source[i]
+                                                         << " -> " << target[i]);
+  }
+  const int n = static_cast<int>(source.size());
+  const std::string name = DisplayName(options.method);
+
+  HomographyReport report;
+  report.inlier_mask.assign(source.size(), 0);
+  const int needed = std::max(4, options.min_inliers);
+  if (n < needed) {
+    report.reason = GLVL_MESSAGE("only " << n << " correspondences, need at least " << needed);
+    return report;
+  }
+
+  cv::Mat h;
+  cv::Mat mask;
+  try {
+    if (options.method == "ransac") {
+      h = cv::findHomography(source, target, cv::RANSAC, options.threshold_px, mask,
+                             options.max_iterations, options.confidence);
+    } else {
+      h = cv::findHomography(source, target, mask, MakeUsacParams(options));
+    }
+  } catch (const cv::Exception& e) {
+    // OpenCV asserts on inputs it cannot handle, such as all points coinciding.
+    report.reason = GLVL_MESSAGE(name << " failed in OpenCV: " << e.err);
+    return report;
+  }
+  if (h.empty()) {
+    report.reason = GLVL_MESSAGE(name << " found no homography for " << n << " correspondences");
+    return report;
+  }
+  GLVL_CHECK(h.rows == 3 && h.cols == 3 && h.type() == CV_64F);
+  GLVL_CHECK(mask.empty() || static_cast<int>(mask.total()) == n);
+  cv::Matx33d model(h.ptr<double>());
+  if (std::isfinite(model(2, 2)) && model(2, 2) != 0) {
+    model *= 1.0 / model(2, 2);
+    model(2, 2) = 1;  // exactly, not to rounding
+  }
+  report.target_from_source = model;
+  for (int i = 0; i < n && !mask.empty(); ++i) {
+    report.inlier_mask[i] = mask.ptr<uchar>()[i] != 0 ? 1 : 0;
+    report.num_inliers += report.inlier_mask[i];
+  }
+
+  if (!IsFinite(model)) {
+    report.reason = GLVL_MESSAGE(name << " returned a homography that is not finite");
+  } else if (report.num_inliers < options.min_inliers) {
+    report.reason = GLVL_MESSAGE(report.num_inliers << " inliers of " << n << " after " << name
+                                                    << ", need at least " << options.min_inliers);
+  } else {
+    report.reason = CheckGeometry(model, source, report.inlier_mask);
+  }
+  report.success = report.reason.empty();
+  return report;
+}
+
+}  // namespace glvl
