@@ -33,8 +33,7 @@ Camera Camera::FromConfig(Config& block) {
   block.Read("k1", &camera.k1);
   block.Read("k2", &camera.k2);
   block.CheckNoUnknownKeys();
-  std::string error;
-  GLVL_CHECK_ARG(camera.IsValid(&error), block.Where() << ": " << error);
+  ThrowIfInvalid(camera, block.Where());
   return camera;
 }
 

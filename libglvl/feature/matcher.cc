@@ -30,7 +30,7 @@ MatcherOptions MatcherOptions::FromConfig(Config& block) {
   block.Read("max_matches", &options.max_matches);
   block.Accept("name");
   block.CheckNoUnknownKeys();
-  ThrowIfInvalid(options);
+  ThrowIfInvalid(options, block.Where());
   return options;
 }
 

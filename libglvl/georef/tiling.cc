@@ -26,8 +26,7 @@ TilingOptions TilingOptions::FromConfig(Config& block) {
   block.Read("size", &options.size);
   block.Read("stride", &options.stride);
   block.Read("unit", &options.unit);
-  std::string error;
-  GLVL_CHECK_ARG(options.IsValid(&error), block.Where() << ": " << error);
+  ThrowIfInvalid(options, block.Where());
   return options;
 }
 

@@ -49,11 +49,14 @@ namespace glvl {
           GLVL_MESSAGE(__FILE__ << ":" << __LINE__ << ": internal check failed: " #cond)); \
   } while (false)
 
-// Validates an options struct: throws std::invalid_argument with its IsValid() message.
+// Validates an options struct: throws std::invalid_argument with its IsValid() message, prefixed
+// by `where` (a Config::Where(), naming the file and block) when it is given.
 template <typename Options>
-void ThrowIfInvalid(const Options& options) {
+void ThrowIfInvalid(const Options& options, const std::string& where = "") {
   std::string error;
-  if (!options.IsValid(&error)) throw std::invalid_argument(error);
+  if (!options.IsValid(&error)) {
+    throw std::invalid_argument(where.empty() ? error : where + ": " + error);
+  }
 }
 
 }  // namespace glvl

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <map>
 #include <set>
@@ -222,8 +223,8 @@ GLVL_INSTANTIATE_CONFIG(std::vector<std::string>)
 
 Config Config::Block(const std::string& key) {
   state_->known.insert(key);
-  auto& child = state_->children[key];
-  if (!child) {
+  auto found = state_->children.find(key);
+  if (found == state_->children.end()) {
     const YAML::Node existing = Lookup(state_->node, key);
     if (!existing.IsDefined() || existing.IsNull()) {
       state_->node[key] = YAML::Node(YAML::NodeType::Map);
@@ -232,12 +233,13 @@ Config Config::Block(const std::string& key) {
     const YAML::Node node = Lookup(state_->node, key);
     GLVL_CHECK_ARG(node.IsMap(), Where(key) << " = " << Describe(node) << LineOf(node)
                                             << ", expected a block of 'key: value' lines");
-    child = std::make_shared<State>();
+    auto child = std::make_shared<State>();
     child->node = node;
     child->source = state_->source;
     child->path = state_->path.empty() ? key : state_->path + "." + key;
+    found = state_->children.emplace(key, std::move(child)).first;
   }
-  return Config(child);
+  return Config(found->second);
 }
 
 void Config::Accept(const std::string& key) { state_->known.insert(key); }

@@ -54,7 +54,7 @@ class Registry {
   std::string Description(const std::string& name) const {
     std::lock_guard<std::mutex> lock(mutex_);
     auto it = entries_.find(name);
-    GLVL_CHECK_ARG(it != entries_.end(), UnknownMessage(name, "<registry>"));
+    GLVL_CHECK_ARG(it != entries_.end(), UnknownMessage(name, "registry"));
     return it->second.description;
   }
 

@@ -29,7 +29,8 @@ std::string Trim(const std::string& text);
 // True when `text` ends with `suffix`, ignoring ASCII case.
 bool EndsWithNoCase(const std::string& text, const std::string& suffix);
 
-// Parses a whole string as a double; std::nullopt-like: returns false on any trailing garbage.
+// Parses the whole of `text` (surrounding white space allowed) as a finite double. Returns false,
+// leaving *value unchanged, on an empty string, trailing characters, overflow, NaN or infinity.
 bool ParseDouble(const std::string& text, double* value);
 
 }  // namespace glvl

@@ -39,7 +39,7 @@ OrbOptions OrbOptions::FromConfig(Config& block) {
   block.Read("patch_size", &options.patch_size);
   block.Accept("name");
   block.CheckNoUnknownKeys();
-  ThrowIfInvalid(options);
+  ThrowIfInvalid(options, block.Where());
   return options;
 }
 

@@ -36,7 +36,7 @@ SiftOptions SiftOptions::FromConfig(Config& block) {
   block.Read("root_sift", &options.root_sift);
   block.Accept("name");
   block.CheckNoUnknownKeys();
-  ThrowIfInvalid(options);
+  ThrowIfInvalid(options, block.Where());
   return options;
 }
 
