@@ -12,11 +12,11 @@
 namespace glvl {
 
 struct TilingOptions {
-  // Side of a square patch, in `unit`s.
-  double size = 100;
+  // Side of a square patch, in `unit`s. 150 m is about the footprint of a frame from 100-150 m.
+  double size = 150;
   // Distance between neighbouring patch origins, in `unit`s; at most `size`, so that patches
   // cover the map (size / 2 gives the 50% overlap retrieval usually wants).
-  double stride = 50;
+  double stride = 75;
   // "m": metres on the ground (converted with the map's metres per pixel); "px": map pixels.
   std::string unit = "m";
 

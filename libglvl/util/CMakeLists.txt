@@ -1,5 +1,5 @@
 glvl_add_library(util
-  SOURCES config.cc csv.cc progress.cc strings.cc
-  HEADERS check.h config.h csv.h progress.h registry.h strings.h timer.h
-  PUBLIC_DEPS GDAL::GDAL
+  SOURCES binary_io.cc config.cc csv.cc progress.cc strings.cc
+  HEADERS binary_io.h check.h config.h csv.h progress.h registry.h strings.h timer.h
+  PUBLIC_DEPS GDAL::GDAL opencv_core
   PRIVATE_DEPS yaml-cpp)

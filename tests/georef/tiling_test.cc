@@ -60,11 +60,11 @@ TEST_CASE("Tiling: pixel units and maps smaller than a patch", "[georef]") {
 
 TEST_CASE("Tiling: invalid options and config keys are errors", "[georef]") {
   TilingOptions options;
-  options.stride = 150;
+  options.stride = 200;
   std::string error;
   CHECK_FALSE(options.IsValid(&error));
   CHECK(error ==
-        "TilingOptions.stride = 150, must be > 0 and <= size (100) so that patches cover "
+        "TilingOptions.stride = 200, must be > 0 and <= size (150) so that patches cover "
         "the map");
   Config config = Config::Parse("tiling:\n  size: 80\n  stride: 40\n  unit: ft\n", "run.yaml");
   Config block = config.Block("tiling");

@@ -1,0 +1,3 @@
+glvl_add_library(retrieval SOURCES global_descriptor.cc patch_index.cc vlad
+                     .cc HEADERS global_descriptor.h patch_index.h vlad.h PUBLIC_DEPS glvl_feature
+                         glvl_georef glvl_util opencv_core PRIVATE_DEPS opencv_imgproc)

@@ -1,0 +1,276 @@
+#include "libglvl/retrieval/patch_index.h"
+
+#include <algorithm>
+#include <cmath>
+#include <iomanip>
+#include <numeric>
+#include <opencv2/imgproc.hpp>
+#include <sstream>
+
+#include "libglvl/util/binary_io.h"
+#include "libglvl/util/check.h"
+#include "libglvl/util/timer.h"
+
+namespace glvl {
+namespace {
+
+constexpr char kMagic[] = "GLVLINDX";
+constexpr std::uint32_t kFormatVersion = 1;
+
+// Patch geometry at the index resolution.
+struct PatchRead {
+  cv::Size size;      // pixels read
+  cv::Point2d scale;  // map pixels per read pixel
+};
+
+PatchRead ReadGeometry(const Patch& patch, double scale) {
+  PatchRead read;
+  read.size = cv::Size(std::max(1, static_cast<int>(std::lround(patch.window.width / scale))),
+                       std::max(1, static_cast<int>(std::lround(patch.window.height / scale))));
+  read.scale = {static_cast<double>(patch.window.width) / read.size.width,
+                static_cast<double>(patch.window.height) / read.size.height};
+  return read;
+}
+
+// Keypoints of a read patch, moved into map pixel coordinates (see GeoMap::Read()).
+void ToMapPixels(const Patch& patch, const PatchRead& read, Features* features) {
+  for (cv::KeyPoint& keypoint : features->keypoints) {
+    keypoint.pt.x = static_cast<float>(patch.window.x + (keypoint.pt.x + 0.5) * read.scale.x - 0.5);
+    keypoint.pt.y = static_cast<float>(patch.window.y + (keypoint.pt.y + 0.5) * read.scale.y - 0.5);
+    keypoint.size *= static_cast<float>(read.scale.x);
+  }
+}
+
+cv::Mat ToGray(const cv::Mat& image) {
+  if (image.channels() == 1) return image;
+  cv::Mat gray;
+  cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
+  return gray;
+}
+
+cv::Mat KeypointsToMat(const std::vector<cv::KeyPoint>& keypoints) {
+  cv::Mat mat(static_cast<int>(keypoints.size()), 6, CV_32F);
+  for (int i = 0; i < mat.rows; ++i) {
+    const cv::KeyPoint& k = keypoints[i];
+    float* row = mat.ptr<float>(i);
+    row[0] = k.pt.x, row[1] = k.pt.y, row[2] = k.size, row[3] = k.angle, row[4] = k.response;
+    row[5] = static_cast<float>(k.octave);
+  }
+  return mat;
+}
+
+std::vector<cv::KeyPoint> MatToKeypoints(const cv::Mat& mat) {
+  std::vector<cv::KeyPoint> keypoints(mat.rows);
+  for (int i = 0; i < mat.rows; ++i) {
+    const float* row = mat.ptr<float>(i);
+    keypoints[i] = cv::KeyPoint(row[0], row[1], row[2], row[3], row[4], static_cast<int>(row[5]));
+  }
+  return keypoints;
+}
+
+// The first line where two signatures differ, for the refusal message.
+std::string FirstDifference(const std::string& a, const std::string& b) {
+  std::istringstream sa(a), sb(b);
+  std::string la, lb;
+  while (true) {
+    const bool more_a = static_cast<bool>(std::getline(sa, la));
+    const bool more_b = static_cast<bool>(std::getline(sb, lb));
+    if (!more_a && !more_b) return "";
+    if (!more_a) la = "(nothing)";
+    if (!more_b) lb = "(nothing)";
+    if (la != lb) return "the index has '" + Trim(la) + "', this run '" + Trim(lb) + "'";
+  }
+}
+
+}  // namespace
+
+bool IndexOptions::IsValid(std::string* error) const {
+  if (!tiling.IsValid(error)) return false;
+  if (!(min_resolution_m > 0)) {
+    *error =
+        GLVL_MESSAGE("IndexOptions.min_resolution_m = " << min_resolution_m << ", must be > 0");
+    return false;
+  }
+  return true;
+}
+
+IndexOptions IndexOptions::FromConfig(Config& block) {
+  IndexOptions options;
+  Config tiling = block.Block("tiling");
+  options.tiling = TilingOptions::FromConfig(tiling);
+  block.Read("min_resolution_m", &options.min_resolution_m);
+  block.Read("seed", &options.seed);
+  block.CheckNoUnknownKeys();
+  ThrowIfInvalid(options, block.Where());
+  return options;
+}
+
+std::string PatchIndex::Signature(const GeoMap& map, const IndexOptions& options,
+                                  const std::string& detector_yaml,
+                                  const std::string& retriever_yaml) {
+  std::ostringstream out;
+  out << std::setprecision(17);
+  out << "format: " << kFormatVersion << "\n";
+  out << "map: " << map.path() << "\n";
+  out << "map_size: " << map.width() << " x " << map.height() << "\n";
+  out << "geotransform: " << Join(map.geo_transform().gdal(), " ") << "\n";
+  out << "crs: " << map.crs().Name() << " " << map.crs().Authority() << "\n";
+  out << "tiling: " << options.tiling.size << " " << options.tiling.stride << " "
+      << options.tiling.unit << "\n";
+  out << "min_resolution_m: " << options.min_resolution_m << "\n";
+  out << "seed: " << options.seed << "\n";
+  out << "detector:\n" << detector_yaml << "retriever:\n" << retriever_yaml;
+  return out.str();
+}
+
+PatchIndex PatchIndex::Build(const GeoMap& map, const IndexOptions& options,
+                             const Detector& detector, GlobalDescriptor* retriever,
+                             const std::string& signature, const ProgressCallback& progress) {
+  ThrowIfInvalid(options);
+  Timer timer;
+  PatchIndex index;
+  index.signature_ = signature;
+  index.resolution_m_ = std::max(map.meters_per_pixel(), options.min_resolution_m);
+  index.scale_ = index.resolution_m_ / map.meters_per_pixel();
+  const std::vector<Patch> patches = TileMap(map, options.tiling);
+  std::vector<cv::Mat> grays(patches.size());
+  std::vector<Features> features(patches.size());
+  const std::size_t total = patches.size() * (retriever->NeedsTraining() ? 2 : 1);
+  for (std::size_t i = 0; i < patches.size(); ++i) {
+    Entry entry;
+    entry.patch = patches[i];
+    const PatchRead read = ReadGeometry(patches[i], index.scale_);
+    const MapPatch pixels = map.Read(patches[i].window, read.size);
+    entry.empty = cv::countNonZero(pixels.mask) == 0;
+    if (!entry.empty) {
+      grays[i] = ToGray(pixels.image);
+      // Keep features off the edge of the valid area, where the mask boundary makes corners.
+      cv::Mat mask;
+      cv::erode(pixels.mask, mask, cv::Mat(), cv::Point(-1, -1), 2);
+      features[i] = detector.Detect(grays[i], mask);
+    } else {
+      features[i].norm = detector.Norm();
+      features[i].descriptors = cv::Mat(0, 0, DescriptorType(detector.Norm()));
+    }
+    index.entries_.push_back(std::move(entry));
+    if (progress) progress(i + 1, total);
+  }
+  if (retriever->NeedsTraining()) retriever->Train(features, options.seed);
+  for (std::size_t i = 0; i < patches.size(); ++i) {
+    Entry& entry = index.entries_[i];
+    if (!entry.empty) entry.descriptor = retriever->Describe(grays[i], features[i]);
+    ToMapPixels(entry.patch, ReadGeometry(entry.patch, index.scale_), &features[i]);
+    entry.features = std::move(features[i]);
+    if (progress && retriever->NeedsTraining()) progress(patches.size() + i + 1, total);
+  }
+  // One matrix of descriptors for TopK.
+  for (const Entry& entry : index.entries_) {
+    if (!entry.descriptor.empty()) {
+      index.descriptors_.create(static_cast<int>(index.entries_.size()), entry.descriptor.cols,
+                                CV_32F);
+      break;
+    }
+  }
+  if (!index.descriptors_.empty()) {
+    index.descriptors_.setTo(0);
+    for (std::size_t i = 0; i < index.entries_.size(); ++i) {
+      if (!index.entries_[i].descriptor.empty()) {
+        index.entries_[i].descriptor.copyTo(index.descriptors_.row(static_cast<int>(i)));
+      }
+    }
+  }
+  index.build_seconds_ = timer.Seconds();
+  return index;
+}
+
+void PatchIndex::Save(const std::string& path, const GlobalDescriptor& retriever) const {
+  BinaryWriter out(path);
+  out.WriteString(kMagic);
+  out.WriteU32(kFormatVersion);
+  out.WriteString(signature_);
+  out.WriteF64(resolution_m_);
+  out.WriteF64(scale_);
+  out.WriteI32(static_cast<int>(entries_.size()));
+  for (const Entry& entry : entries_) {
+    out.WriteI32(entry.empty ? 1 : 0);
+    out.WriteI32(entry.features.norm == DescriptorNorm::kHamming ? 1 : 0);
+    out.WriteMat(KeypointsToMat(entry.features.keypoints));
+    out.WriteMat(entry.features.descriptors);
+    out.WriteMat(entry.descriptor);
+  }
+  retriever.Save(&out);
+  out.Close();
+}
+
+PatchIndex PatchIndex::Load(const std::string& path, const GeoMap& map, const IndexOptions& options,
+                            GlobalDescriptor* retriever, const std::string& signature) {
+  BinaryReader in(path);
+  const std::string magic = in.ReadString();
+  GLVL_CHECK_IO(magic == kMagic, "'" << path << "' is not a glvl index file");
+  const std::uint32_t version = in.ReadU32();
+  GLVL_CHECK_IO(version == kFormatVersion, "index '" << path << "' has format version " << version
+                                                     << ", this glvl reads version "
+                                                     << kFormatVersion << "; rebuild it");
+  PatchIndex index;
+  index.signature_ = in.ReadString();
+  GLVL_CHECK_ARG(index.signature_ == signature,
+                 "index '" << path << "' was built for another map or configuration: "
+                           << FirstDifference(index.signature_, signature)
+                           << "; rebuild it (delete the file or use --rebuild-index)");
+  index.resolution_m_ = in.ReadF64();
+  index.scale_ = in.ReadF64();
+  const std::vector<Patch> patches = TileMap(map, options.tiling);
+  const int count = in.ReadI32();
+  GLVL_CHECK_IO(count == static_cast<int>(patches.size()), "index '" << path << "' has " << count
+                                                                     << " patches, the tiling "
+                                                                     << patches.size());
+  for (int i = 0; i < count; ++i) {
+    Entry entry;
+    entry.patch = patches[i];
+    entry.empty = in.ReadI32() != 0;
+    entry.features.norm = in.ReadI32() != 0 ? DescriptorNorm::kHamming : DescriptorNorm::kL2;
+    entry.features.keypoints = MatToKeypoints(in.ReadMat());
+    entry.features.descriptors = in.ReadMat();
+    entry.descriptor = in.ReadMat();
+    GLVL_CHECK_IO(entry.features.descriptors.rows == static_cast<int>(entry.features.size()),
+                  "index '" << path << "' is corrupt (patch " << i << ")");
+    index.entries_.push_back(std::move(entry));
+  }
+  retriever->Load(&in);
+  GLVL_CHECK_IO(in.AtEnd(), "index '" << path << "' has trailing data; it is corrupt");
+  for (const Entry& entry : index.entries_) {
+    if (!entry.descriptor.empty()) {
+      index.descriptors_ = cv::Mat::zeros(count, entry.descriptor.cols, CV_32F);
+      break;
+    }
+  }
+  for (int i = 0; i < count && !index.descriptors_.empty(); ++i) {
+    if (!index.entries_[i].descriptor.empty())
+      index.entries_[i].descriptor.copyTo(index.descriptors_.row(i));
+  }
+  return index;
+}
+
+std::vector<Candidate> PatchIndex::TopK(const cv::Mat& descriptor, int k) const {
+  std::vector<Candidate> candidates;
+  if (descriptor.empty() || descriptors_.empty()) {
+    for (std::size_t i = 0; i < entries_.size(); ++i) {
+      if (!entries_[i].empty) candidates.push_back({static_cast<int>(i), 0.0});
+    }
+    return candidates;
+  }
+  GLVL_CHECK_ARG(
+      descriptor.type() == CV_32F && descriptor.rows == 1 && descriptor.cols == descriptors_.cols,
+      "global descriptor of " << descriptor.cols << " values, the index has " << descriptors_.cols);
+  const cv::Mat scores = descriptors_ * descriptor.t();
+  for (std::size_t i = 0; i < entries_.size(); ++i) {
+    if (!entries_[i].empty)
+      candidates.push_back({static_cast<int>(i), scores.at<float>(static_cast<int>(i))});
+  }
+  std::stable_sort(candidates.begin(), candidates.end(),
+                   [](const Candidate& a, const Candidate& b) { return a.score > b.score; });
+  if (k > 0 && static_cast<int>(candidates.size()) > k) candidates.resize(k);
+  return candidates;
+}
+
+}  // namespace glvl

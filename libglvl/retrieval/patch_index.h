@@ -1,0 +1,93 @@
+// PatchIndex: the map cut into overlapping patches, each with its local features and global
+// descriptor, built once per map and configuration, saved to and loaded from a file.
+//
+// Patches are read from the map at the index resolution (the map's own, but never finer than
+// IndexOptions::min_resolution_m), so a fine map is matched at a resolution the frames can
+// support and a 50,000 px map never has to fit in memory. Local features are stored in map pixel
+// coordinates (glvl convention), ready for a homography into the map.
+#pragma once
+
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "libglvl/feature/detector.h"
+#include "libglvl/feature/features.h"
+#include "libglvl/georef/geo_map.h"
+#include "libglvl/georef/tiling.h"
+#include "libglvl/retrieval/global_descriptor.h"
+#include "libglvl/util/config.h"
+#include "libglvl/util/progress.h"
+
+namespace glvl {
+
+struct IndexOptions {
+  // How the map is cut into patches.
+  TilingOptions tiling;
+  // Patches are read at the map's resolution, coarsened to at least this many metres per pixel.
+  // > 0. Sub-metre fixes need no finer than about 0.25 m/px; finer only costs time and memory.
+  double min_resolution_m = 0.25;
+  // Seed for anything random in building the index (the VLAD vocabulary).
+  int seed = 0;
+
+  bool IsValid(std::string* error) const;
+  // Reads the fields and a `tiling` block.
+  static IndexOptions FromConfig(Config& block);
+};
+
+// One ranked patch.
+struct Candidate {
+  int patch = 0;     // index into PatchIndex::patches()
+  double score = 0;  // cosine similarity; 0 for an exhaustive retriever
+};
+
+class PatchIndex {
+ public:
+  struct Entry {
+    Patch patch;         // geometry: window in map pixels, WGS 84 footprint
+    Features features;   // keypoints in map pixel coordinates
+    cv::Mat descriptor;  // global descriptor (empty for "exhaustive")
+    bool empty = false;  // the patch has no map data (a hole in a tile set): never a candidate
+  };
+
+  // Builds the index: tiles `map`, reads each patch at the index resolution, detects local
+  // features (masked to the map's valid pixels), trains `retriever` if it learns, and describes
+  // every patch. `signature` names everything the index depends on (see Signature()).
+  static PatchIndex Build(const GeoMap& map, const IndexOptions& options, const Detector& detector,
+                          GlobalDescriptor* retriever, const std::string& signature,
+                          const ProgressCallback& progress = {});
+
+  // Loads an index saved by Save(). Throws std::invalid_argument when the file was built for
+  // another map, tiling, detector or retriever than `signature` describes (the message shows
+  // what differs), std::runtime_error when it is unreadable or from another glvl format version.
+  static PatchIndex Load(const std::string& path, const GeoMap& map, const IndexOptions& options,
+                         GlobalDescriptor* retriever, const std::string& signature);
+  void Save(const std::string& path, const GlobalDescriptor& retriever) const;
+
+  // The text an index is keyed by: map identity (path, size, geotransform, CRS), the index
+  // options and the detector and retriever config blocks, as YAML.
+  static std::string Signature(const GeoMap& map, const IndexOptions& options,
+                               const std::string& detector_yaml, const std::string& retriever_yaml);
+
+  // The `k` best patches for a frame's global descriptor, best first. With an empty descriptor
+  // (exhaustive retrieval) or k <= 0, every non-empty patch, in patch order.
+  std::vector<Candidate> TopK(const cv::Mat& descriptor, int k) const;
+
+  const std::vector<Entry>& entries() const { return entries_; }
+  // Metres per pixel the patches were read at, and its ratio to the map's pixels (>= 1).
+  double resolution_m() const { return resolution_m_; }
+  double map_pixels_per_index_pixel() const { return scale_; }
+  // Seconds Build() took (0 for a loaded index).
+  double build_seconds() const { return build_seconds_; }
+  const std::string& signature() const { return signature_; }
+
+ private:
+  std::vector<Entry> entries_;
+  cv::Mat descriptors_;  // one row per entry (empty rows for holes), for TopK
+  double resolution_m_ = 0;
+  double scale_ = 1;
+  double build_seconds_ = 0;
+  std::string signature_;
+};
+
+}  // namespace glvl

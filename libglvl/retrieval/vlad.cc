@@ -1,0 +1,152 @@
+#include "libglvl/retrieval/vlad.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <opencv2/core.hpp>
+#include <random>
+
+#include "libglvl/util/check.h"
+
+namespace glvl {
+
+bool VladOptions::IsValid(std::string* error) const {
+  if (words < 2) {
+    *error = GLVL_MESSAGE("VladOptions.words = " << words << ", must be >= 2");
+  } else if (training_samples < words) {
+    *error = GLVL_MESSAGE("VladOptions.training_samples = "
+                          << training_samples << ", must be >= words (" << words << ")");
+  } else if (iterations < 1) {
+    *error = GLVL_MESSAGE("VladOptions.iterations = " << iterations << ", must be >= 1");
+  } else if (!(power > 0 && power <= 1)) {
+    *error = GLVL_MESSAGE("VladOptions.power = " << power << ", must be in (0, 1]");
+  } else {
+    return true;
+  }
+  return false;
+}
+
+VladOptions VladOptions::FromConfig(Config& block) {
+  VladOptions options;
+  block.Read("words", &options.words);
+  block.Read("training_samples", &options.training_samples);
+  block.Read("iterations", &options.iterations);
+  block.Read("power", &options.power);
+  ThrowIfInvalid(options, block.Where());
+  return options;
+}
+
+namespace {
+
+// Local descriptors as CV_32F rows: binary ones unpacked to one 0/1 float per bit.
+cv::Mat AsFloat(const Features& features) {
+  if (features.norm == DescriptorNorm::kL2) return features.descriptors;
+  const cv::Mat& bytes = features.descriptors;
+  cv::Mat bits(bytes.rows, bytes.cols * 8, CV_32F);
+  for (int r = 0; r < bytes.rows; ++r) {
+    const uchar* in = bytes.ptr<uchar>(r);
+    float* out = bits.ptr<float>(r);
+    for (int c = 0; c < bytes.cols * 8; ++c) out[c] = (in[c / 8] >> (7 - c % 8)) & 1 ? 1.f : 0.f;
+  }
+  return bits;
+}
+
+class Vlad : public GlobalDescriptor {
+ public:
+  explicit Vlad(const VladOptions& options) : options_(options) {}
+
+  std::string Name() const override { return "vlad"; }
+  bool NeedsTraining() const override { return true; }
+
+  void Train(const std::vector<Features>& patch_features, int seed) override {
+    // Sample descriptors uniformly over all patches, reproducibly.
+    std::vector<std::pair<int, int>> all;
+    for (std::size_t p = 0; p < patch_features.size(); ++p) {
+      for (std::size_t i = 0; i < patch_features[p].size(); ++i) all.emplace_back(p, i);
+    }
+    GLVL_CHECK_ARG(static_cast<int>(all.size()) >= options_.words,
+                   "vlad: the map gives only " << all.size() << " local features, fewer than "
+                                               << options_.words << " words; use fewer words or "
+                                               << "a detector that finds more");
+    std::mt19937 rng(static_cast<unsigned>(seed));
+    std::shuffle(all.begin(), all.end(), rng);
+    all.resize(std::min<std::size_t>(all.size(), options_.training_samples));
+    std::sort(all.begin(), all.end());
+    std::vector<cv::Mat> converted(patch_features.size());
+    cv::Mat samples;
+    for (const auto& [p, i] : all) {
+      if (converted[p].empty()) converted[p] = AsFloat(patch_features[p]);
+      samples.push_back(converted[p].row(i));
+    }
+    cv::Mat labels;
+    cv::theRNG().state =
+        static_cast<std::uint64_t>(seed) * 2654435761u + 1;  // cv::kmeans seeds from it
+    cv::kmeans(samples, options_.words, labels,
+               cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS,
+                                options_.iterations, 1e-4),
+               1, cv::KMEANS_PP_CENTERS, centres_);
+  }
+
+  cv::Mat Describe(const cv::Mat&, const Features& features) const override {
+    GLVL_CHECK_ARG(!centres_.empty(), "vlad: describe called before the vocabulary was learned");
+    const int dims = centres_.cols;
+    cv::Mat vlad = cv::Mat::zeros(options_.words, dims, CV_32F);
+    if (!features.empty()) {
+      const cv::Mat descriptors = AsFloat(features);
+      GLVL_CHECK_ARG(descriptors.cols == dims, "vlad: descriptors have "
+                                                   << descriptors.cols << " values, the vocabulary "
+                                                   << dims);
+      // Nearest centre of every descriptor: |d - c|^2 = |d|^2 - 2 d.c + |c|^2.
+      cv::Mat dots = descriptors * centres_.t();
+      for (int r = 0; r < descriptors.rows; ++r) {
+        const float* dot = dots.ptr<float>(r);
+        int best = 0;
+        float best_score = -std::numeric_limits<float>::infinity();
+        for (int k = 0; k < options_.words; ++k) {
+          const float score = 2 * dot[k] - centre_norms_[k];
+          if (score > best_score) best_score = score, best = k;
+        }
+        vlad.row(best) += descriptors.row(r) - centres_.row(best);
+      }
+    }
+    for (int k = 0; k < options_.words; ++k) {  // intra-normalisation
+      const double norm = cv::norm(vlad.row(k));
+      if (norm > 0) vlad.row(k) /= norm;
+    }
+    vlad = vlad.reshape(1, 1);
+    for (int i = 0; i < vlad.cols; ++i) {
+      float& v = vlad.at<float>(i);
+      v = std::copysign(std::pow(std::abs(v), static_cast<float>(options_.power)), v);
+    }
+    const double norm = cv::norm(vlad);
+    if (norm > 0) vlad /= norm;
+    return vlad;
+  }
+
+  void Save(BinaryWriter* out) const override { out->WriteMat(centres_); }
+  void Load(BinaryReader* in) override {
+    centres_ = in->ReadMat();
+    GLVL_CHECK_IO(centres_.rows == options_.words && centres_.type() == CV_32F,
+                  "vlad: the index's vocabulary has " << centres_.rows << " words, expected "
+                                                      << options_.words);
+    Prepare();
+  }
+
+ private:
+  void Prepare() {
+    centre_norms_.resize(centres_.rows);
+    for (int k = 0; k < centres_.rows; ++k) centre_norms_[k] = centres_.row(k).dot(centres_.row(k));
+  }
+
+  VladOptions options_;
+  cv::Mat centres_;                  // words x dims, CV_32F
+  std::vector<float> centre_norms_;  // |c|^2
+};
+
+}  // namespace
+
+std::unique_ptr<GlobalDescriptor> CreateVlad(const VladOptions& options) {
+  return std::make_unique<Vlad>(options);
+}
+
+}  // namespace glvl

@@ -1,0 +1,92 @@
+#include "libglvl/util/binary_io.h"
+
+#include "libglvl/util/check.h"
+
+namespace glvl {
+namespace {
+// Refuse absurd sizes from a corrupt file instead of allocating them.
+constexpr std::uint32_t kMaxStringBytes = 1u << 28;
+constexpr std::int64_t kMaxMatBytes = std::int64_t{1} << 34;
+}  // namespace
+
+BinaryWriter::BinaryWriter(const std::string& path) : path_(path), out_(path, std::ios::binary) {
+  GLVL_CHECK_IO(out_.good(), "cannot write '" << path << "'");
+}
+
+void BinaryWriter::WriteBytes(const void* data, std::size_t size) {
+  out_.write(static_cast<const char*>(data), static_cast<std::streamsize>(size));
+}
+
+void BinaryWriter::WriteU32(std::uint32_t value) { WriteBytes(&value, sizeof(value)); }
+void BinaryWriter::WriteI32(std::int32_t value) { WriteBytes(&value, sizeof(value)); }
+void BinaryWriter::WriteF64(double value) { WriteBytes(&value, sizeof(value)); }
+
+void BinaryWriter::WriteString(const std::string& text) {
+  WriteU32(static_cast<std::uint32_t>(text.size()));
+  WriteBytes(text.data(), text.size());
+}
+
+void BinaryWriter::WriteMat(const cv::Mat& mat) {
+  GLVL_CHECK(mat.dims <= 2);
+  WriteI32(mat.rows);
+  WriteI32(mat.cols);
+  WriteI32(mat.type());
+  for (int r = 0; r < mat.rows; ++r) WriteBytes(mat.ptr(r), mat.cols * mat.elemSize());
+}
+
+void BinaryWriter::Close() {
+  out_.flush();
+  GLVL_CHECK_IO(out_.good(), "error writing '" << path_ << "' (disk full?)");
+  out_.close();
+}
+
+BinaryReader::BinaryReader(const std::string& path) : path_(path), in_(path, std::ios::binary) {
+  GLVL_CHECK_IO(in_.good(), "cannot read '" << path << "'");
+}
+
+void BinaryReader::ReadBytes(void* data, std::size_t size) {
+  in_.read(static_cast<char*>(data), static_cast<std::streamsize>(size));
+  GLVL_CHECK_IO(in_.gcount() == static_cast<std::streamsize>(size),
+                "'" << path_ << "' is truncated or corrupt");
+}
+
+std::uint32_t BinaryReader::ReadU32() {
+  std::uint32_t value = 0;
+  ReadBytes(&value, sizeof(value));
+  return value;
+}
+
+std::int32_t BinaryReader::ReadI32() {
+  std::int32_t value = 0;
+  ReadBytes(&value, sizeof(value));
+  return value;
+}
+
+double BinaryReader::ReadF64() {
+  double value = 0;
+  ReadBytes(&value, sizeof(value));
+  return value;
+}
+
+std::string BinaryReader::ReadString() {
+  const std::uint32_t size = ReadU32();
+  GLVL_CHECK_IO(size <= kMaxStringBytes,
+                "'" << path_ << "' is corrupt (string of " << size << " bytes)");
+  std::string text(size, '\0');
+  ReadBytes(text.data(), size);
+  return text;
+}
+
+cv::Mat BinaryReader::ReadMat() {
+  const int rows = ReadI32(), cols = ReadI32(), type = ReadI32();
+  GLVL_CHECK_IO(rows >= 0 && cols >= 0 && type >= 0 && type < CV_MAKETYPE(CV_DEPTH_MAX, 4) &&
+                    std::int64_t{rows} * cols * CV_ELEM_SIZE(type) <= kMaxMatBytes,
+                "'" << path_ << "' is corrupt (matrix " << rows << " x " << cols << ")");
+  cv::Mat mat(rows, cols, type);
+  if (mat.total() > 0) ReadBytes(mat.data, mat.total() * mat.elemSize());
+  return mat;
+}
+
+bool BinaryReader::AtEnd() { return in_.peek() == std::char_traits<char>::eof(); }
+
+}  // namespace glvl

@@ -1,0 +1,47 @@
+// Little-endian binary files of numbers, strings and cv::Mat, for glvl's index files.
+#pragma once
+
+#include <cstdint>
+#include <fstream>
+#include <opencv2/core.hpp>
+#include <string>
+
+namespace glvl {
+
+class BinaryWriter {
+ public:
+  // Opens `path` for writing; throws std::runtime_error naming it when it cannot.
+  explicit BinaryWriter(const std::string& path);
+  void WriteU32(std::uint32_t value);
+  void WriteI32(std::int32_t value);
+  void WriteF64(double value);
+  void WriteString(const std::string& text);
+  // Any continuous or not matrix: rows, cols, type, then the elements row by row.
+  void WriteMat(const cv::Mat& mat);
+  // Flushes and checks for write errors; throws std::runtime_error naming the file.
+  void Close();
+
+ private:
+  void WriteBytes(const void* data, std::size_t size);
+  std::string path_;
+  std::ofstream out_;
+};
+
+class BinaryReader {
+ public:
+  explicit BinaryReader(const std::string& path);
+  std::uint32_t ReadU32();
+  std::int32_t ReadI32();
+  double ReadF64();
+  std::string ReadString();
+  cv::Mat ReadMat();
+  // True when the whole file has been read.
+  bool AtEnd();
+
+ private:
+  void ReadBytes(void* data, std::size_t size);
+  std::string path_;
+  std::ifstream in_;
+};
+
+}  // namespace glvl
