@@ -6,7 +6,9 @@
 
 namespace glvl::apps {
 
-// Registers `info` on `app`; returns the function that runs it.
+// Each registers its subcommand on `app` and returns the function that runs it.
+std::function<int()> AddRunCommand(CLI::App* app);
+std::function<int()> AddPresetsCommand(CLI::App* app);
 std::function<int()> AddInfoCommand(CLI::App* app);
 
 }  // namespace glvl::apps

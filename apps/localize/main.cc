@@ -12,6 +12,10 @@ int main(int argc, char** argv) {
   app.footer(
       "Run 'glvl-localize COMMAND --help' for a command's options.\n"
       "Examples:\n"
+      "  glvl-localize run --map data/brighton/map/odm_orthophoto.tif --frames "
+      "data/brighton/frames \\\n"
+      "      --truth data/brighton/truth.csv --output out/brighton\n"
+      "  glvl-localize presets\n"
       "  glvl-localize info --map data/brighton/map/odm_orthophoto.tif\n");
   struct Command {
     CLI::App* app;
@@ -21,6 +25,8 @@ int main(int argc, char** argv) {
   const auto add = [&](std::function<int()> run) {
     commands.push_back({app.get_subcommands({}).back(), std::move(run)});
   };
+  add(glvl::apps::AddRunCommand(&app));
+  add(glvl::apps::AddPresetsCommand(&app));
   add(glvl::apps::AddInfoCommand(&app));
   try {
     app.parse(argc, argv);

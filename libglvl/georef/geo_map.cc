@@ -407,7 +407,7 @@ MapPatch GeoMap::Read(const cv::Rect& window, const cv::Size& size) const {
   const int out_w = u1 - u0, out_h = v1 - v0;
   GDALRasterIOExtraArg extra;
   INIT_RASTERIO_EXTRA_ARG(extra);
-  extra.eResampleAlg = (sx > 1 || sy > 1) ? GRIORA_Average : GRIORA_Bilinear;
+  extra.eResampleAlg = (sx > 1 || sy > 1) ? GRIORA_Average : GRIORA_Cubic;
   extra.bFloatingPointWindowValidity = TRUE;
   extra.dfXOff = window.x + u0 * sx;
   extra.dfYOff = window.y + v0 * sy;

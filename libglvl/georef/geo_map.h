@@ -108,7 +108,7 @@ class GeoMap {
   bool Contains(const cv::Point2d& pixel) const;
 
   // Reads the pixels of `window` (integer pixel rows and columns; it may reach past the map),
-  // resampled to `size` (area averaging when shrinking, bilinear when enlarging). Output pixel
+  // resampled to `size` (area averaging when shrinking, bicubic when enlarging). Output pixel
   // (u, v) is centred on map pixel (window.x + (u + 0.5) * sx - 0.5, ...), sx = window.width /
   // size.width. Throws std::invalid_argument for an empty window or size, std::runtime_error when
   // GDAL fails to read.

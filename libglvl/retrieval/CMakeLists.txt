@@ -1,3 +1,5 @@
-glvl_add_library(retrieval SOURCES global_descriptor.cc patch_index.cc vlad
-                     .cc HEADERS global_descriptor.h patch_index.h vlad.h PUBLIC_DEPS glvl_feature
-                         glvl_georef glvl_util opencv_core PRIVATE_DEPS opencv_imgproc)
+glvl_add_library(retrieval
+  SOURCES global_descriptor.cc patch_index.cc vlad.cc
+  HEADERS global_descriptor.h patch_index.h vlad.h
+  PUBLIC_DEPS glvl_feature glvl_georef glvl_util opencv_core
+  PRIVATE_DEPS opencv_imgproc)

@@ -99,6 +99,7 @@ IndexOptions IndexOptions::FromConfig(Config& block) {
   Config tiling = block.Block("tiling");
   options.tiling = TilingOptions::FromConfig(tiling);
   block.Read("min_resolution_m", &options.min_resolution_m);
+  block.Read("upsample", &options.upsample);
   block.Read("seed", &options.seed);
   block.CheckNoUnknownKeys();
   ThrowIfInvalid(options, block.Where());
@@ -118,6 +119,7 @@ std::string PatchIndex::Signature(const GeoMap& map, const IndexOptions& options
   out << "tiling: " << options.tiling.size << " " << options.tiling.stride << " "
       << options.tiling.unit << "\n";
   out << "min_resolution_m: " << options.min_resolution_m << "\n";
+  out << "upsample: " << options.upsample << "\n";
   out << "seed: " << options.seed << "\n";
   out << "detector:\n" << detector_yaml << "retriever:\n" << retriever_yaml;
   return out.str();
@@ -130,7 +132,8 @@ PatchIndex PatchIndex::Build(const GeoMap& map, const IndexOptions& options,
   Timer timer;
   PatchIndex index;
   index.signature_ = signature;
-  index.resolution_m_ = std::max(map.meters_per_pixel(), options.min_resolution_m);
+  index.resolution_m_ =
+      std::max(map.meters_per_pixel() / options.upsample, options.min_resolution_m);
   index.scale_ = index.resolution_m_ / map.meters_per_pixel();
   const std::vector<Patch> patches = TileMap(map, options.tiling);
   std::vector<cv::Mat> grays(patches.size());

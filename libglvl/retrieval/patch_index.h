@@ -1,9 +1,9 @@
 // PatchIndex: the map cut into overlapping patches, each with its local features and global
 // descriptor, built once per map and configuration, saved to and loaded from a file.
 //
-// Patches are read from the map at the index resolution (the map's own, but never finer than
-// IndexOptions::min_resolution_m), so a fine map is matched at a resolution the frames can
-// support and a 50,000 px map never has to fit in memory. Local features are stored in map pixel
+// Patches are read from the map at the index resolution (see IndexOptions), so a fine map is
+// matched at a resolution the frames can support, a coarse one is enlarged, and a 50,000 px map
+// never has to fit in memory. Local features are stored in map pixel
 // coordinates (glvl convention), ready for a homography into the map.
 #pragma once
 
@@ -24,9 +24,13 @@ namespace glvl {
 struct IndexOptions {
   // How the map is cut into patches.
   TilingOptions tiling;
-  // Patches are read at the map's resolution, coarsened to at least this many metres per pixel.
-  // > 0. Sub-metre fixes need no finer than about 0.25 m/px; finer only costs time and memory.
-  double min_resolution_m = 0.25;
+  // Patches are read at the map's resolution divided by `upsample`, but never finer than
+  // `min_resolution_m` metres per pixel: index m/px = max(map m/px / upsample, min_resolution_m).
+  // Reading a coarse map enlarged (bicubic) lets the detector use the detail that frames have
+  // and the map has smoothed away: on the brighton orthophoto (0.5 m/px) upsample 2 more than
+  // doubles the inliers. Sub-metre fixes need no finer than about 0.25 m/px.
+  double min_resolution_m = 0.25;  // > 0
+  double upsample = 2;             // >= 1
   // Seed for anything random in building the index (the VLAD vocabulary).
   int seed = 0;
 
@@ -74,7 +78,7 @@ class PatchIndex {
   std::vector<Candidate> TopK(const cv::Mat& descriptor, int k) const;
 
   const std::vector<Entry>& entries() const { return entries_; }
-  // Metres per pixel the patches were read at, and its ratio to the map's pixels (>= 1).
+  // Metres per pixel the patches were read at, and its ratio to the map's pixels.
   double resolution_m() const { return resolution_m_; }
   double map_pixels_per_index_pixel() const { return scale_; }
   // Seconds Build() took (0 for a loaded index).

@@ -85,6 +85,7 @@ class Vlad : public GlobalDescriptor {
                cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS,
                                 options_.iterations, 1e-4),
                1, cv::KMEANS_PP_CENTERS, centres_);
+    Prepare();
   }
 
   cv::Mat Describe(const cv::Mat&, const Features& features) const override {

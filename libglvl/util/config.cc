@@ -271,8 +271,10 @@ void MergeNodes(YAML::Node target, const YAML::Node& overrides) {
 
 void Config::Merge(const Config& overrides) {
   GLVL_CHECK(state_->children.empty());  // merge before reading, so cached blocks stay valid
+  if (overrides.state_->node.size() == 0) return;
   MergeNodes(state_->node, overrides.state_->node);
-  state_->source = overrides.state_->source;
+  // Messages name both: "run.yaml (over preset 'sift'): detector.max_features = ...".
+  state_->source = overrides.state_->source + " (over " + state_->source + ")";
 }
 
 std::string Config::ToYaml() const {

@@ -81,7 +81,7 @@ class Config {
 
   // Overlays `overrides` on this block, recursively: a key in both whose values are both blocks
   // is merged; any other key of `overrides` replaces or adds. Used to apply a user's file on top
-  // of a preset.
+  // of a preset. Messages then name both sources: "run.yaml (over preset 'sift')".
   void Merge(const Config& overrides);
 
   // The block as YAML text; Save() writes it to a file.

@@ -1,0 +1,162 @@
+// glvl-localize run: localize a folder of frames on a map and write fixes, track and plots.
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <opencv2/imgcodecs.hpp>
+
+#include "apps/common/map_args.h"
+#include "apps/localize/commands.h"
+#include "libglvl/camera/camera.h"
+#include "libglvl/camera/frame_meta.h"
+#include "libglvl/localization/evaluation.h"
+#include "libglvl/localization/localizer.h"
+#include "libglvl/localization/outputs.h"
+#include "libglvl/localization/presets.h"
+#include "libglvl/util/check.h"
+#include "libglvl/util/progress.h"
+#include "libglvl/util/strings.h"
+#include "plugins/builtin_plugins.h"
+
+namespace glvl::apps {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct RunArgs {
+  MapArgs map;
+  std::string frames, output, meta, camera, config, preset, truth, index;
+};
+
+// Image files in `folder`, sorted by name.
+std::vector<fs::path> ListFrames(const std::string& folder) {
+  GLVL_CHECK_IO(fs::is_directory(folder), "--frames '" << folder << "': not a folder");
+  std::vector<fs::path> frames;
+  for (const auto& entry : fs::directory_iterator(folder)) {
+    const std::string name = entry.path().filename().string();
+    for (const char* extension : {".jpg", ".jpeg", ".png", ".tif", ".tiff", ".bmp"}) {
+      if (entry.is_regular_file() && EndsWithNoCase(name, extension)) {
+        frames.push_back(entry.path());
+        break;
+      }
+    }
+  }
+  std::sort(frames.begin(), frames.end());
+  GLVL_CHECK_ARG(!frames.empty(), "--frames '" << folder << "': no .jpg, .png or .tif images");
+  return frames;
+}
+
+int Run(const RunArgs& args) {
+  RegisterBuiltinPlugins();
+  const GeoMap map = args.map.Open();
+  if (!map.missing_tiles().empty()) {
+    std::cerr << "glvl-localize: " << map.missing_tiles().size() << " of " << map.tile_count()
+              << " tiles are missing and left as holes: " << Join(map.missing_tiles()) << "\n";
+  }
+  const Config user = args.config.empty() ? Config() : Config::Load(args.config);
+  Config config = ResolveConfig(user, args.preset);
+  const std::vector<fs::path> frames = ListFrames(args.frames);
+  const std::optional<Camera> camera =
+      args.camera.empty() ? std::nullopt : std::optional<Camera>(Camera::Load(args.camera));
+  const std::map<std::string, FrameMeta> metas =
+      args.meta.empty() ? std::map<std::string, FrameMeta>() : ReadFrameMetaCsv(args.meta);
+  const std::map<std::string, LatLon> truth =
+      args.truth.empty() ? std::map<std::string, LatLon>() : ReadTruthCsv(args.truth);
+  fs::create_directories(args.output);
+
+  const bool interactive = ProgressBar::IsTerminal(2);
+  ProgressBar index_bar(std::cerr, "index ", interactive);
+  Localizer localizer(map, config, args.index,
+                      [&](std::size_t done, std::size_t total) { index_bar.Update(done, total); });
+  index_bar.Finish();
+  localizer.config().Save((fs::path(args.output) / "config.yaml").string());
+  if (localizer.index_loaded())
+    std::cerr << "glvl-localize: index loaded from " << args.index << "\n";
+
+  std::vector<FrameResult> results;
+  ProgressBar bar(std::cerr, "frames", interactive);
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    const std::string name = frames[i].filename().string();
+    bar.Update(i, frames.size(), name);
+    FrameResult result;
+    result.frame = name;
+    FrameInput input;
+    input.name = name;
+    input.camera = camera;
+    const cv::Mat image = cv::imread(frames[i].string(), cv::IMREAD_COLOR);
+    if (image.empty()) {
+      result.fix.reason = "cannot read the image (corrupt or not an image)";
+    } else {
+      try {
+        input.meta = ReadImageMeta(frames[i].string());
+      } catch (const std::exception&) {
+        // No EXIF/XMP: localize without metadata.
+      }
+      const auto meta = metas.find(name);
+      if (meta != metas.end()) input.meta.Update(meta->second);
+      result.fix = localizer.Localize(image, input);
+    }
+    results.push_back(result);
+  }
+  bar.Update(frames.size(), frames.size());
+  bar.Finish();
+
+  ScoreResults(truth, &results);
+  const fs::path out(args.output);
+  WriteFixesCsv((out / "fixes.csv").string(), results, !truth.empty());
+  WriteTrackGeoJson((out / "track.geojson").string(), results);
+  WriteTrackPlot((out / "track.png").string(), map, results, truth);
+  const Summary summary = Summarize(results, localizer.index().build_seconds());
+  if (!truth.empty()) {
+    std::ofstream((out / "summary.json").string()) << summary.ToJson();
+  }
+  std::printf("%s", summary.ToTable().c_str());
+  for (const FrameResult& result : results) {
+    if (!result.fix.success)
+      std::printf("no fix  %s: %s\n", result.frame.c_str(), result.fix.reason.c_str());
+  }
+  std::printf("outputs in %s: fixes.csv track.geojson track.png config.yaml%s\n",
+              args.output.c_str(), truth.empty() ? "" : " summary.json");
+  return 0;
+}
+
+}  // namespace
+
+std::function<int()> AddRunCommand(CLI::App* app) {
+  auto args = std::make_shared<RunArgs>();
+  CLI::App* run = app->add_subcommand("run", "Localize a folder of frames on a map");
+  args->map.AddTo(run);
+  run->add_option("--frames", args->frames, "Folder of frames (.jpg, .png, .tif)")->required();
+  run->add_option("--output", args->output, "Output folder (created)")->required();
+  run->add_option("--meta", args->meta,
+                  "CSV with column frame and any of rel_alt_m, yaw_deg, pitch_deg, roll_deg "
+                  "(what the flight controller knows without GNSS); overrides EXIF/XMP");
+  run->add_option("--camera", args->camera,
+                  "Camera YAML: width, height, fx, fy, cx, cy [, k1, k2]; scaled to each frame's "
+                  "size. Without it: EXIF FocalLengthIn35mmFilm, else a scale search");
+  auto* config = run->add_option("--config", args->config,
+                                 "Config YAML/JSON (detector, matcher, retriever, index, "
+                                 "localizer, ransac, refinement blocks), merged over its "
+                                 "'preset:' or the default preset");
+  run->add_option("--preset", args->preset, "Named configuration (see 'glvl-localize presets')")
+      ->excludes(config);
+  run->add_option("--truth", args->truth,
+                  "CSV frame,lat,lon of the ground point at each frame centre: only to score");
+  run->add_option("--index", args->index,
+                  "Patch index file: loaded when it matches the map and config, else built and "
+                  "saved there");
+  run->footer(
+      "Outputs: fixes.csv, track.geojson, track.png, config.yaml (resolved), and with --truth\n"
+      "summary.json. Exit code 0 when the run completed, even if some frames got no fix.\n"
+      "Examples:\n"
+      "  glvl-localize run --map data/brighton/map/odm_orthophoto.tif \\\n"
+      "      --frames data/brighton/frames --truth data/brighton/truth.csv --output out/brighton\n"
+      "  glvl-localize run --map tiles/map.csv --frames sim/frames --meta sim/meta.csv \\\n"
+      "      --camera sim/camera.yaml --truth sim/truth.csv --preset orb --output out/sim\n");
+  return [args]() { return Run(*args); };
+}
+
+}  // namespace glvl::apps

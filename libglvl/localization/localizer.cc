@@ -1,0 +1,369 @@
+#include "libglvl/localization/localizer.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "libglvl/georef/geodesy.h"
+#include "libglvl/util/check.h"
+#include "libglvl/util/timer.h"
+
+namespace glvl {
+
+bool LocalizerOptions::IsValid(std::string* error) const {
+  if (top_k < 0) {
+    *error =
+        GLVL_MESSAGE("LocalizerOptions.top_k = " << top_k << ", must be >= 0 (0: all patches)");
+  } else if (early_exit_inliers < 0) {
+    *error = GLVL_MESSAGE("LocalizerOptions.early_exit_inliers = " << early_exit_inliers
+                                                                   << ", must be >= 0");
+  } else if (!(scale_search_min_mpp > 0 && scale_search_max_mpp >= scale_search_min_mpp)) {
+    *error = GLVL_MESSAGE("LocalizerOptions.scale_search_min_mpp = "
+                          << scale_search_min_mpp << ", scale_search_max_mpp = "
+                          << scale_search_max_mpp << ": need 0 < min <= max");
+  } else if (!(scale_search_step > 1)) {
+    *error = GLVL_MESSAGE("LocalizerOptions.scale_search_step = " << scale_search_step
+                                                                  << ", must be > 1");
+  } else if (!(scale_tolerance == 0 || scale_tolerance > 1)) {
+    *error = GLVL_MESSAGE("LocalizerOptions.scale_tolerance = " << scale_tolerance
+                                                                << ", must be 0 (off) or > 1");
+  } else if (!(heading_tolerance_deg >= 0 && heading_tolerance_deg <= 180)) {
+    *error = GLVL_MESSAGE("LocalizerOptions.heading_tolerance_deg = " << heading_tolerance_deg
+                                                                      << ", must be in [0, 180]");
+  } else if (!(uncertainty_scale > 0 && uncertainty_floor_m >= 0)) {
+    *error = GLVL_MESSAGE("LocalizerOptions.uncertainty_scale = "
+                          << uncertainty_scale << ", uncertainty_floor_m = " << uncertainty_floor_m
+                          << ": need scale > 0 and floor >= 0");
+  } else if (max_frame_size < 64) {
+    *error =
+        GLVL_MESSAGE("LocalizerOptions.max_frame_size = " << max_frame_size << ", must be >= 64");
+  } else {
+    return index.IsValid(error) && ransac.IsValid(error) && refinement.IsValid(error);
+  }
+  return false;
+}
+
+LocalizerOptions LocalizerOptions::FromConfig(Config& config) {
+  LocalizerOptions options;
+  Config block = config.Block("localizer");
+  block.Read("top_k", &options.top_k);
+  block.Read("early_exit_inliers", &options.early_exit_inliers);
+  block.Read("scale_search_min_mpp", &options.scale_search_min_mpp);
+  block.Read("scale_search_max_mpp", &options.scale_search_max_mpp);
+  block.Read("scale_search_step", &options.scale_search_step);
+  block.Read("scale_tolerance", &options.scale_tolerance);
+  block.Read("heading_tolerance_deg", &options.heading_tolerance_deg);
+  block.Read("uncertainty_scale", &options.uncertainty_scale);
+  block.Read("uncertainty_floor_m", &options.uncertainty_floor_m);
+  block.Read("max_frame_size", &options.max_frame_size);
+  block.CheckNoUnknownKeys();
+  ThrowIfInvalid(options, block.Where());
+  Config index = config.Block("index");
+  options.index = IndexOptions::FromConfig(index);
+  Config ransac = config.Block("ransac");
+  options.ransac = RansacOptions::FromConfig(ransac);
+  Config refinement = config.Block("refinement");
+  options.refinement = RefinementOptions::FromConfig(refinement);
+  return options;
+}
+
+namespace {
+
+// Smallest signed difference between two angles, degrees, in (-180, 180].
+double AngleDifference(double a, double b) {
+  double d = std::fmod(a - b, 360.0);
+  if (d <= -180) d += 360;
+  if (d > 180) d -= 360;
+  return d;
+}
+
+// The outcome of matching the frame at one scale against its candidate patches.
+struct Attempt {
+  bool success = false;
+  std::string reason;
+  int candidate_patch = -1;
+  double retrieval_score = 0;
+  int matches = 0;
+  int candidates_tried = 0;
+  HomographyReport homography;
+  std::vector<cv::Point2d> source, target;  // frame pixels, index pixels
+};
+
+}  // namespace
+
+struct Localizer::Impl {
+  GeoMap map;
+  Config config;
+  LocalizerOptions options;
+  std::unique_ptr<Detector> detector;
+  std::unique_ptr<Matcher> matcher;
+  std::unique_ptr<GlobalDescriptor> retriever;
+  PatchIndex index;
+  bool index_loaded = false;
+
+  explicit Impl(const GeoMap& map_in) : map(map_in) {}
+
+  // Index pixels <-> map pixels (both glvl convention; index pixels are s map pixels wide).
+  cv::Point2d MapFromIndex(const cv::Point2d& p) const {
+    const double s = index.map_pixels_per_index_pixel();
+    return {(p.x + 0.5) * s - 0.5, (p.y + 0.5) * s - 0.5};
+  }
+  cv::Point2d IndexFromMap(const cv::Point2d& p) const {
+    const double s = index.map_pixels_per_index_pixel();
+    return {(p.x + 0.5) / s - 0.5, (p.y + 0.5) / s - 0.5};
+  }
+
+  Attempt TryScale(const cv::Mat& gray, double resize, const std::optional<Camera>& camera,
+                   const cv::Point2d& centre, const FrameMeta& meta,
+                   std::optional<double> expected_mpp) const;
+};
+
+Localizer::Localizer(const GeoMap& map, Config config, const std::string& index_path,
+                     const ProgressCallback& progress)
+    : impl_(std::make_unique<Impl>(map)) {
+  Impl& impl = *impl_;
+  Config detector_block = config.Block("detector");
+  impl.detector = DetectorRegistry().Create(detector_block);
+  Config matcher_block = config.Block("matcher");
+  impl.matcher = MatcherRegistry().Create(matcher_block);
+  Config retriever_block = config.Block("retriever");
+  impl.retriever = GlobalDescriptorRegistry().Create(retriever_block);
+  impl.options = LocalizerOptions::FromConfig(config);
+  config.Accept("preset");  // the name of the preset it was resolved from (ResolveConfig())
+  config.CheckNoUnknownKeys();
+  impl.config = config;
+  const std::string signature = PatchIndex::Signature(
+      map, impl.options.index, detector_block.ToYaml(), retriever_block.ToYaml());
+  if (!index_path.empty() && std::filesystem::exists(index_path)) {
+    try {
+      impl.index =
+          PatchIndex::Load(index_path, map, impl.options.index, impl.retriever.get(), signature);
+      impl.index_loaded = true;
+    } catch (const std::invalid_argument&) {
+      // Built for another map or configuration: a cache, so rebuild it below.
+    }
+  }
+  if (!impl.index_loaded) {
+    impl.index = PatchIndex::Build(map, impl.options.index, *impl.detector, impl.retriever.get(),
+                                   signature, progress);
+    if (!index_path.empty()) impl.index.Save(index_path, *impl.retriever);
+  }
+}
+
+Localizer::~Localizer() = default;
+
+const GeoMap& Localizer::map() const { return impl_->map; }
+const PatchIndex& Localizer::index() const { return impl_->index; }
+const LocalizerOptions& Localizer::options() const { return impl_->options; }
+const Config& Localizer::config() const { return impl_->config; }
+bool Localizer::index_loaded() const { return impl_->index_loaded; }
+
+Attempt Localizer::Impl::TryScale(const cv::Mat& gray, double resize,
+                                  const std::optional<Camera>& camera, const cv::Point2d& centre,
+                                  const FrameMeta& meta, std::optional<double> expected_mpp) const {
+  Attempt attempt;
+  cv::Mat scaled = gray;
+  if (resize != 1.0) cv::resize(gray, scaled, cv::Size(), resize, resize, cv::INTER_AREA);
+  const Features features = detector->Detect(scaled);
+  const int min_inliers = options.ransac.min_inliers;
+  if (static_cast<int>(features.size()) < min_inliers) {
+    attempt.reason =
+        GLVL_MESSAGE("only " << features.size() << " features in the frame, need " << min_inliers);
+    return attempt;
+  }
+  // Keypoints in frame pixels, undistorted when the camera has distortion.
+  std::vector<cv::Point2d> frame_points(features.size());
+  const double sx = static_cast<double>(gray.cols) / scaled.cols;
+  const double sy = static_cast<double>(gray.rows) / scaled.rows;
+  for (std::size_t i = 0; i < features.size(); ++i) {
+    const cv::Point2f& p = features.keypoints[i].pt;
+    frame_points[i] = {(p.x + 0.5) * sx - 0.5, (p.y + 0.5) * sy - 0.5};
+  }
+  if (camera && camera->HasDistortion()) {
+    const cv::Mat K(camera->K());
+    std::vector<cv::Point2d> undistorted;
+    cv::undistortPoints(frame_points, undistorted, K, camera->DistortionCoefficients(),
+                        cv::noArray(), K);
+    frame_points = undistorted;
+  }
+  const cv::Mat descriptor = retriever->Describe(scaled, features);
+  const std::vector<Candidate> candidates = index.TopK(descriptor, options.top_k);
+  if (candidates.empty()) {
+    attempt.reason = "the map has no patch with data";
+    return attempt;
+  }
+  int best_failed_inliers = -1;
+  for (const Candidate& candidate : candidates) {
+    const PatchIndex::Entry& entry = index.entries()[candidate.patch];
+    ++attempt.candidates_tried;
+    if (entry.features.empty()) continue;
+    const std::vector<cv::DMatch> matches = matcher->Match(features, entry.features);
+    std::vector<cv::Point2d> source, target;
+    for (const cv::DMatch& match : matches) {
+      source.push_back(frame_points[match.queryIdx]);
+      target.push_back(IndexFromMap(entry.features.keypoints[match.trainIdx].pt));
+    }
+    HomographyReport report;
+    if (static_cast<int>(matches.size()) < min_inliers) {
+      report.reason = GLVL_MESSAGE("only " << matches.size() << " matches, need " << min_inliers);
+    } else {
+      report = EstimateHomography(source, target, options.ransac);
+    }
+    if (report.success) {
+      // Plausibility: the ground scale and heading the homography implies.
+      const cv::Matx22d J = HomographyJacobian(report.target_from_source, centre);
+      const double mpp = std::sqrt(std::abs(cv::determinant(J))) * index.resolution_m();
+      if (expected_mpp && options.scale_tolerance > 0) {
+        const double ratio = mpp / *expected_mpp;
+        if (ratio > options.scale_tolerance || ratio < 1 / options.scale_tolerance) {
+          report.success = false;
+          report.reason = GLVL_MESSAGE("scale " << mpp << " m/px, expected " << *expected_mpp
+                                                << " from altitude and focal length");
+        }
+      }
+      if (report.success && meta.yaw_deg && options.heading_tolerance_deg > 0) {
+        const double heading = ImageRotationDeg(report.target_from_source, centre);
+        if (std::abs(AngleDifference(heading, *meta.yaw_deg)) > options.heading_tolerance_deg) {
+          report.success = false;
+          report.reason =
+              GLVL_MESSAGE("heading " << heading << " deg, the prior is " << *meta.yaw_deg);
+        }
+      }
+    }
+    const bool better =
+        report.success && (!attempt.success || report.num_inliers > attempt.homography.num_inliers);
+    if (better) {
+      attempt.success = true;
+      attempt.candidate_patch = candidate.patch;
+      attempt.retrieval_score = candidate.score;
+      attempt.matches = static_cast<int>(matches.size());
+      attempt.homography = report;
+      attempt.source = std::move(source);
+      attempt.target = std::move(target);
+      if (options.early_exit_inliers > 0 && report.num_inliers >= options.early_exit_inliers) break;
+    } else if (!attempt.success && report.num_inliers > best_failed_inliers) {
+      best_failed_inliers = report.num_inliers;
+      attempt.reason = GLVL_MESSAGE("no candidate patch gave an acceptable homography (best: patch "
+                                    << candidate.patch << ", " << report.reason << ")");
+    }
+  }
+  return attempt;
+}
+
+Fix Localizer::Localize(const cv::Mat& image, const FrameInput& frame) const {
+  const Impl& impl = *impl_;
+  Timer timer;
+  Fix fix;
+  const auto fail = [&](const std::string& reason) {
+    fix.success = false;
+    fix.reason = reason;
+    fix.time_s = timer.Seconds();
+    return fix;
+  };
+  if (image.empty()) return fail("empty image");
+  if (image.depth() != CV_8U || (image.channels() != 1 && image.channels() != 3)) {
+    return fail("expected an 8-bit gray or BGR image");
+  }
+  cv::Mat gray = image;
+  if (image.channels() == 3) cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
+  cv::Scalar mean, stddev;
+  cv::meanStdDev(gray, mean, stddev);
+  if (stddev[0] < 2.0) return fail("blank frame: no texture to match");
+
+  std::optional<Camera> camera;
+  try {
+    if (frame.camera) {
+      camera = (frame.camera->width == gray.cols && frame.camera->height == gray.rows)
+                   ? *frame.camera
+                   : frame.camera->Resized(gray.cols, gray.rows);
+    } else if (frame.meta.focal_35mm) {
+      camera = Camera::FromFocal35mm(gray.cols, gray.rows, *frame.meta.focal_35mm);
+    }
+  } catch (const std::invalid_argument& e) {
+    return fail(e.what());
+  }
+  const cv::Point2d centre = camera ? cv::Point2d(camera->cx, camera->cy)
+                                    : cv::Point2d((gray.cols - 1) / 2.0, (gray.rows - 1) / 2.0);
+
+  // Frame ground resolutions to try.
+  std::optional<double> expected_mpp;
+  std::vector<double> hypotheses;
+  if (camera && frame.meta.rel_alt_m && *frame.meta.rel_alt_m > 0) {
+    expected_mpp = *frame.meta.rel_alt_m / ((camera->fx + camera->fy) / 2);
+    hypotheses.push_back(*expected_mpp);
+  } else {
+    for (double mpp = impl.options.scale_search_min_mpp;
+         mpp <= impl.options.scale_search_max_mpp * 1.0001; mpp *= impl.options.scale_search_step) {
+      hypotheses.push_back(mpp);
+    }
+  }
+  const double longest = std::max(gray.cols, gray.rows);
+  Attempt best;
+  double best_resize = 1;
+  std::string first_reason;
+  for (double mpp : hypotheses) {
+    double resize = std::min(1.0, mpp / impl.index.resolution_m());
+    resize = std::min(resize, impl.options.max_frame_size / longest);
+    resize = std::max(resize, 32.0 / longest);
+    Attempt attempt = impl.TryScale(gray, resize, camera, centre, frame.meta, expected_mpp);
+    fix.candidates_tried += attempt.candidates_tried;
+    if (!attempt.success && first_reason.empty()) first_reason = attempt.reason;
+    if (attempt.success &&
+        (!best.success || attempt.homography.num_inliers > best.homography.num_inliers)) {
+      best = std::move(attempt);
+      best_resize = resize;
+      if (impl.options.early_exit_inliers > 0 &&
+          best.homography.num_inliers >= impl.options.early_exit_inliers) {
+        break;
+      }
+    }
+  }
+  (void)best_resize;
+  if (!best.success) {
+    return fail(first_reason.empty() ? "no acceptable homography at any scale" : first_reason);
+  }
+
+  // Refine on the inliers and propagate the covariance to the frame centre.
+  cv::Matx33d H = best.homography.target_from_source;
+  double s_cov_m = 0;
+  const RefinementReport refined = RefineHomography(
+      best.source, best.target, best.homography.inlier_mask, H, impl.options.refinement);
+  const double res = impl.index.resolution_m();
+  if (refined.success) H = refined.target_from_source;
+  if (refined.success && refined.has_covariance) {
+    const cv::Matx22d cov = MapPointCovariance(H, refined.covariance, centre);
+    s_cov_m = 1.068 * std::sqrt(std::max(0.0, cov(0, 0) + cov(1, 1))) * res;
+  } else {
+    const double rms = refined.success ? refined.final_rms_px : 1.0;
+    s_cov_m = 1.51 * rms * res / std::sqrt(std::max(1, best.homography.num_inliers - 4));
+  }
+  const cv::Point2d centre_index = ApplyHomography(H, centre);
+  if (!std::isfinite(centre_index.x) || !std::isfinite(centre_index.y)) {
+    return fail("the homography sends the frame centre to infinity");
+  }
+  const cv::Point2d centre_map = impl.MapFromIndex(centre_index);
+  const LatLon position = impl.map.PixelToWgs84(centre_map);
+  const LatLon north_of = impl.map.PixelToWgs84(centre_map + cv::Point2d(0, -10));
+  const double map_up_azimuth = GeodesicAzimuth(position, north_of);
+
+  fix.success = true;
+  fix.lat = position.lat;
+  fix.lon = position.lon;
+  fix.heading_deg = std::fmod(map_up_azimuth + ImageRotationDeg(H, centre) + 720.0, 360.0);
+  fix.sigma_m =
+      std::hypot(impl.options.uncertainty_scale * s_cov_m, impl.options.uncertainty_floor_m);
+  fix.inliers = best.homography.num_inliers;
+  fix.matches = best.matches;
+  fix.patch = best.candidate_patch;
+  fix.retrieval_score = best.retrieval_score;
+  fix.frame_mpp = std::sqrt(std::abs(cv::determinant(HomographyJacobian(H, centre)))) * res;
+  const double s = impl.index.map_pixels_per_index_pixel();
+  const cv::Matx33d map_from_index(s, 0, 0.5 * s - 0.5, 0, s, 0.5 * s - 0.5, 0, 0, 1);
+  fix.map_from_frame = map_from_index * H;
+  fix.time_s = timer.Seconds();
+  return fix;
+}
+
+}  // namespace glvl

@@ -1,0 +1,109 @@
+// Localizer: the two-stage GLVL pipeline for one map.
+//
+//   retrieve -> match -> robust homography -> Ceres refinement -> georeference -> Fix
+//
+// For each frame: (1) the frame is scaled so its ground resolution matches the index's (from
+// altitude and focal length when known; otherwise a search over frame resolutions); (2) its
+// local features (rotation invariant) and global descriptor are computed; (3) the top-K patches
+// by global descriptor are matched in turn, each with a MAGSAC++ homography, stopping early on a
+// strong one; (4) the best by inliers is refined with Ceres, its covariance propagated to the
+// frame centre; (5) the frame centre is mapped into the map and through its georeference to
+// WGS 84; the heading is the mapped direction of the frame's up edge.
+//
+//   Config config = Preset("sift");               // or Config::Load(...), merged on a preset
+//   Localizer localizer(GeoMap::Open("ortho.tif"), config);
+//   Fix fix = localizer.Localize(image, frame);
+#pragma once
+
+#include <memory>
+#include <opencv2/core.hpp>
+#include <optional>
+#include <string>
+
+#include "libglvl/camera/camera.h"
+#include "libglvl/camera/frame_meta.h"
+#include "libglvl/estimators/homography.h"
+#include "libglvl/estimators/homography_refinement.h"
+#include "libglvl/feature/detector.h"
+#include "libglvl/feature/matcher.h"
+#include "libglvl/georef/geo_map.h"
+#include "libglvl/localization/fix.h"
+#include "libglvl/retrieval/global_descriptor.h"
+#include "libglvl/retrieval/patch_index.h"
+#include "libglvl/util/config.h"
+#include "libglvl/util/progress.h"
+
+namespace glvl {
+
+struct LocalizerOptions {
+  // Patches matched per frame, best retrieval score first (exhaustive retrieval matches all).
+  int top_k = 5;
+  // Stop matching further candidates once one gives this many inliers. 0 matches all top_k.
+  int early_exit_inliers = 60;
+  // Without altitude or camera, frame resolutions tried, in metres per pixel: from
+  // scale_search_min_mpp to scale_search_max_mpp in steps of scale_search_step (a factor > 1).
+  // The default range covers a 4000 px photo from 20 m (0.01 m/px) to a frame from 1 km.
+  double scale_search_min_mpp = 0.01;
+  double scale_search_max_mpp = 2.0;
+  double scale_search_step = 2.0;
+  // With a known altitude, reject a homography whose ground scale differs from the expected one
+  // by more than this factor (1.5: from 1/1.5 to 1.5 times). 0 disables the check.
+  double scale_tolerance = 1.5;
+  // With a known heading (FrameMeta::yaw_deg), reject a homography whose heading differs by more
+  // than this. 0 (the default) disables the check: the detectors are rotation invariant, and a
+  // DJI GimbalYawDegree can be 180 degrees off the image (brighton's return leg is).
+  double heading_tolerance_deg = 0;
+  // Uncertainty model: sigma_m = sqrt((uncertainty_scale * s_cov)^2 + uncertainty_floor_m^2)
+  // with s_cov the 68% radius of the propagated covariance. The scale absorbs what the
+  // covariance does not know (ground relief, map error); calibrated on the benchmark so that
+  // about 68% of errors fall within sigma_m.
+  double uncertainty_scale = 1.0;
+  double uncertainty_floor_m = 0.1;
+  // Frames larger than this (pixels, longest side) after scale normalisation are shrunk first.
+  int max_frame_size = 1600;
+
+  IndexOptions index;
+  RansacOptions ransac;
+  RefinementOptions refinement;
+
+  bool IsValid(std::string* error) const;
+  // Reads `localizer`, `index`, `ransac` and `refinement` blocks of a full config.
+  static LocalizerOptions FromConfig(Config& config);
+};
+
+// What is known about one frame besides its pixels.
+struct FrameInput {
+  std::string name;              // for messages
+  std::optional<Camera> camera;  // intrinsics (resized to the image automatically)
+  FrameMeta meta;                // altitude, heading, ... when the flight controller has them
+};
+
+class Localizer {
+ public:
+  // Builds the localizer for `map` from a full config (detector, matcher, retriever blocks and
+  // the option blocks of LocalizerOptions::FromConfig). Unknown keys anywhere are errors.
+  // When `index_path` is given, the patch index is loaded from it if it exists and matches the
+  // map and config, and otherwise built and saved there. Needs the plugins registered
+  // (RegisterBuiltinPlugins()).
+  Localizer(const GeoMap& map, Config config, const std::string& index_path = "",
+            const ProgressCallback& progress = {});
+  ~Localizer();
+
+  // Localizes one frame (8-bit gray or BGR). Never throws for a bad frame: a blank, unreadable or
+  // unmatched frame gives success = false with a reason. Thread-safe.
+  Fix Localize(const cv::Mat& image, const FrameInput& frame) const;
+
+  const GeoMap& map() const;
+  const PatchIndex& index() const;
+  const LocalizerOptions& options() const;
+  // The fully resolved config, every default filled in, as the run used it.
+  const Config& config() const;
+  // True when the index was loaded from `index_path` rather than built.
+  bool index_loaded() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace glvl

@@ -1,0 +1,150 @@
+#include "libglvl/localization/outputs.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "libglvl/util/check.h"
+
+namespace glvl {
+namespace {
+
+// A CSV field: quoted when it holds a comma, a quote or a newline.
+std::string CsvField(const std::string& text) {
+  if (text.find_first_of(",\"\n") == std::string::npos) return text;
+  std::string quoted = "\"";
+  for (char c : text) quoted += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return quoted + "\"";
+}
+
+std::string JsonString(const std::string& text) {
+  std::string out = "\"";
+  for (char c : text) {
+    if (c == '"' || c == '\\') out += '\\';
+    if (static_cast<unsigned char>(c) < 0x20) continue;
+    out += c;
+  }
+  return out + "\"";
+}
+
+std::ofstream OpenOrThrow(const std::string& path) {
+  std::ofstream out(path);
+  GLVL_CHECK_IO(out.good(), "cannot write '" << path << "'");
+  return out;
+}
+
+}  // namespace
+
+void WriteFixesCsv(const std::string& path, const std::vector<FrameResult>& results,
+                   bool with_truth) {
+  std::ofstream out = OpenOrThrow(path);
+  out << "frame,lat,lon,heading_deg,sigma_m,inliers,success,reason,time_s"
+      << (with_truth ? ",error_m" : "") << "\n";
+  char buffer[256];
+  for (const FrameResult& r : results) {
+    const Fix& f = r.fix;
+    if (f.success) {
+      std::snprintf(buffer, sizeof(buffer), "%.9f,%.9f,%.2f,%.3f,%d,1,", f.lat, f.lon,
+                    f.heading_deg, f.sigma_m, f.inliers);
+    } else {
+      std::snprintf(buffer, sizeof(buffer), ",,,,%d,0,", f.inliers);
+    }
+    out << CsvField(r.frame) << "," << buffer << CsvField(f.reason) << ",";
+    std::snprintf(buffer, sizeof(buffer), "%.4f", f.time_s);
+    out << buffer;
+    if (with_truth) {
+      if (r.has_truth && f.success) {
+        std::snprintf(buffer, sizeof(buffer), ",%.3f", r.error_m);
+        out << buffer;
+      } else {
+        out << ",";
+      }
+    }
+    out << "\n";
+  }
+  GLVL_CHECK_IO(out.good(), "error writing '" << path << "'");
+}
+
+void WriteTrackGeoJson(const std::string& path, const std::vector<FrameResult>& results) {
+  std::ofstream out = OpenOrThrow(path);
+  char buffer[256];
+  out << "{\"type\": \"FeatureCollection\", \"features\": [";
+  bool first = true;
+  std::string line;
+  for (const FrameResult& r : results) {
+    if (!r.fix.success) continue;
+    std::snprintf(buffer, sizeof(buffer), "[%.9f, %.9f]", r.fix.lon, r.fix.lat);
+    line += (line.empty() ? "" : ", ") + std::string(buffer);
+    out << (first ? "\n" : ",\n")
+        << "  {\"type\": \"Feature\", \"geometry\": {\"type\": \"Point\", "
+        << "\"coordinates\": " << buffer
+        << "}, \"properties\": {\"frame\": " << JsonString(r.frame);
+    std::snprintf(buffer, sizeof(buffer),
+                  ", \"heading_deg\": %.2f, \"sigma_m\": %.3f, \"inliers\": %d", r.fix.heading_deg,
+                  r.fix.sigma_m, r.fix.inliers);
+    out << buffer;
+    if (r.has_truth) {
+      std::snprintf(buffer, sizeof(buffer), ", \"error_m\": %.3f", r.error_m);
+      out << buffer;
+    }
+    out << "}}";
+    first = false;
+  }
+  if (!line.empty()) {
+    out << (first ? "\n" : ",\n")
+        << "  {\"type\": \"Feature\", \"geometry\": {\"type\": \"LineString\", \"coordinates\": ["
+        << line << "]}, \"properties\": {\"name\": \"track\"}}";
+  }
+  out << "\n]}\n";
+  GLVL_CHECK_IO(out.good(), "error writing '" << path << "'");
+}
+
+void WriteTrackPlot(const std::string& path, const GeoMap& map,
+                    const std::vector<FrameResult>& results,
+                    const std::map<std::string, LatLon>& truth, int max_size) {
+  const double scale =
+      std::min(1.0, static_cast<double>(max_size) / std::max(map.width(), map.height()));
+  // Small maps are enlarged so that markers stay readable.
+  const double zoom = std::max(scale, 600.0 / std::max(map.width(), map.height()));
+  const cv::Size size(std::max(1, static_cast<int>(map.width() * scale)),
+                      std::max(1, static_cast<int>(map.height() * scale)));
+  MapPatch patch = map.Read({0, 0, map.width(), map.height()}, size);
+  cv::Mat canvas = patch.image;
+  if (canvas.channels() == 1) cv::cvtColor(canvas, canvas, cv::COLOR_GRAY2BGR);
+  canvas.setTo(cv::Scalar(40, 40, 40), patch.mask == 0);
+  if (zoom > scale)
+    cv::resize(canvas, canvas, cv::Size(), zoom / scale, zoom / scale, cv::INTER_CUBIC);
+  const auto to_canvas = [&](const LatLon& p) {
+    const cv::Point2d px = map.Wgs84ToPixel(p);
+    return cv::Point(cvRound((px.x + 0.5) * zoom - 0.5), cvRound((px.y + 0.5) * zoom - 0.5));
+  };
+  const double px_per_m = zoom / map.meters_per_pixel();
+  const cv::Scalar red(40, 40, 230), green(60, 200, 60), yellow(0, 220, 255);
+  std::vector<cv::Point> truth_line, fix_line;
+  for (const FrameResult& r : results) {
+    const auto t = truth.find(r.frame);
+    if (t != truth.end()) truth_line.push_back(to_canvas(t->second));
+    if (r.fix.success) fix_line.push_back(to_canvas({r.fix.lat, r.fix.lon}));
+  }
+  if (truth_line.size() > 1) cv::polylines(canvas, truth_line, false, green, 2, cv::LINE_AA);
+  if (fix_line.size() > 1) cv::polylines(canvas, fix_line, false, red, 1, cv::LINE_AA);
+  for (const FrameResult& r : results) {
+    const auto t = truth.find(r.frame);
+    if (r.fix.success) {
+      const cv::Point p = to_canvas({r.fix.lat, r.fix.lon});
+      if (t != truth.end()) cv::line(canvas, to_canvas(t->second), p, yellow, 1, cv::LINE_AA);
+      cv::circle(canvas, p, std::max(2, cvRound(r.fix.sigma_m * px_per_m)), red, 1, cv::LINE_AA);
+      cv::circle(canvas, p, 3, red, -1, cv::LINE_AA);
+    }
+    if (t != truth.end()) cv::circle(canvas, to_canvas(t->second), 3, green, -1, cv::LINE_AA);
+  }
+  cv::putText(canvas, "green: truth   red: fix with 1-sigma circle", {10, 22},
+              cv::FONT_HERSHEY_SIMPLEX, 0.55, cv::Scalar(255, 255, 255), 2, cv::LINE_AA);
+  cv::putText(canvas, "green: truth   red: fix with 1-sigma circle", {10, 22},
+              cv::FONT_HERSHEY_SIMPLEX, 0.55, cv::Scalar(20, 20, 20), 1, cv::LINE_AA);
+  GLVL_CHECK_IO(cv::imwrite(path, canvas), "cannot write '" << path << "'");
+}
+
+}  // namespace glvl

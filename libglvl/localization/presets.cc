@@ -1,0 +1,77 @@
+#include "libglvl/localization/presets.h"
+
+#include "libglvl/util/check.h"
+#include "libglvl/util/strings.h"
+
+namespace glvl {
+namespace {
+
+struct PresetEntry {
+  const char* name;
+  const char* description;
+  const char* yaml;
+};
+
+// Only what differs from the defaults is written; Localizer fills in the rest and a run writes
+// the resolved config beside its outputs.
+const PresetEntry kPresets[] = {
+    {"sift", "VLAD retrieval + RootSIFT matching: the accurate general-purpose default",
+     "detector: {name: sift, max_features: 4000, contrast_threshold: 0.01}\n"
+     "matcher: {name: bruteforce, ratio: 0.9, mutual: true}\n"
+     "retriever: {name: vlad, words: 64}\n"
+     "ransac: {min_inliers: 10}\n"},
+    {"orb", "VLAD retrieval + ORB matching: fastest, less accurate",
+     "detector: {name: orb, max_features: 4000, fast_threshold: 10}\n"
+     "matcher: {name: bruteforce, ratio: 0.9, mutual: true}\n"
+     "retriever: {name: vlad, words: 64}\n"
+     "ransac: {min_inliers: 12}\n"},
+    {"sift-exhaustive", "no retrieval: every patch matched with RootSIFT (the paper's baseline)",
+     "detector: {name: sift, max_features: 4000, contrast_threshold: 0.01}\n"
+     "matcher: {name: bruteforce, ratio: 0.9, mutual: true}\n"
+     "retriever: {name: exhaustive}\n"
+     "ransac: {min_inliers: 10}\n"
+     "localizer: {top_k: 0}\n"},
+    {"orb-exhaustive", "no retrieval: every patch matched with ORB",
+     "detector: {name: orb, max_features: 4000, fast_threshold: 10}\n"
+     "matcher: {name: bruteforce, ratio: 0.9, mutual: true}\n"
+     "retriever: {name: exhaustive}\n"
+     "ransac: {min_inliers: 12}\n"
+     "localizer: {top_k: 0}\n"},
+};
+
+}  // namespace
+
+std::vector<PresetInfo> Presets() {
+  std::vector<PresetInfo> presets;
+  for (const PresetEntry& entry : kPresets) presets.push_back({entry.name, entry.description});
+  return presets;
+}
+
+std::string DefaultPresetName() { return kPresets[0].name; }
+
+Config Preset(const std::string& name) {
+  std::vector<std::string> names;
+  for (const PresetEntry& entry : kPresets) {
+    if (name == entry.name) return Config::Parse(entry.yaml, "preset '" + name + "'");
+    names.push_back(entry.name);
+  }
+  GLVL_THROW_ARG("unknown preset '" << name << "'; presets: " << Join(names));
+}
+
+Config ResolveConfig(Config user, const std::string& preset_name) {
+  std::string name = preset_name;
+  if (user.Has("preset")) {
+    const std::string in_file = user.Require<std::string>("preset");
+    GLVL_CHECK_ARG(name.empty() || name == in_file,
+                   user.Where("preset") << " = '" << in_file << "' but the preset '" << name
+                                        << "' was asked for; give one of them");
+    name = in_file;
+  }
+  if (name.empty()) name = DefaultPresetName();
+  Config config = Preset(name);
+  config.Merge(user);
+  config.Set("preset", name);
+  return config;
+}
+
+}  // namespace glvl

@@ -1,0 +1,18 @@
+#include "plugins/builtin_plugins.h"
+
+#include "libglvl/feature/detector.h"
+#include "libglvl/feature/matcher.h"
+#include "libglvl/retrieval/global_descriptor.h"
+#include "plugins/orb/orb.h"
+#include "plugins/sift/sift.h"
+
+namespace glvl {
+
+void RegisterBuiltinPlugins() {
+  RegisterSiftPlugin(&DetectorRegistry());
+  RegisterOrbPlugin(&DetectorRegistry());
+  RegisterBuiltinMatchers(&MatcherRegistry());
+  RegisterBuiltinRetrievers(&GlobalDescriptorRegistry());
+}
+
+}  // namespace glvl

@@ -1,0 +1,12 @@
+// RegisterBuiltinPlugins(): registers every plugin that ships with glvl, as GDALAllRegister()
+// does for GDAL's drivers. Call it once before creating a Localizer from a config; it is
+// idempotent. A custom plugin registers itself the same way, into the same registries.
+#pragma once
+
+namespace glvl {
+
+// Detectors "sift" and "orb"; matchers "bruteforce" and "flann"; retrievers "exhaustive" and
+// "vlad".
+void RegisterBuiltinPlugins();
+
+}  // namespace glvl
