@@ -1,0 +1,105 @@
+#include "libglvl/localization/evaluation.h"
+
+#include <fstream>
+#include <stdexcept>
+
+#include "libglvl/localization/outputs.h"
+#include "libglvl/util/csv.h"
+#include "tests/test_util.h"
+
+namespace glvl {
+namespace {
+
+FrameResult Result(const std::string& frame, bool success, double lat, double lon, double sigma,
+                   double time) {
+  FrameResult result;
+  result.frame = frame;
+  result.fix.success = success;
+  result.fix.lat = lat;
+  result.fix.lon = lon;
+  result.fix.sigma_m = sigma;
+  result.fix.time_s = time;
+  if (!success) result.fix.reason = "no match, really";
+  return result;
+}
+
+TEST_CASE("Evaluation: errors and summary statistics are known answers", "[localization]") {
+  const LatLon origin{60.4, 22.46};
+  std::map<std::string, LatLon> truth;
+  std::vector<FrameResult> results;
+  // Errors 1, 2, 3, 4 and 20 m north of the truth, and one failure.
+  const double errors[] = {1, 2, 3, 4, 20};
+  for (int i = 0; i < 5; ++i) {
+    const std::string name = "f" + std::to_string(i);
+    truth[name] = origin;
+    const LatLon fix = GeodesicDestination(origin, 0, errors[i]);
+    results.push_back(Result(name, true, fix.lat, fix.lon, 2.5, 0.1 * (i + 1)));
+  }
+  truth["f5"] = origin;
+  results.push_back(Result("f5", false, 0, 0, 0, 0.6));
+  results.push_back(Result("no_truth", true, 1, 1, 1, 0.7));
+  ScoreResults(truth, &results);
+  CHECK(results[2].error_m == Approx(3.0).margin(1e-6));
+  CHECK_FALSE(results[6].has_truth);
+  const Summary summary = Summarize(results, 1.5);
+  CHECK(summary.frames == 7);
+  CHECK(summary.localized == 6);
+  CHECK(summary.ale_m == Approx(6.0).margin(1e-6));
+  CHECK(summary.median_m == Approx(3.0).margin(1e-6));
+  CHECK(summary.p90_m == Approx(4 + 0.6 * 16).margin(1e-6));
+  CHECK(summary.within_5m_pct == Approx(100.0 * 4 / 6));  // the failure counts against
+  CHECK(summary.within_10m_pct == Approx(100.0 * 4 / 6));
+  CHECK(summary.within_sigma_pct == Approx(100.0 * 2 / 5));
+  CHECK(summary.median_time_s == Approx(0.4));
+  CHECK(summary.mean_time_s == Approx(0.4));
+  CHECK(summary.index_time_s == 1.5);
+  const std::string json = summary.ToJson();
+  for (const char* key : {"\"frames\": 7", "\"localized\": 6", "\"ale_m\": 6.0000", "\"median_m\"",
+                          "\"p90_m\"", "\"within_5m_pct\"", "\"within_10m_pct\"",
+                          "\"median_time_s\"", "\"mean_time_s\"", "\"index_time_s\": 1.500"}) {
+    CHECK(json.find(key) != std::string::npos);
+  }
+}
+
+TEST_CASE("Evaluation: truth CSV errors name file and line", "[localization]") {
+  test::TempDir dir;
+  test::WriteText(dir.File("truth.csv"), "frame,lat,lon\na.jpg,60.4,22.46\nb.jpg,95,22\n");
+  GLVL_CHECK_THROWS(ReadTruthCsv(dir.File("truth.csv")), std::invalid_argument,
+                    "truth.csv:3: 95.0000000, 22.0000000 is not a WGS 84 position");
+  test::WriteText(dir.File("cols.csv"), "frame,x,y\na.jpg,1,2\n");
+  GLVL_CHECK_THROWS(ReadTruthCsv(dir.File("cols.csv")), std::invalid_argument, "no column lat");
+}
+
+TEST_CASE("Outputs: fixes.csv reads back with the same values", "[localization]") {
+  test::TempDir dir;
+  std::vector<FrameResult> results = {Result("a, b.jpg", true, 60.123456789, 22.5, 0.75, 0.125),
+                                      Result("c.jpg", false, 0, 0, 0, 0.5)};
+  results[0].fix.heading_deg = 123.45;
+  results[0].fix.inliers = 42;
+  results[0].has_truth = true;
+  results[0].error_m = 1.25;
+  WriteFixesCsv(dir.File("fixes.csv"), results, true);
+  const CsvTable table = CsvTable::Read(dir.File("fixes.csv"));
+  CHECK(table.columns() == std::vector<std::string>{"frame", "lat", "lon", "heading_deg", "sigma_m",
+                                                    "inliers", "success", "reason", "time_s",
+                                                    "error_m"});
+  REQUIRE(table.rows() == 2);
+  CHECK(table.Text(0, 0) == "a, b.jpg");
+  CHECK(table.Number(0, 1) == Approx(60.123456789).margin(1e-9));
+  CHECK(table.Number(0, 3) == Approx(123.45));
+  CHECK(table.Number(0, 5) == 42);
+  CHECK(table.Text(0, 6) == "1");
+  CHECK(table.Number(0, 9) == Approx(1.25));
+  CHECK(table.Text(1, 6) == "0");
+  CHECK(table.Text(1, 7) == "no match, really");
+  CHECK(table.Text(1, 1).empty());
+  WriteTrackGeoJson(dir.File("track.geojson"), results);
+  std::ifstream in(dir.File("track.geojson"));
+  const std::string geojson((std::istreambuf_iterator<char>(in)), {});
+  CHECK(geojson.find("\"coordinates\": [22.500000000, 60.123456789]") != std::string::npos);
+  CHECK(geojson.find("\"frame\": \"a, b.jpg\"") != std::string::npos);
+  CHECK(geojson.find("c.jpg") == std::string::npos);
+}
+
+}  // namespace
+}  // namespace glvl

@@ -1,0 +1,162 @@
+#include "libglvl/localization/localizer.h"
+
+#include <opencv2/imgproc.hpp>
+#include <stdexcept>
+
+#include "libglvl/georef/geodesy.h"
+#include "libglvl/localization/presets.h"
+#include "libglvl/testing/synthetic_map.h"
+#include "plugins/builtin_plugins.h"
+#include "tests/test_util.h"
+
+namespace glvl {
+namespace {
+
+// A 1200 x 900 px synthetic map at 0.5 m/px and a localizer on it.
+struct Scene {
+  test::TempDir dir;
+  GeoMap map = WriteSyntheticMap(dir.File("map.tif"), {900, 760}, 0.5, 21);
+  static Config SceneConfig() {
+    Config config =
+        ResolveConfig(Config::Parse("index: {tiling: {size: 150, stride: 75}}\n"
+                                    "detector: {max_features: 1500}\n"));
+    return config;
+  }
+  Localizer localizer{(RegisterBuiltinPlugins(), map), SceneConfig()};
+
+  // A nadir camera whose frame pixel covers `mpp` metres, 640 x 480, at 100 m.
+  static FrameInput Frame(double mpp) {
+    FrameInput frame;
+    Camera camera;
+    camera.width = 640;
+    camera.height = 480;
+    camera.fx = camera.fy = 100.0 / mpp;
+    camera.cx = 319.5;
+    camera.cy = 239.5;
+    frame.camera = camera;
+    frame.meta.rel_alt_m = 100.0;
+    return frame;
+  }
+};
+
+TEST_CASE("Localizer: a synthetic perspective view is localized within half a map pixel",
+          "[localization]") {
+  Scene scene;
+  const double heading = GENERATE(0.0, 35.0, -120.0);
+  const double frame_mpp = 0.2;  // frames finer than the map, as from a drone
+  const cv::Point2d centre(510.25, 420.75);
+  const cv::Matx33d map_from_frame =
+      NadirMapFromFrame({640, 480}, centre, frame_mpp / 0.5, heading, 2e-5);
+  const cv::Mat frame = RenderView(scene.map, map_from_frame, {640, 480});
+  const Fix fix = scene.localizer.Localize(frame, Scene::Frame(frame_mpp));
+  REQUIRE(fix.success);
+  const cv::Point2d found = scene.map.Wgs84ToPixel({fix.lat, fix.lon});
+  CHECK(cv::norm(found - centre) < 0.5);
+  // The fix's heading is from true north; UTM's grid north here (300 km E in zone 35) is turned
+  // by the meridian convergence, about -3.2 degrees.
+  const LatLon at = scene.map.PixelToWgs84(centre);
+  const double grid_north =
+      GeodesicAzimuth(at, scene.map.PixelToWgs84(centre + cv::Point2d(0, -100)));
+  CHECK(std::abs(std::remainder(grid_north, 360.0) + 3.2) < 0.2);
+  CHECK(std::abs(std::remainder(fix.heading_deg - (heading + grid_north), 360.0)) < 0.5);
+  CHECK(fix.inliers >= 50);
+  CHECK(fix.sigma_m > 0);
+  CHECK(fix.sigma_m < 1.0);
+  CHECK(fix.frame_mpp == Approx(frame_mpp).epsilon(0.05));
+  CHECK(fix.reason.empty());
+  CHECK(fix.time_s > 0);
+}
+
+TEST_CASE("Localizer: without altitude, a scale search finds the frame", "[localization]") {
+  Scene scene;
+  const cv::Point2d centre(300, 600);
+  const cv::Matx33d map_from_frame = NadirMapFromFrame({640, 480}, centre, 0.3 / 0.5, 70);
+  const cv::Mat frame = RenderView(scene.map, map_from_frame, {640, 480});
+  FrameInput input;  // no camera, no metadata
+  const Fix fix = scene.localizer.Localize(frame, input);
+  REQUIRE(fix.success);
+  CHECK(cv::norm(scene.map.Wgs84ToPixel({fix.lat, fix.lon}) - centre) < 0.5);
+}
+
+TEST_CASE("Localizer: blank, empty and unrelated frames give no fix with a reason",
+          "[localization]") {
+  Scene scene;
+  const FrameInput input = Scene::Frame(0.2);
+  const Fix blank =
+      scene.localizer.Localize(cv::Mat(480, 640, CV_8UC3, cv::Scalar(90, 90, 90)), input);
+  CHECK_FALSE(blank.success);
+  CHECK(blank.reason == "blank frame: no texture to match");
+  const Fix empty = scene.localizer.Localize(cv::Mat(), input);
+  CHECK_FALSE(empty.success);
+  CHECK(empty.reason == "empty image");
+  // A frame from somewhere else: noise the map does not contain.
+  cv::Mat noise(480, 640, CV_8UC1);
+  cv::RNG(5).fill(noise, cv::RNG::UNIFORM, 0, 255);
+  cv::GaussianBlur(noise, noise, {5, 5}, 1.5);
+  const Fix elsewhere = scene.localizer.Localize(noise, input);
+  CHECK_FALSE(elsewhere.success);
+  CHECK_FALSE(elsewhere.reason.empty());
+  const Fix wrong_type = scene.localizer.Localize(cv::Mat(10, 10, CV_32F, 1.0f), input);
+  CHECK_FALSE(wrong_type.success);
+  CHECK(wrong_type.reason == "expected an 8-bit gray or BGR image");
+  // A camera of another aspect ratio is a per-frame failure, not an exception.
+  FrameInput odd = input;
+  odd.camera->height = 640;
+  odd.camera->cy = 319.5;
+  const Fix aspect = scene.localizer.Localize(cv::Mat(480, 640, CV_8UC1, cv::Scalar(0)) + 1, odd);
+  CHECK_FALSE(aspect.success);
+}
+
+TEST_CASE("Localizer: bad configs name the key and list what is accepted", "[localization]") {
+  test::TempDir dir;
+  const GeoMap map = WriteSyntheticMap(dir.File("map.tif"), {400, 300}, 0.5, 2);
+  RegisterBuiltinPlugins();
+  GLVL_CHECK_THROWS(
+      Localizer(map, ResolveConfig(Config::Parse("detector: {name: surf}\n", "run.yaml"))),
+      std::invalid_argument, "unknown detector 'surf'; registered: orb, sift");
+  GLVL_CHECK_THROWS(
+      Localizer(map, ResolveConfig(Config::Parse("localizer: {top_kk: 3}\n", "run.yaml"))),
+      std::invalid_argument, "localizer: unknown key 'top_kk'; known keys:");
+  GLVL_CHECK_THROWS(
+      Localizer(map, ResolveConfig(Config::Parse("extra_block: {a: 1}\n", "run.yaml"))),
+      std::invalid_argument, "unknown key 'extra_block'");
+  GLVL_CHECK_THROWS(
+      Localizer(map, ResolveConfig(Config::Parse("localizer: {top_k: -1}\n", "run.yaml"))),
+      std::invalid_argument, "LocalizerOptions.top_k = -1");
+  GLVL_CHECK_THROWS(
+      Localizer(map, ResolveConfig(Config::Parse("matcher: {ratio: 2}\n", "run.yaml"))),
+      std::invalid_argument, "ratio");
+}
+
+TEST_CASE("Localizer: the resolved config has every default and rebuilds the same localizer",
+          "[localization]") {
+  Scene scene;
+  const Config& resolved = scene.localizer.config();
+  const std::string yaml = resolved.ToYaml();
+  for (const char* key : {"top_k:", "early_exit_inliers:", "threshold_px:", "loss:", "words:",
+                          "upsample:", "preset: sift"}) {
+    CHECK(yaml.find(key) != std::string::npos);
+  }
+  Localizer again(scene.map, Config::Parse(yaml, "config.yaml"));
+  CHECK(again.config().ToYaml() == yaml);
+}
+
+TEST_CASE("Localizer: an index file is built once, then loaded", "[localization]") {
+  test::TempDir dir;
+  const GeoMap map = WriteSyntheticMap(dir.File("map.tif"), {600, 400}, 0.5, 4);
+  RegisterBuiltinPlugins();
+  const std::string index = dir.File("map.glvlindex");
+  const Config config =
+      ResolveConfig(Config::Parse("index: {upsample: 1, min_resolution_m: 0.5}\n"));
+  Localizer first(map, Config::Parse(config.ToYaml()), index);
+  CHECK_FALSE(first.index_loaded());
+  Localizer second(map, Config::Parse(config.ToYaml()), index);
+  CHECK(second.index_loaded());
+  // Another configuration rebuilds it.
+  Localizer third(map, ResolveConfig(Config::Parse("index: {upsample: 1, min_resolution_m: 1}\n")),
+                  index);
+  CHECK_FALSE(third.index_loaded());
+}
+
+}  // namespace
+}  // namespace glvl

@@ -1,0 +1,172 @@
+#include "libglvl/retrieval/patch_index.h"
+
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <stdexcept>
+
+#include "libglvl/testing/synthetic_map.h"
+#include "plugins/builtin_plugins.h"
+#include "tests/test_util.h"
+
+namespace glvl {
+namespace {
+
+struct Fixture {
+  test::TempDir dir;
+  GeoMap map = WriteSyntheticMap(dir.File("map.tif"), {800, 600}, 0.5, 11);
+  Config config = Config::Parse(
+      "detector: {name: sift, max_features: 600}\nretriever: {name: vlad, words: 16}\n"
+      "index: {tiling: {size: 100, stride: 50}, min_resolution_m: 0.5, upsample: 1}\n");
+  Config detector_block = config.Block("detector");
+  Config retriever_block = config.Block("retriever");
+  Config index_block = config.Block("index");
+  std::unique_ptr<Detector> detector;
+  std::unique_ptr<GlobalDescriptor> retriever;
+  IndexOptions options;
+
+  Fixture() {
+    RegisterBuiltinPlugins();
+    detector = DetectorRegistry().Create(detector_block);
+    retriever = GlobalDescriptorRegistry().Create(retriever_block);
+    options = IndexOptions::FromConfig(index_block);
+  }
+  std::string Signature() const {
+    return PatchIndex::Signature(map, options, detector_block.ToYaml(), retriever_block.ToYaml());
+  }
+};
+
+TEST_CASE("PatchIndex: patches, features in map pixels and self-retrieval", "[retrieval]") {
+  Fixture f;
+  const PatchIndex index =
+      PatchIndex::Build(f.map, f.options, *f.detector, f.retriever.get(), f.Signature());
+  // 800 x 600 px at 0.5 m/px, 200 px patches every 100 px: 7 x 5.
+  REQUIRE(index.entries().size() == 35);
+  CHECK(index.resolution_m() == Approx(0.5));
+  for (const PatchIndex::Entry& entry : index.entries()) {
+    CHECK_FALSE(entry.empty);
+    CHECK(entry.features.size() > 30);
+    for (const cv::KeyPoint& keypoint : entry.features.keypoints) {
+      REQUIRE(entry.patch.Contains(keypoint.pt));
+    }
+    CHECK(cv::norm(entry.descriptor) == Approx(1.0).epsilon(1e-5));
+  }
+  // Each patch's own descriptor retrieves it first.
+  int self_first = 0;
+  for (std::size_t i = 0; i < index.entries().size(); ++i) {
+    const std::vector<Candidate> top = index.TopK(index.entries()[i].descriptor, 3);
+    REQUIRE(top.size() == 3);
+    CHECK(top[0].score >= top[1].score);
+    self_first += top[0].patch == static_cast<int>(i);
+  }
+  CHECK(self_first == 35);
+  // An empty descriptor (exhaustive retrieval) returns every patch in order.
+  const std::vector<Candidate> all = index.TopK(cv::Mat(), 3);
+  REQUIRE(all.size() == 35);
+  CHECK(all[7].patch == 7);
+}
+
+TEST_CASE("PatchIndex: save and load round trip exactly", "[retrieval]") {
+  Fixture f;
+  const PatchIndex index =
+      PatchIndex::Build(f.map, f.options, *f.detector, f.retriever.get(), f.Signature());
+  const std::string path = f.dir.File("index.glvl");
+  index.Save(path, *f.retriever);
+  auto retriever = GlobalDescriptorRegistry().Create(f.retriever_block);
+  const PatchIndex loaded =
+      PatchIndex::Load(path, f.map, f.options, retriever.get(), f.Signature());
+  REQUIRE(loaded.entries().size() == index.entries().size());
+  for (std::size_t i = 0; i < index.entries().size(); ++i) {
+    const auto& a = index.entries()[i];
+    const auto& b = loaded.entries()[i];
+    REQUIRE(a.features.size() == b.features.size());
+    CHECK(a.patch.window == b.patch.window);
+    CHECK(cv::norm(a.features.descriptors, b.features.descriptors, cv::NORM_INF) == 0);
+    CHECK(cv::norm(a.descriptor, b.descriptor, cv::NORM_INF) == 0);
+    CHECK(a.features.keypoints.front().pt == b.features.keypoints.front().pt);
+  }
+  // The loaded retriever describes like the one that built the index.
+  const Features& features = index.entries()[3].features;
+  CHECK(cv::norm(f.retriever->Describe({}, features), retriever->Describe({}, features),
+                 cv::NORM_INF) == 0);
+}
+
+TEST_CASE("PatchIndex: refuses an index made for another map, tiling or detector", "[retrieval]") {
+  Fixture f;
+  const PatchIndex index =
+      PatchIndex::Build(f.map, f.options, *f.detector, f.retriever.get(), f.Signature());
+  const std::string path = f.dir.File("index.glvl");
+  index.Save(path, *f.retriever);
+
+  IndexOptions other_tiling = f.options;
+  other_tiling.tiling.stride = 40;
+  const std::string tiling_signature = PatchIndex::Signature(
+      f.map, other_tiling, f.detector_block.ToYaml(), f.retriever_block.ToYaml());
+  GLVL_CHECK_THROWS(
+      PatchIndex::Load(path, f.map, other_tiling, f.retriever.get(), tiling_signature),
+      std::invalid_argument, "was built for another map or configuration");
+  CHECK_THROWS_WITH(
+      PatchIndex::Load(path, f.map, other_tiling, f.retriever.get(), tiling_signature),
+      Catch::Contains("the index has 'tiling: 100 50 m', this run 'tiling: 100 40 m'"));
+
+  const GeoMap other_map = WriteSyntheticMap(f.dir.File("other.tif"), {800, 600}, 0.4, 11);
+  const std::string map_signature = PatchIndex::Signature(
+      other_map, f.options, f.detector_block.ToYaml(), f.retriever_block.ToYaml());
+  GLVL_CHECK_THROWS(PatchIndex::Load(path, other_map, f.options, f.retriever.get(), map_signature),
+                    std::invalid_argument, "map: ");
+
+  const std::string detector_signature =
+      PatchIndex::Signature(f.map, f.options, "{name: orb}\n", f.retriever_block.ToYaml());
+  GLVL_CHECK_THROWS(PatchIndex::Load(path, f.map, f.options, f.retriever.get(), detector_signature),
+                    std::invalid_argument, "another map or configuration");
+}
+
+TEST_CASE("PatchIndex: a corrupt or foreign file is an I/O error", "[retrieval]") {
+  Fixture f;
+  test::WriteText(f.dir.File("junk.glvl"), "this is not an index");
+  GLVL_CHECK_THROWS(
+      PatchIndex::Load(f.dir.File("junk.glvl"), f.map, f.options, f.retriever.get(), f.Signature()),
+      std::runtime_error, "");
+  const PatchIndex index =
+      PatchIndex::Build(f.map, f.options, *f.detector, f.retriever.get(), f.Signature());
+  index.Save(f.dir.File("index.glvl"), *f.retriever);
+  std::string bytes;
+  {
+    std::ifstream in(f.dir.File("index.glvl"), std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  test::WriteText(f.dir.File("truncated.glvl"), bytes.substr(0, bytes.size() / 2));
+  GLVL_CHECK_THROWS(PatchIndex::Load(f.dir.File("truncated.glvl"), f.map, f.options,
+                                     f.retriever.get(), f.Signature()),
+                    std::runtime_error, "truncated or corrupt");
+  GLVL_CHECK_THROWS(PatchIndex::Load(f.dir.File("absent.glvl"), f.map, f.options, f.retriever.get(),
+                                     f.Signature()),
+                    std::runtime_error, "cannot read");
+}
+
+TEST_CASE("PatchIndex: holes in a tile set are never candidates", "[retrieval]") {
+  test::TempDir dir;
+  const GeoMap source = WriteSyntheticMap(dir.File("a.tif"), {400, 400}, 0.5, 3);
+  cv::imwrite(dir.File("a.png"), source.Read({0, 0, 400, 400}).image);
+  test::WriteText(dir.File("tiles.csv"),
+                  "Filename,Top_left_lat,Top_left_lon,Bottom_right_lat,Bottom_right_lon\n"
+                  "a.png,60.4020,22.4600,60.4002,22.4636\n"
+                  "b.png,60.4020,22.4636,60.4002,22.4672\n");
+  const GeoMap map = GeoMap::Open(dir.File("tiles.csv"));
+  RegisterBuiltinPlugins();
+  Config config = Config::Parse("{name: sift, max_features: 300}");
+  auto detector = DetectorRegistry().Create(config);
+  Config exhaustive = Config::Parse("{name: exhaustive}");
+  auto retriever = GlobalDescriptorRegistry().Create(exhaustive);
+  IndexOptions options;
+  options.tiling = {100, 100, "m"};
+  options.min_resolution_m = 0.5;
+  options.upsample = 1;
+  const PatchIndex index = PatchIndex::Build(map, options, *detector, retriever.get(), "sig");
+  int empty = 0;
+  for (const auto& entry : index.entries()) empty += entry.empty;
+  CHECK(empty > 0);
+  CHECK(index.TopK({}, 0).size() == index.entries().size() - empty);
+}
+
+}  // namespace
+}  // namespace glvl
