@@ -13,4 +13,5 @@ for frame in "$source"/frames/*.JPG; do
   python3 "$here/copy_xmp.py" "$frame" "$here/frames/$name"
 done
 cp "$source/map/odm_orthophoto.tif" "$here/map/"
-cp "$source/truth.csv" "$source/cameras.json" "$source/LICENSE-frames" "$source/LICENSE-map" "$here/"
+cp "$source/truth.csv" "$source/cameras.json" "$source/shots.geojson" "$source/LICENSE-frames" "$source/LICENSE-map" "$here/"
+python3 "$here/make_centre_truth.py" "$here/shots.geojson" "$here/truth.csv" "$here/truth_centre.csv"

@@ -1,0 +1,9 @@
+# The command-line tools, driven as a user would: exit codes, messages and output files.
+set(cases help info presets run_brighton run_bad_frames run_bad_input)
+if(GLVL_HAVE_SHARED_DATA)
+  list(APPEND cases info_turku)
+endif()
+foreach(case ${cases})
+  add_test(NAME apps/${case}
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh ${case} ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+endforeach()

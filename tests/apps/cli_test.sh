@@ -1,0 +1,96 @@
+#!/usr/bin/env bash
+# Behaviour of the command-line tools, one case per CTest test:
+#   cli_test.sh CASE BUILD_DIR SOURCE_DIR
+set -uo pipefail
+case_name="$1"; build="$2"; source="$3"
+localize="$build/apps/localize/glvl-localize"
+data="$source/data/brighton"
+work="$(mktemp -d)"; trap 'rm -rf "$work"' EXIT
+
+fail() { echo "FAIL: $*"; exit 1; }
+# expect CODE PATTERN COMMAND...: runs COMMAND, checks its exit code and that its output
+# (stdout and stderr) matches the extended regular expression PATTERN.
+expect() {
+  local code="$1" pattern="$2"; shift 2
+  local output status
+  output="$("$@" 2>&1)"; status=$?
+  echo "$output" | tail -n 30
+  [ "$status" -eq "$code" ] || fail "exit code $status, expected $code: $*"
+  echo "$output" | grep -Eq -- "$pattern" || fail "output does not match /$pattern/: $*"
+}
+
+case "$case_name" in
+  help)
+    expect 0 "Examples:" "$localize" --help
+    expect 0 "glvl-localize run --map" "$localize" run --help
+    expect 0 "--truth" "$localize" run --help
+    expect 106 "required" "$localize" run --map x.tif
+    ;;
+  info)
+    expect 0 "WGS 84 / UTM zone 15N \(EPSG:32615\)" "$localize" info --map "$data/map/odm_orthophoto.tif"
+    expect 0 "resolution  0\.50[0-9]* m/px" "$localize" info --map "$data/map/odm_orthophoto.tif"
+    expect 2 "error: map '.*absent.tif': no such file" "$localize" info --map "$work/absent.tif"
+    printf 'not a tiff' > "$work/corrupt.tif"
+    expect 2 "corrupt.tif': not a readable raster" "$localize" info --map "$work/corrupt.tif"
+    expect 2 "--map-corners '1,2,3': expected 4 numbers" "$localize" info --map "$data/map/odm_orthophoto.tif" --map-corners 1,2,3
+    ;;
+  info_turku)
+    expect 0 "resolution  0\.13[0-9]* m/px" "$localize" info --map "$source/../shared/data/turku/tiles/map.csv"
+    expect 0 "15 listed, 3 missing \(holes in the map\): sat_map_07.png, sat_map_09.png, sat_map_10.png" \
+      "$localize" info --map "$source/../shared/data/turku/tiles/map.csv"
+    ;;
+  presets)
+    expect 0 "^sift +VLAD retrieval.*\[default\]" "$localize" presets
+    expect 0 "orb-exhaustive" "$localize" presets
+    expect 0 "detector:" "$localize" presets --show orb
+    expect 2 "unknown preset 'nope'; presets: sift, orb" "$localize" presets --show nope
+    ;;
+  run_brighton)
+    expect 0 "localized +1[0-9] " "$localize" run --map "$data/map/odm_orthophoto.tif" \
+      --frames "$data/frames" --truth "$data/truth.csv" --camera "$data/camera.yaml" --output "$work/out"
+    for file in fixes.csv track.geojson track.png config.yaml summary.json; do
+      [ -s "$work/out/$file" ] || fail "missing $file"
+    done
+    [ "$(wc -l < "$work/out/fixes.csv")" -eq 19 ] || fail "fixes.csv should have 18 rows"
+    head -1 "$work/out/fixes.csv" | grep -q "^frame,lat,lon,heading_deg,sigma_m,inliers,success,reason,time_s,error_m$" \
+      || fail "fixes.csv header"
+    for key in frames localized ale_m median_m p90_m within_5m_pct within_10m_pct median_time_s mean_time_s index_time_s; do
+      grep -q "\"$key\":" "$work/out/summary.json" || fail "summary.json lacks $key"
+    done
+    # The resolved config reproduces the run exactly.
+    expect 0 "localized" "$localize" run --map "$data/map/odm_orthophoto.tif" --frames "$data/frames" \
+      --camera "$data/camera.yaml" --config "$work/out/config.yaml" --output "$work/again"
+    diff <(cut -d, -f1-7 "$work/out/fixes.csv") <(cut -d, -f1-7 "$work/again/fixes.csv") \
+      || fail "a run from the written config.yaml differs"
+    ;;
+  run_bad_frames)
+    mkdir -p "$work/frames"
+    cp "$data/frames/DJI_0031.JPG" "$work/frames/"
+    printf 'garbage' > "$work/frames/broken.jpg"
+    head -c 2000 "$data/frames/DJI_0032.JPG" > "$work/frames/truncated.jpg"
+    expect 0 "no fix  broken.jpg: cannot read the image" "$localize" run --map "$data/map/odm_orthophoto.tif" \
+      --frames "$work/frames" --output "$work/out"
+    grep -q "^DJI_0031.JPG,[0-9.-]*,[0-9.-]*,.*,1," "$work/out/fixes.csv" || fail "DJI_0031 should be localized"
+    grep -q "^broken.jpg,,,,,0,0," "$work/out/fixes.csv" || fail "broken.jpg should have no fix"
+    grep -q "^truncated.jpg," "$work/out/fixes.csv" || fail "truncated.jpg should have a row"
+    ;;
+  run_bad_input)
+    printf 'frame,rel_alt_m\nDJI_0031.JPG,high\n' > "$work/meta.csv"
+    expect 2 "meta.csv:2: column 'rel_alt_m' = 'high' is not a number" "$localize" run \
+      --map "$data/map/odm_orthophoto.tif" --frames "$data/frames" --meta "$work/meta.csv" --output "$work/o1"
+    printf 'detector:\n  name: sift\n  max_feature: 10\n' > "$work/bad.yaml"
+    expect 2 "bad.yaml.*detector: unknown key 'max_feature'; known keys:" "$localize" run \
+      --map "$data/map/odm_orthophoto.tif" --frames "$data/frames" --config "$work/bad.yaml" --output "$work/o2"
+    expect 2 "unknown preset 'nope'" "$localize" run --map "$data/map/odm_orthophoto.tif" \
+      --frames "$data/frames" --preset nope --output "$work/o3"
+    expect 2 "--frames '.*nowhere': not a folder" "$localize" run --map "$data/map/odm_orthophoto.tif" \
+      --frames "$work/nowhere" --output "$work/o4"
+    printf 'frame,x\n' > "$work/truth.csv"
+    expect 2 "truth.csv: no column lat or latitude" "$localize" run --map "$data/map/odm_orthophoto.tif" \
+      --frames "$data/frames" --truth "$work/truth.csv" --output "$work/o5"
+    ;;
+  *)
+    fail "unknown case $case_name"
+    ;;
+esac
+echo "PASS: $case_name"
