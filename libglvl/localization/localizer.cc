@@ -79,6 +79,24 @@ double AngleDifference(double a, double b) {
   return d;
 }
 
+// A frame ready to match: its gray pixels, camera, centre and the resolutions to try.
+struct FrameSetup {
+  std::string failure;  // non-empty: the frame cannot be localized, and why
+  cv::Mat gray;
+  std::optional<Camera> camera;
+  cv::Point2d centre;                  // principal point, frame pixels
+  std::optional<double> expected_mpp;  // from altitude and focal length
+  std::vector<double> resizes;         // factors to resize the frame by, one per hypothesis
+};
+
+// The frame's features at one scale: keypoints in (undistorted) frame pixels and its global
+// descriptor.
+struct PreparedFrame {
+  Features features;
+  std::vector<cv::Point2d> points;
+  cv::Mat descriptor;
+};
+
 // The outcome of matching the frame at one scale against its candidate patches.
 struct Attempt {
   bool success = false;
@@ -115,9 +133,10 @@ struct Localizer::Impl {
     return {(p.x + 0.5) / s - 0.5, (p.y + 0.5) / s - 0.5};
   }
 
-  Attempt TryScale(const cv::Mat& gray, double resize, const std::optional<Camera>& camera,
-                   const cv::Point2d& centre, const FrameMeta& meta,
-                   std::optional<double> expected_mpp) const;
+  FrameSetup Setup(const cv::Mat& image, const FrameInput& frame) const;
+  PreparedFrame Prepare(const FrameSetup& setup, double resize) const;
+  Attempt Match(const FrameSetup& setup, const PreparedFrame& prepared,
+                const FrameMeta& meta) const;
 };
 
 Localizer::Localizer(const GeoMap& map, Config config, const std::string& index_path,
@@ -160,36 +179,97 @@ const LocalizerOptions& Localizer::options() const { return impl_->options; }
 const Config& Localizer::config() const { return impl_->config; }
 bool Localizer::index_loaded() const { return impl_->index_loaded; }
 
-Attempt Localizer::Impl::TryScale(const cv::Mat& gray, double resize,
-                                  const std::optional<Camera>& camera, const cv::Point2d& centre,
-                                  const FrameMeta& meta, std::optional<double> expected_mpp) const {
-  Attempt attempt;
+FrameSetup Localizer::Impl::Setup(const cv::Mat& image, const FrameInput& frame) const {
+  FrameSetup setup;
+  if (image.empty()) {
+    setup.failure = "empty image";
+    return setup;
+  }
+  if (image.depth() != CV_8U || (image.channels() != 1 && image.channels() != 3)) {
+    setup.failure = "expected an 8-bit gray or BGR image";
+    return setup;
+  }
+  setup.gray = image;
+  if (image.channels() == 3) cv::cvtColor(image, setup.gray, cv::COLOR_BGR2GRAY);
+  cv::Scalar mean, stddev;
+  cv::meanStdDev(setup.gray, mean, stddev);
+  if (stddev[0] < 2.0) {
+    setup.failure = "blank frame: no texture to match";
+    return setup;
+  }
+  const cv::Mat& gray = setup.gray;
+  try {
+    if (frame.camera) {
+      setup.camera = (frame.camera->width == gray.cols && frame.camera->height == gray.rows)
+                         ? *frame.camera
+                         : frame.camera->Resized(gray.cols, gray.rows);
+    } else if (frame.meta.focal_35mm) {
+      setup.camera = Camera::FromFocal35mm(gray.cols, gray.rows, *frame.meta.focal_35mm);
+    }
+  } catch (const std::invalid_argument& e) {
+    setup.failure = e.what();
+    return setup;
+  }
+  setup.centre = setup.camera ? cv::Point2d(setup.camera->cx, setup.camera->cy)
+                              : cv::Point2d((gray.cols - 1) / 2.0, (gray.rows - 1) / 2.0);
+  // Frame ground resolutions to try, as resize factors towards the index resolution.
+  std::vector<double> hypotheses;
+  if (setup.camera && frame.meta.rel_alt_m && *frame.meta.rel_alt_m > 0) {
+    setup.expected_mpp = *frame.meta.rel_alt_m / ((setup.camera->fx + setup.camera->fy) / 2);
+    hypotheses.push_back(*setup.expected_mpp);
+  } else {
+    for (double mpp = options.scale_search_min_mpp; mpp <= options.scale_search_max_mpp * 1.0001;
+         mpp *= options.scale_search_step) {
+      hypotheses.push_back(mpp);
+    }
+  }
+  const double longest = std::max(gray.cols, gray.rows);
+  for (double mpp : hypotheses) {
+    double resize = std::min(1.0, mpp / index.resolution_m());
+    resize = std::min(resize, options.max_frame_size / longest);
+    setup.resizes.push_back(std::max(resize, 32.0 / longest));
+  }
+  return setup;
+}
+
+PreparedFrame Localizer::Impl::Prepare(const FrameSetup& setup, double resize) const {
+  PreparedFrame prepared;
+  const cv::Mat& gray = setup.gray;
   cv::Mat scaled = gray;
   if (resize != 1.0) cv::resize(gray, scaled, cv::Size(), resize, resize, cv::INTER_AREA);
-  const Features features = detector->Detect(scaled);
+  prepared.features = detector->Detect(scaled);
+  // Keypoints in frame pixels, undistorted when the camera has distortion.
+  const double sx = static_cast<double>(gray.cols) / scaled.cols;
+  const double sy = static_cast<double>(gray.rows) / scaled.rows;
+  for (const cv::KeyPoint& keypoint : prepared.features.keypoints) {
+    prepared.points.push_back({(keypoint.pt.x + 0.5) * sx - 0.5, (keypoint.pt.y + 0.5) * sy - 0.5});
+  }
+  const std::optional<Camera>& camera = setup.camera;
+  if (camera && camera->HasDistortion() && !prepared.points.empty()) {
+    const cv::Mat K(camera->K());
+    std::vector<cv::Point2d> undistorted;
+    cv::undistortPoints(prepared.points, undistorted, K, camera->DistortionCoefficients(),
+                        cv::noArray(), K);
+    prepared.points = undistorted;
+  }
+  prepared.descriptor = retriever->Describe(scaled, prepared.features);
+  return prepared;
+}
+
+Attempt Localizer::Impl::Match(const FrameSetup& setup, const PreparedFrame& prepared,
+                               const FrameMeta& meta) const {
+  Attempt attempt;
+  const Features& features = prepared.features;
+  const std::vector<cv::Point2d>& frame_points = prepared.points;
+  const cv::Point2d& centre = setup.centre;
+  const std::optional<double>& expected_mpp = setup.expected_mpp;
   const int min_inliers = options.ransac.min_inliers;
   if (static_cast<int>(features.size()) < min_inliers) {
     attempt.reason =
         GLVL_MESSAGE("only " << features.size() << " features in the frame, need " << min_inliers);
     return attempt;
   }
-  // Keypoints in frame pixels, undistorted when the camera has distortion.
-  std::vector<cv::Point2d> frame_points(features.size());
-  const double sx = static_cast<double>(gray.cols) / scaled.cols;
-  const double sy = static_cast<double>(gray.rows) / scaled.rows;
-  for (std::size_t i = 0; i < features.size(); ++i) {
-    const cv::Point2f& p = features.keypoints[i].pt;
-    frame_points[i] = {(p.x + 0.5) * sx - 0.5, (p.y + 0.5) * sy - 0.5};
-  }
-  if (camera && camera->HasDistortion()) {
-    const cv::Mat K(camera->K());
-    std::vector<cv::Point2d> undistorted;
-    cv::undistortPoints(frame_points, undistorted, K, camera->DistortionCoefficients(),
-                        cv::noArray(), K);
-    frame_points = undistorted;
-  }
-  const cv::Mat descriptor = retriever->Describe(scaled, features);
-  const std::vector<Candidate> candidates = index.TopK(descriptor, options.top_k);
+  const std::vector<Candidate> candidates = index.TopK(prepared.descriptor, options.top_k);
   if (candidates.empty()) {
     attempt.reason = "the map has no patch with data";
     return attempt;
@@ -262,65 +342,24 @@ Fix Localizer::Localize(const cv::Mat& image, const FrameInput& frame) const {
     fix.time_s = timer.Seconds();
     return fix;
   };
-  if (image.empty()) return fail("empty image");
-  if (image.depth() != CV_8U || (image.channels() != 1 && image.channels() != 3)) {
-    return fail("expected an 8-bit gray or BGR image");
-  }
-  cv::Mat gray = image;
-  if (image.channels() == 3) cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
-  cv::Scalar mean, stddev;
-  cv::meanStdDev(gray, mean, stddev);
-  if (stddev[0] < 2.0) return fail("blank frame: no texture to match");
-
-  std::optional<Camera> camera;
-  try {
-    if (frame.camera) {
-      camera = (frame.camera->width == gray.cols && frame.camera->height == gray.rows)
-                   ? *frame.camera
-                   : frame.camera->Resized(gray.cols, gray.rows);
-    } else if (frame.meta.focal_35mm) {
-      camera = Camera::FromFocal35mm(gray.cols, gray.rows, *frame.meta.focal_35mm);
-    }
-  } catch (const std::invalid_argument& e) {
-    return fail(e.what());
-  }
-  const cv::Point2d centre = camera ? cv::Point2d(camera->cx, camera->cy)
-                                    : cv::Point2d((gray.cols - 1) / 2.0, (gray.rows - 1) / 2.0);
-
-  // Frame ground resolutions to try.
-  std::optional<double> expected_mpp;
-  std::vector<double> hypotheses;
-  if (camera && frame.meta.rel_alt_m && *frame.meta.rel_alt_m > 0) {
-    expected_mpp = *frame.meta.rel_alt_m / ((camera->fx + camera->fy) / 2);
-    hypotheses.push_back(*expected_mpp);
-  } else {
-    for (double mpp = impl.options.scale_search_min_mpp;
-         mpp <= impl.options.scale_search_max_mpp * 1.0001; mpp *= impl.options.scale_search_step) {
-      hypotheses.push_back(mpp);
-    }
-  }
-  const double longest = std::max(gray.cols, gray.rows);
+  const FrameSetup setup = impl.Setup(image, frame);
+  if (!setup.failure.empty()) return fail(setup.failure);
+  const cv::Point2d& centre = setup.centre;
   Attempt best;
-  double best_resize = 1;
   std::string first_reason;
-  for (double mpp : hypotheses) {
-    double resize = std::min(1.0, mpp / impl.index.resolution_m());
-    resize = std::min(resize, impl.options.max_frame_size / longest);
-    resize = std::max(resize, 32.0 / longest);
-    Attempt attempt = impl.TryScale(gray, resize, camera, centre, frame.meta, expected_mpp);
+  for (double resize : setup.resizes) {
+    Attempt attempt = impl.Match(setup, impl.Prepare(setup, resize), frame.meta);
     fix.candidates_tried += attempt.candidates_tried;
     if (!attempt.success && first_reason.empty()) first_reason = attempt.reason;
     if (attempt.success &&
         (!best.success || attempt.homography.num_inliers > best.homography.num_inliers)) {
       best = std::move(attempt);
-      best_resize = resize;
       if (impl.options.early_exit_inliers > 0 &&
           best.homography.num_inliers >= impl.options.early_exit_inliers) {
         break;
       }
     }
   }
-  (void)best_resize;
   if (!best.success) {
     return fail(first_reason.empty() ? "no acceptable homography at any scale" : first_reason);
   }
@@ -364,6 +403,13 @@ Fix Localizer::Localize(const cv::Mat& image, const FrameInput& frame) const {
   fix.map_from_frame = map_from_index * H;
   fix.time_s = timer.Seconds();
   return fix;
+}
+
+std::vector<Candidate> Localizer::Retrieve(const cv::Mat& image, const FrameInput& frame,
+                                           int k) const {
+  const FrameSetup setup = impl_->Setup(image, frame);
+  if (!setup.failure.empty()) return {};
+  return impl_->index.TopK(impl_->Prepare(setup, setup.resizes.front()).descriptor, k);
 }
 
 }  // namespace glvl

@@ -93,6 +93,11 @@ class Localizer {
   // unmatched frame gives success = false with a reason. Thread-safe.
   Fix Localize(const cv::Mat& image, const FrameInput& frame) const;
 
+  // The retrieval stage alone: the `k` best patches for the frame (at its first scale
+  // hypothesis), best first; empty for a frame Localize() would reject before matching. For
+  // measuring retrieval recall.
+  std::vector<Candidate> Retrieve(const cv::Mat& image, const FrameInput& frame, int k) const;
+
   const GeoMap& map() const;
   const PatchIndex& index() const;
   const LocalizerOptions& options() const;
