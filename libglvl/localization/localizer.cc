@@ -160,8 +160,9 @@ Localizer::Localizer(const GeoMap& map, Config config, const std::string& index_
       impl.index =
           PatchIndex::Load(index_path, map, impl.options.index, impl.retriever.get(), signature);
       impl.index_loaded = true;
-    } catch (const std::invalid_argument&) {
-      // Built for another map or configuration: a cache, so rebuild it below.
+    } catch (const std::exception&) {
+      // Built for another map or configuration, by another glvl version, or damaged: the file is
+      // a cache, so it is rebuilt below and overwritten.
     }
   }
   if (!impl.index_loaded) {

@@ -83,7 +83,8 @@ class Localizer {
   // Builds the localizer for `map` from a full config (detector, matcher, retriever blocks and
   // the option blocks of LocalizerOptions::FromConfig). Unknown keys anywhere are errors.
   // When `index_path` is given, the patch index is loaded from it if it exists and matches the
-  // map and config, and otherwise built and saved there. Needs the plugins registered
+  // map and config, and otherwise (another map or config, another format version, a damaged
+  // file) built and saved there, replacing the file. Needs the plugins registered
   // (RegisterBuiltinPlugins()).
   Localizer(const GeoMap& map, Config config, const std::string& index_path = "",
             const ProgressCallback& progress = {});

@@ -15,7 +15,7 @@ namespace glvl {
 namespace {
 
 constexpr char kMagic[] = "GLVLINDX";
-constexpr std::uint32_t kFormatVersion = 1;
+constexpr std::uint32_t kFormatVersion = 2;
 
 // Patch geometry at the index resolution.
 struct PatchRead {
@@ -193,6 +193,7 @@ void PatchIndex::Save(const std::string& path, const GlobalDescriptor& retriever
   out.WriteString(signature_);
   out.WriteF64(resolution_m_);
   out.WriteF64(scale_);
+  out.WriteF64(build_seconds_);
   out.WriteI32(static_cast<int>(entries_.size()));
   for (const Entry& entry : entries_) {
     out.WriteI32(entry.empty ? 1 : 0);
@@ -222,6 +223,7 @@ PatchIndex PatchIndex::Load(const std::string& path, const GeoMap& map, const In
                            << "; rebuild it (delete the file or use --rebuild-index)");
   index.resolution_m_ = in.ReadF64();
   index.scale_ = in.ReadF64();
+  index.build_seconds_ = in.ReadF64();
   const std::vector<Patch> patches = TileMap(map, options.tiling);
   const int count = in.ReadI32();
   GLVL_CHECK_IO(count == static_cast<int>(patches.size()), "index '" << path << "' has " << count

@@ -81,7 +81,7 @@ class PatchIndex {
   // Metres per pixel the patches were read at, and its ratio to the map's pixels.
   double resolution_m() const { return resolution_m_; }
   double map_pixels_per_index_pixel() const { return scale_; }
-  // Seconds Build() took (0 for a loaded index).
+  // Seconds Build() took (for a loaded index, when it was built).
   double build_seconds() const { return build_seconds_; }
   const std::string& signature() const { return signature_; }
 

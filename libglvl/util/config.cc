@@ -256,11 +256,22 @@ void Config::CheckNoUnknownKeys() const {
 }
 
 namespace {
+// False when both blocks name a plugin and the names differ: the options of one plugin mean
+// nothing to another, so such a block replaces the other whole.
+bool SameName(const YAML::Node& a, const YAML::Node& b) {
+  const YAML::Node name_a = Lookup(a, "name"), name_b = Lookup(b, "name");
+  if (!name_a.IsDefined() || !name_b.IsDefined() || !name_a.IsScalar() || !name_b.IsScalar()) {
+    return true;
+  }
+  return name_a.Scalar() == name_b.Scalar();
+}
+
 void MergeNodes(YAML::Node target, const YAML::Node& overrides) {
   for (const auto& item : overrides) {
     const std::string key = item.first.as<std::string>();
     YAML::Node existing = Lookup(target, key);
-    if (existing.IsDefined() && existing.IsMap() && item.second.IsMap()) {
+    if (existing.IsDefined() && existing.IsMap() && item.second.IsMap() &&
+        SameName(existing, item.second)) {
       MergeNodes(existing, item.second);
     } else {
       target[key] = YAML::Clone(item.second);

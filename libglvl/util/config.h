@@ -80,8 +80,9 @@ class Config {
   void CheckNoUnknownKeys() const;
 
   // Overlays `overrides` on this block, recursively: a key in both whose values are both blocks
-  // is merged; any other key of `overrides` replaces or adds. Used to apply a user's file on top
-  // of a preset. Messages then name both sources: "run.yaml (over preset 'sift')".
+  // is merged, unless the two blocks have different `name`s (another plugin: its block replaces
+  // this one whole); any other key of `overrides` replaces or adds. Used to apply a user's file
+  // on top of a preset. Messages then name both sources: "run.yaml (over preset 'sift')".
   void Merge(const Config& overrides);
 
   // The block as YAML text; Save() writes it to a file.

@@ -120,6 +120,14 @@ TEST_CASE("Config: Merge overlays a user's file on a preset", "[util]") {
   CHECK(preset.Require<int>("extra") == 1);
 }
 
+TEST_CASE("Config: Merge replaces a block that names another plugin", "[util]") {
+  Config preset = Config::Parse("detector:\n  name: sift\n  contrast_threshold: 0.01\n");
+  preset.Merge(Config::Parse("detector:\n  name: orb\n  fast_threshold: 9\n", "user.yaml"));
+  Config detector = preset.Block("detector");
+  CHECK(detector.Keys() == std::vector<std::string>{"name", "fast_threshold"});
+  CHECK(detector.Require<std::string>("name") == "orb");
+}
+
 TEST_CASE("Config: a required key that is absent is an error", "[util]") {
   Config config = Config::Parse("a: 1\n", "r.yaml");
   GLVL_CHECK_THROWS(config.Require<std::string>("name"), std::invalid_argument,
