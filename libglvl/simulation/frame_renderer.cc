@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 #include <unordered_set>
 #include <vector>
@@ -18,42 +19,14 @@ constexpr int kEdgeSteps = 16;  // footprint outline: samples per frame edge
 constexpr int kHoleCell = 8;    // map pixels per side of a remembered hole cell
 constexpr double kMaxReadAreaInFrames = 4;
 
-// The homography taking `from` to `to` (>= 4 points), least squares on the DLT equations after
-// Hartley normalisation, in double precision.
+// The homography taking `from` to `to` (>= 4 exact correspondences): OpenCV's least-squares fit
+// (normalised DLT, then Levenberg-Marquardt), in double precision.
 cv::Matx33d FitHomography(const std::vector<cv::Point2d>& from,
                           const std::vector<cv::Point2d>& to) {
   GLVL_CHECK(from.size() == to.size() && from.size() >= 4);
-  const auto normaliser = [](const std::vector<cv::Point2d>& points) {
-    cv::Point2d mean(0, 0);
-    for (const cv::Point2d& p : points) mean += p;
-    mean *= 1.0 / points.size();
-    double spread = 0;
-    for (const cv::Point2d& p : points) spread += cv::norm(p - mean);
-    spread /= points.size();
-    const double s = spread > 0 ? std::sqrt(2.0) / spread : 1.0;
-    return cv::Matx33d(s, 0, -s * mean.x, 0, s, -s * mean.y, 0, 0, 1);
-  };
-  const cv::Matx33d tf = normaliser(from), tt = normaliser(to);
-  cv::Mat a(static_cast<int>(2 * from.size()), 9, CV_64F);
-  for (std::size_t i = 0; i < from.size(); ++i) {
-    const cv::Vec3d p = tf * cv::Vec3d(from[i].x, from[i].y, 1);
-    const cv::Vec3d q = tt * cv::Vec3d(to[i].x, to[i].y, 1);
-    double* r0 = a.ptr<double>(static_cast<int>(2 * i));
-    double* r1 = a.ptr<double>(static_cast<int>(2 * i + 1));
-    const double x = p[0], y = p[1], u = q[0], v = q[1];
-    const double row0[9] = {x, y, 1, 0, 0, 0, -u * x, -u * y, -u};
-    const double row1[9] = {0, 0, 0, x, y, 1, -v * x, -v * y, -v};
-    std::copy(row0, row0 + 9, r0);
-    std::copy(row1, row1 + 9, r1);
-  }
-  cv::Mat w, u, vt;
-  cv::SVD::compute(a, w, u, vt, cv::SVD::FULL_UV);
-  const cv::Mat h = vt.row(8);
-  const cv::Matx33d normalised(h.at<double>(0), h.at<double>(1), h.at<double>(2), h.at<double>(3),
-                               h.at<double>(4), h.at<double>(5), h.at<double>(6), h.at<double>(7),
-                               h.at<double>(8));
-  cv::Matx33d result = tt.inv() * normalised * tf;
-  return result * (1.0 / result(2, 2));
+  const cv::Mat h = cv::findHomography(from, to, 0);
+  GLVL_CHECK(!h.empty());
+  return cv::Matx33d(h) * (1.0 / h.at<double>(2, 2));
 }
 
 cv::Point2d Apply(const cv::Matx33d& h, const cv::Point2d& p) {
