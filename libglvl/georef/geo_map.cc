@@ -6,6 +6,7 @@
 #include <gdal_priv.h>
 #include <gdal_utils.h>
 #include <ogr_spatialref.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
@@ -101,11 +102,45 @@ struct GeoMap::Impl {
   int tile_count = 0;
   std::vector<std::string> missing_tiles;
   std::string memory_folder;  // /vsimem/ files to delete, for tile sets
-  mutable std::mutex mutex;   // GDAL datasets are not thread-safe
+  // A tile set opens instantly as a VRT mosaic over the tile images, but every window read from
+  // it resamples the tiles onto the mosaic grid again (a 150 m patch of the turku tiles cost
+  // 60 ms, 7 s for all of them). So the first Read() copies the mosaic once into a temporary
+  // tiled GeoTIFF (4 s for turku), deleted with the map, and reads from that: memory stays
+  // bounded and later windows cost about 10 ms.
+  bool cache_on_read = false;
+  std::string cache_path;
+  mutable std::mutex mutex;  // GDAL datasets are not thread-safe
 
   ~Impl() {
     dataset.reset();
     if (!memory_folder.empty()) VSIRmdirRecursive(memory_folder.c_str());
+    if (!cache_path.empty()) VSIUnlink(cache_path.c_str());
+  }
+
+  // Replaces the mosaic VRT by a GeoTIFF copy of it; called with `mutex` held. When the copy
+  // cannot be written (a full or read-only temporary folder) the map goes on reading the VRT.
+  void CacheMosaic() {
+    cache_on_read = false;
+    static std::atomic<long> counter{0};
+    const std::string copy_path =
+        (fs::temp_directory_path() /
+         ("glvl_mosaic_" + std::to_string(::getpid()) + "_" + std::to_string(counter++) + ".tif"))
+            .string();
+    const char* argv[] = {"-of",  "GTiff",    "-co", "TILED=YES",   "-co", "COMPRESS=DEFLATE",
+                          "-co",  "ZLEVEL=1", "-co", "PREDICTOR=2", "-co", "BIGTIFF=IF_SAFER",
+                          nullptr};
+    GDALTranslateOptions* options = GDALTranslateOptionsNew(const_cast<char**>(argv), nullptr);
+    GdalErrorScope errors;
+    int usage_error = 0;
+    GDALDatasetH copy = GDALTranslate(copy_path.c_str(), GDALDataset::ToHandle(dataset.get()),
+                                      options, &usage_error);
+    GDALTranslateOptionsFree(options);
+    if (copy == nullptr) {
+      VSIUnlink(copy_path.c_str());
+      return;
+    }
+    cache_path = copy_path;
+    dataset.reset(GDALDataset::FromHandle(copy));
   }
 
   // Sets up everything from an open dataset; `crs_override` replaces the file's CRS.
@@ -316,6 +351,7 @@ GeoMap GeoMap::FromTiles(const std::string& label, const std::vector<MapTile>& t
                                         << "')");
   impl->memory_folder = NewMemoryFolder();
   impl->dataset = BuildMosaic(present, extent, impl->memory_folder, label);
+  impl->cache_on_read = true;
   impl->Init("");
   return GeoMap(std::move(impl));
 }
@@ -424,6 +460,7 @@ MapPatch GeoMap::Read(const cv::Rect& window, const cv::Size& size) const {
   cv::Mat valid(out_h, out_w, CV_8UC1);
   {
     std::lock_guard<std::mutex> lock(impl_->mutex);
+    if (impl_->cache_on_read) impl_->CacheMosaic();
     GdalErrorScope errors;
     std::vector<int> bands = impl_->bands;
     CPLErr status = impl_->dataset->RasterIO(
