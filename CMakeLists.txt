@@ -12,7 +12,16 @@ endif()
 
 option(GLVL_BUILD_TESTS "Build the Catch2 tests" ON)
 option(GLVL_BUILD_APPS "Build the command-line tools" ON)
-option(GLVL_BUILD_PYTHON "Build the pybind11 module" OFF)
+# The Python module (bindings/python) is built by default when Python's headers and pybind11 are
+# found; pass -DPython_EXECUTABLE=... to pick the interpreter (the Makefile uses Debian's).
+find_package(Python 3.8 QUIET COMPONENTS Interpreter Development.Module)
+find_package(pybind11 2.6 QUIET CONFIG)
+if(Python_FOUND AND pybind11_FOUND)
+  set(GLVL_PYTHON_DEFAULT ON)
+else()
+  set(GLVL_PYTHON_DEFAULT OFF)
+endif()
+option(GLVL_BUILD_PYTHON "Build the pybind11 module and its Python package" ${GLVL_PYTHON_DEFAULT})
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(GNUInstallDirs)
@@ -39,6 +48,9 @@ endif()
 if(GLVL_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+  if(GLVL_BUILD_PYTHON)
+    add_subdirectory(tests/python)  # pytest, and pip install . into a fresh virtual environment
+  endif()
 endif()
 
 # find_package(glvl) support.

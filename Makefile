@@ -8,11 +8,15 @@ BUILD ?= build
 JOBS ?= $(shell nproc)
 SUDO ?= $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 CMAKE_ARGS ?=
+# The Python module and its tests (python/*): built with Debian's interpreter, which has
+# python3-numpy and python3-pytest (a pyenv or conda python3 earlier on PATH may have neither).
+GLVL_PYTHON ?= ON
+PYTHON ?= /usr/bin/python3
 
 # Debian packages needed to build, test and run glvl.
 DEBIAN_PACKAGES = cmake ninja-build g++ make pkg-config \
   libopencv-dev libeigen3-dev libceres-dev libgeographiclib-dev libgdal-dev libyaml-cpp-dev \
-  libcli11-dev pybind11-dev catch2 python3-dev python3-numpy python3-pytest
+  libcli11-dev pybind11-dev catch2 python3-dev python3-numpy python3-pytest python3-venv
 
 .PHONY: all deps configure build test demo clean
 
@@ -30,7 +34,9 @@ deps:
 	fi
 
 configure: deps
-	@[ -f $(BUILD)/build.ninja ] || cmake -S . -B $(BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release $(CMAKE_ARGS)
+	@[ -f $(BUILD)/build.ninja ] && grep -q '^GLVL_BUILD_PYTHON:BOOL=$(GLVL_PYTHON)$$' $(BUILD)/CMakeCache.txt || \
+	  cmake -S . -B $(BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release -DGLVL_BUILD_PYTHON=$(GLVL_PYTHON) \
+	    -DPython_EXECUTABLE=$(PYTHON) $(CMAKE_ARGS)
 
 build: configure
 	cmake --build $(BUILD) -j $(JOBS)

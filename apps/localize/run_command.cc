@@ -6,15 +6,14 @@
 #include <iostream>
 #include <map>
 #include <memory>
-#include <opencv2/imgcodecs.hpp>
 
 #include "apps/common/map_args.h"
 #include "apps/localize/commands.h"
 #include "libglvl/camera/camera.h"
 #include "libglvl/camera/frame_meta.h"
 #include "libglvl/localization/evaluation.h"
+#include "libglvl/localization/frames.h"
 #include "libglvl/localization/localizer.h"
-#include "libglvl/localization/outputs.h"
 #include "libglvl/localization/presets.h"
 #include "libglvl/util/check.h"
 #include "libglvl/util/progress.h"
@@ -31,24 +30,6 @@ struct RunArgs {
   std::string frames, output, meta, camera, config, preset, truth, index;
 };
 
-// Image files in `folder`, sorted by name.
-std::vector<fs::path> ListFrames(const std::string& folder) {
-  GLVL_CHECK_IO(fs::is_directory(folder), "--frames '" << folder << "': not a folder");
-  std::vector<fs::path> frames;
-  for (const auto& entry : fs::directory_iterator(folder)) {
-    const std::string name = entry.path().filename().string();
-    for (const char* extension : {".jpg", ".jpeg", ".png", ".tif", ".tiff", ".bmp"}) {
-      if (entry.is_regular_file() && EndsWithNoCase(name, extension)) {
-        frames.push_back(entry.path());
-        break;
-      }
-    }
-  }
-  std::sort(frames.begin(), frames.end());
-  GLVL_CHECK_ARG(!frames.empty(), "--frames '" << folder << "': no .jpg, .png or .tif images");
-  return frames;
-}
-
 int Run(const RunArgs& args) {
   RegisterBuiltinPlugins();
   const GeoMap map = args.map.Open();
@@ -58,7 +39,7 @@ int Run(const RunArgs& args) {
   }
   const Config user = args.config.empty() ? Config() : Config::Load(args.config);
   Config config = ResolveConfig(user, args.preset);
-  const std::vector<fs::path> frames = ListFrames(args.frames);
+  const std::vector<std::string> frames = ListFrames(args.frames);
   const std::optional<Camera> camera =
       args.camera.empty() ? std::nullopt : std::optional<Camera>(Camera::Load(args.camera));
   const std::map<std::string, FrameMeta> metas =
@@ -79,40 +60,15 @@ int Run(const RunArgs& args) {
   std::vector<FrameResult> results;
   ProgressBar bar(std::cerr, "frames", interactive);
   for (std::size_t i = 0; i < frames.size(); ++i) {
-    const std::string name = frames[i].filename().string();
+    const std::string name = fs::path(frames[i]).filename().string();
     bar.Update(i, frames.size(), name);
-    FrameResult result;
-    result.frame = name;
-    FrameInput input;
-    input.name = name;
-    input.camera = camera;
-    const cv::Mat image = cv::imread(frames[i].string(), cv::IMREAD_COLOR);
-    if (image.empty()) {
-      result.fix.reason = "cannot read the image (corrupt or not an image)";
-    } else {
-      try {
-        input.meta = ReadImageMeta(frames[i].string());
-      } catch (const std::exception&) {
-        // No EXIF/XMP: localize without metadata.
-      }
-      const auto meta = metas.find(name);
-      if (meta != metas.end()) input.meta.Update(meta->second);
-      result.fix = localizer.Localize(image, input);
-    }
-    results.push_back(result);
+    const auto meta = metas.find(name);
+    results.push_back(
+        LocalizeFile(localizer, frames[i], camera, meta == metas.end() ? nullptr : &meta->second));
   }
   bar.Update(frames.size(), frames.size());
   bar.Finish();
-
-  ScoreResults(truth, &results);
-  const fs::path out(args.output);
-  WriteFixesCsv((out / "fixes.csv").string(), results, !truth.empty());
-  WriteTrackGeoJson((out / "track.geojson").string(), results);
-  WriteTrackPlot((out / "track.png").string(), map, results, truth);
-  const Summary summary = Summarize(results, localizer.index().build_seconds());
-  if (!truth.empty()) {
-    std::ofstream((out / "summary.json").string()) << summary.ToJson();
-  }
+  const Summary summary = WriteRunOutputs(args.output, localizer, truth, &results);
   std::printf("%s", summary.ToTable().c_str());
   for (const FrameResult& result : results) {
     if (!result.fix.success)

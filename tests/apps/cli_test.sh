@@ -83,7 +83,7 @@ case "$case_name" in
       --map "$data/map/odm_orthophoto.tif" --frames "$data/frames" --config "$work/bad.yaml" --output "$work/o2"
     expect 2 "unknown preset 'nope'" "$localize" run --map "$data/map/odm_orthophoto.tif" \
       --frames "$data/frames" --preset nope --output "$work/o3"
-    expect 2 "--frames '.*nowhere': not a folder" "$localize" run --map "$data/map/odm_orthophoto.tif" \
+    expect 2 "frames folder '.*nowhere' is not a folder" "$localize" run --map "$data/map/odm_orthophoto.tif" \
       --frames "$work/nowhere" --output "$work/o4"
     printf 'frame,x\n' > "$work/truth.csv"
     expect 2 "truth.csv: no column lat or latitude" "$localize" run --map "$data/map/odm_orthophoto.tif" \

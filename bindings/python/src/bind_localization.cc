@@ -13,6 +13,7 @@
 #include "libglvl/camera/camera.h"
 #include "libglvl/camera/frame_meta.h"
 #include "libglvl/localization/evaluation.h"
+#include "libglvl/localization/frames.h"
 #include "libglvl/localization/localizer.h"
 #include "libglvl/localization/outputs.h"
 #include "libglvl/localization/presets.h"
@@ -99,49 +100,6 @@ std::optional<FrameMeta> OptionalMeta(const py::object& meta) {
   return FrameMetaFromPython(meta);
 }
 
-// The image files of `folder`, sorted by name, as glvl-localize run lists --frames.
-std::vector<fs::path> ListFrames(const fs::path& folder) {
-  GLVL_CHECK_IO(fs::is_directory(folder), "frames '" << folder.string() << "': not a folder");
-  std::vector<fs::path> frames;
-  for (const auto& entry : fs::directory_iterator(folder)) {
-    const std::string name = entry.path().filename().string();
-    for (const char* extension : {".jpg", ".jpeg", ".png", ".tif", ".tiff", ".bmp"}) {
-      if (entry.is_regular_file() && EndsWithNoCase(name, extension)) {
-        frames.push_back(entry.path());
-        break;
-      }
-    }
-  }
-  std::sort(frames.begin(), frames.end());
-  GLVL_CHECK_ARG(!frames.empty(),
-                 "frames '" << folder.string() << "': no .jpg, .png or .tif images");
-  return frames;
-}
-
-// One frame file, as glvl-localize run does it: read in colour, metadata from its EXIF/XMP
-// (none when it has none), overridden by `meta` when given, then localized.
-FrameResult LocalizeFile(const Localizer& localizer, const fs::path& path,
-                         const std::optional<Camera>& camera, const FrameMeta* meta) {
-  FrameResult result;
-  result.frame = path.filename().string();
-  FrameInput input;
-  input.name = result.frame;
-  input.camera = camera;
-  const cv::Mat image = cv::imread(path.string(), cv::IMREAD_COLOR);
-  if (image.empty()) {
-    result.fix.reason = "cannot read the image (corrupt or not an image)";
-    return result;
-  }
-  try {
-    input.meta = ReadImageMeta(path.string());
-  } catch (const std::exception&) {
-    // No EXIF/XMP: localize without metadata.
-  }
-  if (meta != nullptr) input.meta.Update(*meta);
-  result.fix = localizer.Localize(image, input);
-  return result;
-}
-
 std::map<std::string, LatLon> TruthFromPython(const py::object& truth) {
   if (truth.is_none()) return {};
   if (py::isinstance<py::dict>(truth)) return truth.cast<std::map<std::string, LatLon>>();
@@ -153,12 +111,12 @@ std::vector<FrameResult> LocalizeMany(const Localizer& localizer, const py::obje
                                       const py::object& truth_csv, const py::object& output,
                                       const py::object& progress) {
   // Everything that touches Python first; then the frames with the GIL released.
-  std::vector<fs::path> paths;
-  std::optional<fs::path> folder;
+  std::vector<std::string> paths;
+  std::optional<std::string> folder;
   if (py::isinstance<py::str>(frames) || IsPathLike(frames)) {
-    folder = fs::path(PathString(frames));
+    folder = PathString(frames);
   } else {
-    for (const py::handle item : frames) paths.emplace_back(PathString(item));
+    for (const py::handle item : frames) paths.push_back(PathString(item));
     GLVL_CHECK_ARG(!paths.empty(), "frames: an empty list");
   }
   const std::optional<Camera> frame_camera = OptionalCamera(camera);
@@ -184,23 +142,15 @@ std::vector<FrameResult> LocalizeMany(const Localizer& localizer, const py::obje
   std::vector<FrameResult> results;
   for (std::size_t i = 0; i < paths.size(); ++i) {
     if (report) report(i, paths.size());
-    const auto meta = metas.find(paths[i].filename().string());
+    const auto meta = metas.find(fs::path(paths[i]).filename().string());
     results.push_back(LocalizeFile(localizer, paths[i], frame_camera,
                                    meta == metas.end() ? nullptr : &meta->second));
   }
   if (report) report(paths.size(), paths.size());
-  ScoreResults(truth, &results);
   if (out) {
-    WriteFixesCsv((*out / "fixes.csv").string(), results, !truth.empty());
-    WriteTrackGeoJson((*out / "track.geojson").string(), results);
-    WriteTrackPlot((*out / "track.png").string(), localizer.map(), results, truth);
-    if (!truth.empty()) {
-      const Summary summary = Summarize(results, localizer.index().build_seconds());
-      std::ofstream summary_file((*out / "summary.json").string());
-      summary_file << summary.ToJson();
-      GLVL_CHECK_IO(summary_file.good(),
-                    "cannot write '" << (*out / "summary.json").string() << "'");
-    }
+    WriteRunOutputs(out->string(), localizer, truth, &results);
+  } else {
+    ScoreResults(truth, &results);
   }
   return results;
 }
@@ -383,7 +333,8 @@ void BindLocalization(py::module_& m) {
             const std::optional<Camera> frame_camera = OptionalCamera(camera);
             const std::optional<FrameMeta> frame_meta = OptionalMeta(meta);
             py::gil_scoped_release release;
-            return LocalizeFile(localizer, path, frame_camera, frame_meta ? &*frame_meta : nullptr)
+            return LocalizeFile(localizer, path.string(), frame_camera,
+                                frame_meta ? &*frame_meta : nullptr)
                 .fix;
           },
           "path"_a, "meta"_a = py::none(), "camera"_a = py::none(),
