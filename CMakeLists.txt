@@ -41,6 +41,11 @@ install(TARGETS glvl EXPORT glvlTargets)
 
 if(GLVL_BUILD_APPS)
   add_subdirectory(apps)
+  # The benchmark driver (bench/README.md): built with the tools, run by `make bench`, never a test.
+  option(GLVL_BUILD_BENCH "Build the benchmark driver glvl-bench" ON)
+  if(GLVL_BUILD_BENCH)
+    add_subdirectory(bench)
+  endif()
 endif()
 if(GLVL_BUILD_PYTHON)
   add_subdirectory(bindings/python)

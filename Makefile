@@ -18,7 +18,7 @@ DEBIAN_PACKAGES = cmake ninja-build g++ make pkg-config \
   libopencv-dev libeigen3-dev libceres-dev libgeographiclib-dev libgdal-dev libyaml-cpp-dev \
   libcli11-dev pybind11-dev catch2 python3-dev python3-numpy python3-pytest python3-venv
 
-.PHONY: all deps configure build test demo clean
+.PHONY: all deps configure build test demo bench clean
 
 all: build
 
@@ -52,6 +52,12 @@ demo: build
 	  --frames data/brighton/frames --camera data/brighton/camera.yaml \
 	  --truth data/brighton/truth.csv --output $(DEMO_OUT)
 	@echo "glvl: the track is plotted in $(DEMO_OUT)/track.png; fixes in $(DEMO_OUT)/fixes.csv"
+
+# The benchmark suite (bench/README.md): tens of minutes; writes bench/results/<date>.md and .json.
+# Never part of `make test`. Needs ../shared/data (the turku tiles). BENCH_ARGS=--quick for a short run.
+BENCH_ARGS ?=
+bench: build
+	$(BUILD)/bench/glvl-bench $(BENCH_ARGS)
 
 clean:
 	rm -rf $(BUILD)
