@@ -56,9 +56,12 @@ struct LocalizerOptions {
   // Uncertainty model: sigma_m = sqrt((uncertainty_scale * s_cov)^2 + uncertainty_floor_m^2)
   // with s_cov the 68% radius of the propagated covariance. The scale absorbs what the
   // covariance does not know (ground relief, map error); calibrated on the benchmark so that
-  // about 68% of errors fall within sigma_m.
-  double uncertainty_scale = 1.0;
-  double uncertainty_floor_m = 0.1;
+  // about 68% of errors fall within sigma_m: over the simulated turku scenes (exact truth) 1.5
+  // and 0.17 m put 69% of the fixes within sigma_m. The floor dominates: with hundreds of
+  // inliers s_cov is a few centimetres, while the errors are about half an index pixel of
+  // keypoint bias (bench/results/ gives within_sigma_pct per scene).
+  double uncertainty_scale = 1.5;
+  double uncertainty_floor_m = 0.17;
   // Frames larger than this (pixels, longest side) after scale normalisation are shrunk first.
   int max_frame_size = 1600;
 

@@ -14,25 +14,35 @@ struct PresetEntry {
 
 // Only what differs from the defaults is written; Localizer fills in the rest and a run writes
 // the resolved config beside its outputs.
+//
+// The numbers are tuned on the benchmark (bench/README.md, bench/results/). 2500 RootSIFT features
+// matched one way with the ratio test (no mutual check) take a turku frame in 0.14 s; 4000 with
+// the mutual check took 0.4-0.6 s, 80% of it brute-force matching 4000 x 4000 descriptors twice,
+// for the same share of frames within 5 m and median error. ORB, cheap to detect and to match,
+// keeps 2000 features and the mutual check (binary descriptors give more ambiguous nearest
+// neighbours). The index stays at 0.25 m/px: coarser ones are faster still, but lose brighton
+// frames, and the scale search (no altitude) then misses the half-map-pixel accuracy of
+// tests/localization. The exhaustive presets use their
+// retrieval twin's detector, matcher and index, so that the two differ only in the retrieval.
 const PresetEntry kPresets[] = {
     {"sift", "VLAD retrieval + RootSIFT matching: the accurate general-purpose default",
-     "detector: {name: sift, max_features: 4000, contrast_threshold: 0.01}\n"
-     "matcher: {name: bruteforce, ratio: 0.9, mutual: true}\n"
+     "detector: {name: sift, max_features: 2500, contrast_threshold: 0.01}\n"
+     "matcher: {name: bruteforce, ratio: 0.9, mutual: false}\n"
      "retriever: {name: vlad, words: 64}\n"
      "ransac: {min_inliers: 10}\n"},
     {"orb", "VLAD retrieval + ORB matching: fastest, less accurate",
-     "detector: {name: orb, max_features: 4000, fast_threshold: 10}\n"
+     "detector: {name: orb, max_features: 2000, fast_threshold: 10}\n"
      "matcher: {name: bruteforce, ratio: 0.9, mutual: true}\n"
      "retriever: {name: vlad, words: 64}\n"
      "ransac: {min_inliers: 12}\n"},
     {"sift-exhaustive", "no retrieval: every patch matched with RootSIFT (the paper's baseline)",
-     "detector: {name: sift, max_features: 4000, contrast_threshold: 0.01}\n"
-     "matcher: {name: bruteforce, ratio: 0.9, mutual: true}\n"
+     "detector: {name: sift, max_features: 2500, contrast_threshold: 0.01}\n"
+     "matcher: {name: bruteforce, ratio: 0.9, mutual: false}\n"
      "retriever: {name: exhaustive}\n"
      "ransac: {min_inliers: 10}\n"
      "localizer: {top_k: 0}\n"},
     {"orb-exhaustive", "no retrieval: every patch matched with ORB",
-     "detector: {name: orb, max_features: 4000, fast_threshold: 10}\n"
+     "detector: {name: orb, max_features: 2000, fast_threshold: 10}\n"
      "matcher: {name: bruteforce, ratio: 0.9, mutual: true}\n"
      "retriever: {name: exhaustive}\n"
      "ransac: {min_inliers: 12}\n"

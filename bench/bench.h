@@ -1,0 +1,135 @@
+// The benchmark suite's shared types: the suite options, the scenes and methods it runs, and the
+// result of one row (one method on one scene), which a child process writes and the driver reads.
+//
+// Layout of a run (see bench/README.md):
+//   glvl-bench                      the driver: prepares the scenes, runs every row in its own
+//                                   child process (fork + exec of itself, peak RSS from wait4),
+//                                   then writes bench/results/<date>.{md,json} and the plots;
+//   glvl-bench --child-row S:M ...  one row, scene S and method M, its result to --child-out.
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "libglvl/localization/evaluation.h"
+
+namespace glvl::bench {
+
+struct SuiteOptions {
+  std::string root;            // repository root
+  std::string data;            // shared real data (turku tiles)
+  std::string work;            // caches: simulated scenes, maps, indexes, row results
+  std::string results;         // where <date>.md, <date>.json and the plots go
+  std::string date;            // YYYY-MM-DD of the results files
+  bool quick = false;          // fewer frames, for development
+  int frames = 50;             // frames per simulated scene
+  int exhaustive_frames = 16;  // evenly spaced subset for the exhaustive rows
+  int scaling_frames = 20;     // frames of the retrieval rows of the scaling study
+  int scaling_exhaustive_frames = 6;
+  bool scaling = true;            // run the scaling study
+  bool reuse = false;             // keep row results of an earlier identical run (same signature)
+  std::vector<std::string> only;  // run only rows whose "scene:method" contains one of these
+  std::string notes;  // hand-written closing note appended to the results (may be empty)
+
+  // Folder of the simulated scenes (separate for --quick, which has fewer frames).
+  std::string SimDir() const;
+  // Text that a cached row result must match to be reused.
+  std::string Signature() const;
+};
+
+// A map and a set of frames with ground truth.
+struct Scene {
+  std::string name;         // "turku-native"
+  std::string description;  // one line, for the results
+  std::string map;          // GeoMap::Open() path
+  std::string map_label;    // how the results name the map ("turku tiles, 0.134 m/px")
+  std::string index_key;    // index cache files are <work>/index/<index_key>-<preset>.idx
+  std::string frames;       // folder of frames
+  std::string truth;        // CSV frame,lat,lon: the frame-centre ground point
+  std::string truth_alt;    // a second truth to score against (brighton: truth_centre.csv)
+  std::string meta;         // meta CSV (simulated scenes); empty: EXIF/XMP of each frame
+  std::string camera;       // camera YAML
+  bool simulated = false;
+  int copies = 0;  // scaling maps: copies of the 1 m/px map (1, 4, 16, 64); else 0
+};
+
+// A way of localizing frames: a glvl preset or the naive OpenCV baseline.
+struct Method {
+  // "sift", "sift-exhaustive", "naive-sift", "naive-sift-flann", "sift-no-altitude"
+  std::string name;
+  std::string preset;  // glvl preset, empty for the naive baseline
+  bool naive = false;
+  bool flann = false;     // naive baseline: approximate nearest neighbours
+  bool altitude = true;   // give the localizer the altitude from meta.csv / EXIF
+  bool retrieval = true;  // has a retrieval stage (recall@K is measured)
+  bool exhaustive = false;
+};
+
+struct FrameRecord {
+  std::string frame;
+  bool success = false;
+  double error_m = -1;      // against the scene's truth; -1 without a fix
+  double error_alt_m = -1;  // against truth_alt, when the scene has one
+  double sigma_m = 0;
+  double time_s = 0;
+  int inliers = 0;
+  int candidates = 0;     // patches matched
+  int correct_rank = -1;  // rank (1-based) of the first correct patch in the top 20, 0: none,
+                          // -1: not measured
+  std::string reason;
+};
+
+struct RowResult {
+  std::string scene;
+  std::string method;
+  std::string preset;
+  int frames = 0;        // frames localized in this row
+  int scene_frames = 0;  // frames in the scene (the row may use a subset)
+  Summary summary;       // against the scene's truth
+  bool has_alt = false;
+  Summary summary_alt;        // against truth_alt
+  double index_build_s = 0;   // PatchIndex::build_seconds() (naive: SIFT over the whole map)
+  bool index_loaded = false;  // the index came from the cache (its build time is the stored one)
+  double index_file_mb = 0;
+  int patches = 0;
+  double index_resolution_m = 0;
+  int map_width = 0, map_height = 0;  // pixels
+  double map_area_km2 = 0;
+  long map_features = 0;  // naive baseline: SIFT features on the map
+  // The localizer's uncertainty model (LocalizerOptions) that made the row's sigma_m.
+  double uncertainty_scale = 0;
+  double uncertainty_floor_m = 0;
+  std::vector<double> recall;  // at kRecallK; empty: not applicable
+  double wall_s = 0;           // the child's whole run
+  double load_before = 0;      // 1-minute load average when the row started and ended
+  double load_after = 0;
+  double peak_rss_mb = 0;  // the child's ru_maxrss, filled in by the driver
+  std::vector<FrameRecord> records;
+
+  void Save(const std::string& path) const;
+  static RowResult Load(const std::string& path);
+};
+
+// Recall@K is measured at these K.
+const std::vector<int>& RecallK();
+
+// The four accuracy scenes, then (when options.scaling) the scaling maps 1x, 4x, 16x, 64x.
+std::vector<Scene> Scenes(const SuiteOptions& options);
+// Every method; those of a scene (scaling scenes: sift and sift-exhaustive).
+std::vector<Method> Methods();
+std::vector<Method> MethodsFor(const Scene& scene);
+const Scene& FindScene(const std::vector<Scene>& scenes, const std::string& name);
+Method FindMethod(const std::string& name);
+
+// Simulates the flights and writes the derived maps (degraded, mosaics) that are missing or were
+// made with other options. Prints progress to stderr.
+void PrepareScenes(const SuiteOptions& options);
+
+// Runs one row (in the child process) and returns its result; progress on stderr.
+RowResult RunRow(const SuiteOptions& options, const Scene& scene, const Method& method);
+
+// 1-minute load average.
+double LoadAverage();
+
+}  // namespace glvl::bench

@@ -1,0 +1,288 @@
+// glvl-bench: the benchmark suite (accuracy, retrieval recall, scaling and speed tables).
+//
+// Prepares the scenes (simulated flights over the turku test tiles, the map degraded to 1 m/px,
+// mosaics for the scaling study), runs every (scene, method) row in its own child process, so
+// that rows do not share memory or caches and each row's peak RSS can be read with wait4(), and
+// writes bench/results/<date>.md, <date>.json and two plots. See bench/README.md.
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <opencv2/core.hpp>
+#include <thread>
+
+#include "bench/bench.h"
+#include "bench/report.h"
+#include "libglvl/localization/presets.h"
+#include "libglvl/util/strings.h"
+#include "libglvl/util/timer.h"
+
+namespace glvl::bench {
+namespace {
+
+namespace fs = std::filesystem;
+
+#ifndef GLVL_BENCH_SOURCE_DIR
+#define GLVL_BENCH_SOURCE_DIR "."
+#endif
+
+std::string Today() {
+  const std::time_t now = std::time(nullptr);
+  char buffer[16];
+  std::strftime(buffer, sizeof(buffer), "%Y-%m-%d", std::localtime(&now));
+  return buffer;
+}
+
+std::string Command(const std::string& command) {
+  std::string out;
+  if (FILE* pipe = popen(command.c_str(), "r")) {
+    char buffer[256];
+    while (fgets(buffer, sizeof(buffer), pipe)) out += buffer;
+    pclose(pipe);
+  }
+  return Trim(out);
+}
+
+std::string CpuModel() {
+  std::ifstream in("/proc/cpuinfo");
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind("model name", 0) == 0) return Trim(line.substr(line.find(':') + 1));
+  }
+  return "unknown CPU";
+}
+
+// Runs this program again with `extra` arguments; returns its exit code and peak RSS (MB).
+int RunChild(const std::vector<std::string>& args, const std::vector<std::string>& extra,
+             double* peak_rss_mb) {
+  std::vector<std::string> all = args;
+  all.insert(all.end(), extra.begin(), extra.end());
+  std::vector<char*> argv;
+  for (std::string& arg : all) argv.push_back(arg.data());
+  argv.push_back(nullptr);
+  std::cout.flush();
+  std::cerr.flush();
+  const pid_t pid = fork();
+  if (pid < 0) {
+    std::perror("glvl-bench: fork");
+    return -1;
+  }
+  if (pid == 0) {
+    execv("/proc/self/exe", argv.data());
+    std::perror("glvl-bench: exec");
+    _exit(127);
+  }
+  int status = 0;
+  struct rusage usage {};
+  if (wait4(pid, &status, 0, &usage) < 0) {
+    std::perror("glvl-bench: wait4");
+    return -1;
+  }
+  if (peak_rss_mb) *peak_rss_mb = usage.ru_maxrss / 1024.0;  // ru_maxrss is in KiB on Linux
+  if (WIFSIGNALED(status)) return 128 + WTERMSIG(status);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+// What a cached row must have been made with to be reused.
+std::string RowSignature(const SuiteOptions& options, const Method& method) {
+  return options.Signature() + "\n" +
+         (method.preset.empty() ? "naive" : Preset(method.preset).ToYaml());
+}
+
+std::string RowsDir(const SuiteOptions& options) {
+  return options.work + (options.quick ? "/quick/rows" : "/rows");
+}
+
+bool Selected(const SuiteOptions& options, const std::string& id) {
+  if (options.only.empty()) return true;
+  for (const std::string& pattern : options.only) {
+    if (id.find(pattern) != std::string::npos) return true;
+  }
+  return false;
+}
+
+int Main(int argc, char** argv) {
+  CLI::App app(
+      "glvl-bench: the glvl benchmark suite. Localizes brighton and simulated turku flights with "
+      "every preset and a naive OpenCV baseline, measures retrieval recall and how time grows "
+      "with the map, and writes RESULTS/<date>.md, <date>.json and plots.",
+      "glvl-bench");
+  SuiteOptions options;
+  options.root = GLVL_BENCH_SOURCE_DIR;
+  options.date = Today();
+  bool no_scaling = false;
+  std::string child_row, child_out;
+  bool child_prepare = false;
+  app.add_option("--root", options.root, "Repository root (data/brighton)")->capture_default_str();
+  app.add_option("--data", options.data,
+                 "Shared data folder with turku/ (default ROOT/../shared/data)");
+  app.add_option("--work", options.work, "Cache folder (default ROOT/bench/work)");
+  app.add_option("--results", options.results, "Results folder (default ROOT/bench/results)");
+  app.add_option("--date", options.date, "Date in the results' file names")->capture_default_str();
+  app.add_flag("--quick", options.quick,
+               "Development run: 12 frames per simulated scene, 4 for exhaustive rows, smaller "
+               "scaling rows; results named <date>-quick");
+  app.add_option("--frames", options.frames, "Frames per simulated scene")->capture_default_str();
+  app.add_option("--exhaustive-frames", options.exhaustive_frames,
+                 "Frames (evenly spaced) of the exhaustive rows")
+      ->capture_default_str();
+  app.add_option("--scaling-frames", options.scaling_frames,
+                 "Frames of the scaling study's retrieval rows")
+      ->capture_default_str();
+  app.add_option("--scaling-exhaustive-frames", options.scaling_exhaustive_frames,
+                 "Frames of the scaling study's exhaustive rows")
+      ->capture_default_str();
+  app.add_flag("--no-scaling", no_scaling, "Skip the scaling study (and its 16x, 64x indexes)");
+  app.add_option("--only", options.only,
+                 "Run only rows whose 'scene:method' contains one of these; other rows are taken "
+                 "from an earlier run's cache when it matches")
+      ->delimiter(',');
+  app.add_flag("--reuse", options.reuse,
+               "Take every row whose cached result matches (same options and preset) instead of "
+               "running it again");
+  app.add_option("--notes", options.notes,
+                 "Markdown appended as the closing note (default ROOT/bench/closing_note.md)");
+  app.add_option("--child-row", child_row)->group("");
+  app.add_option("--child-out", child_out)->group("");
+  app.add_flag("--child-prepare", child_prepare)->group("");
+  app.footer(
+      "Examples:\n"
+      "  make bench                               # the whole suite (about 35 min on 2 cores)\n"
+      "  build/bench/glvl-bench --quick           # a smaller run for development\n"
+      "  build/bench/glvl-bench --only turku-native:sift,turku-native:naive  # rerun rows\n");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
+  }
+  if (options.data.empty()) options.data = options.root + "/../shared/data";
+  if (options.work.empty()) options.work = options.root + "/bench/work";
+  if (options.results.empty()) options.results = options.root + "/bench/results";
+  if (options.notes.empty()) options.notes = options.root + "/bench/closing_note.md";
+  options.scaling = !no_scaling;
+  if (options.quick) {
+    if (!app.count("--frames")) options.frames = 12;
+    if (!app.count("--exhaustive-frames")) options.exhaustive_frames = 4;
+    if (!app.count("--scaling-frames")) options.scaling_frames = 6;
+    if (!app.count("--scaling-exhaustive-frames")) options.scaling_exhaustive_frames = 2;
+  }
+
+  // Child modes.
+  if (child_prepare) {
+    PrepareScenes(options);
+    return 0;
+  }
+  if (!child_row.empty()) {
+    const std::size_t colon = child_row.find(':');
+    const std::vector<Scene> scenes = Scenes(options);
+    const Scene& scene = FindScene(scenes, child_row.substr(0, colon));
+    const Method method = FindMethod(child_row.substr(colon + 1));
+    RunRow(options, scene, method).Save(child_out);
+    return 0;
+  }
+
+  // The driver.
+  Timer wall;
+  RunInfo info;
+  info.load_start = LoadAverage();
+  info.cpu = CpuModel();
+  info.cores = static_cast<int>(std::thread::hardware_concurrency());
+  info.opencv = CV_VERSION;
+  info.commit = Command("git -C '" + options.root + "' rev-parse --short HEAD");
+  if (!Command("git -C '" + options.root +
+               "' status --porcelain -- libglvl plugins bench/*.cc bench/*.h")
+           .empty()) {
+    info.commit += " + local changes";
+  }
+  const std::vector<std::string> args(argv, argv + argc);
+  std::cerr << "glvl-bench: preparing scenes in " << options.work << "\n";
+  if (RunChild(args, {"--child-prepare"}, nullptr) != 0) {
+    std::cerr << "glvl-bench: preparing the scenes failed\n";
+    return 1;
+  }
+
+  const std::vector<Scene> scenes = Scenes(options);
+  struct Planned {
+    const Scene* scene;
+    Method method;
+  };
+  std::vector<Planned> plan;
+  for (const Scene& scene : scenes) {
+    for (const Method& method : MethodsFor(scene)) plan.push_back({&scene, method});
+  }
+  fs::create_directories(RowsDir(options));
+  std::vector<RowResult> rows;
+  int failures = 0;
+  for (std::size_t i = 0; i < plan.size(); ++i) {
+    const Scene& scene = *plan[i].scene;
+    const Method& method = plan[i].method;
+    const std::string id = scene.name + ":" + method.name;
+    const std::string path = RowsDir(options) + "/" + scene.name + "__" + method.name + ".yaml";
+    const std::string signature_path = path + ".signature";
+    const std::string signature = RowSignature(options, method);
+    const auto cached = [&]() {
+      if (!fs::exists(path) || !fs::exists(signature_path)) return false;
+      std::ifstream in(signature_path);
+      std::stringstream text;
+      text << in.rdbuf();
+      return text.str() == signature;
+    };
+    const bool run = Selected(options, id) && !(options.reuse && cached());
+    if (!run) {
+      if (cached()) {
+        rows.push_back(RowResult::Load(path));
+        std::cerr << "glvl-bench: [" << i + 1 << "/" << plan.size() << "] " << id
+                  << ": from the cache\n";
+      }
+      continue;
+    }
+    std::cerr << "glvl-bench: [" << i + 1 << "/" << plan.size() << "] " << id << "\n";
+    fs::remove(path);
+    double peak_rss_mb = 0;
+    const int code = RunChild(args, {"--child-row", id, "--child-out", path}, &peak_rss_mb);
+    if (code != 0 || !fs::exists(path)) {
+      std::cerr << "glvl-bench: row " << id << " failed (exit code " << code << ")\n";
+      ++failures;
+      continue;
+    }
+    RowResult row = RowResult::Load(path);
+    row.peak_rss_mb = peak_rss_mb;
+    row.Save(path);
+    std::ofstream(signature_path) << signature;
+    const Summary& s = row.summary;
+    std::fprintf(stderr,
+                 "glvl-bench: %s: %d frames, localized %d, median %.2f m, ALE %.2f m, within 5 m "
+                 "%.1f%%, %.3f s/frame median, index %.1f s%s, peak %.0f MB, load %.1f\n",
+                 id.c_str(), row.frames, s.localized, s.median_m, s.ale_m, s.within_5m_pct,
+                 s.median_time_s, row.index_build_s, row.index_loaded ? " (cached)" : "",
+                 row.peak_rss_mb, row.load_after);
+    rows.push_back(row);
+  }
+  info.wall_s = wall.Seconds();
+  info.load_end = LoadAverage();
+  const std::string report = WriteReport(options, info, scenes, rows);
+  std::cout << "\n"
+            << HeadlineTable(scenes, rows) << "\nglvl-bench: wrote " << report
+            << " (and .json, -errors.png, -scaling.png) in " << std::lround(info.wall_s) << " s\n";
+  return failures == 0 ? 0 : 1;
+}
+
+}  // namespace
+}  // namespace glvl::bench
+
+int main(int argc, char** argv) {
+  try {
+    return glvl::bench::Main(argc, argv);
+  } catch (const std::exception& e) {
+    std::cerr << "glvl-bench: error: " << e.what() << "\n";
+    return 2;
+  }
+}

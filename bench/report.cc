@@ -1,0 +1,939 @@
+#include "bench/report.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <sstream>
+
+#include "libglvl/localization/localizer.h"
+#include "libglvl/localization/presets.h"
+#include "libglvl/util/check.h"
+#include "libglvl/util/config.h"
+
+namespace glvl::bench {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string Fmt(double value, int precision) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof(buffer), "%.*f", precision, value);
+  return buffer;
+}
+
+std::string Pct(double value) { return Fmt(value, 1) + "%"; }
+
+// Seconds with three significant-ish digits: 0.123, 1.23, 12.3, 123.
+std::string Seconds(double s) {
+  if (s < 1) return Fmt(s, 3);
+  if (s < 10) return Fmt(s, 2);
+  if (s < 100) return Fmt(s, 1);
+  return Fmt(s, 0);
+}
+
+// Metres: 0.12, 1.23, 12.3, 1234.
+std::string Metres(double m) {
+  if (m < 10) return Fmt(m, 2);
+  if (m < 100) return Fmt(m, 1);
+  return Fmt(m, 0);
+}
+
+const RowResult* FindRow(const std::vector<RowResult>& rows, const std::string& scene,
+                         const std::string& method) {
+  for (const RowResult& row : rows) {
+    if (row.scene == scene && row.method == method) return &row;
+  }
+  return nullptr;
+}
+
+bool IsScaling(const Scene& scene) { return scene.copies > 0; }
+
+double LocalizedPct(const RowResult& row) {
+  return row.summary.frames ? 100.0 * row.summary.localized / row.summary.frames : 0;
+}
+
+// ---- JSON ---------------------------------------------------------------------------------------
+
+std::string JsonString(const std::string& text) {
+  std::string out = "\"";
+  for (const char c : text) {
+    switch (c) {
+      case '"':
+        out += "\\\"";
+        break;
+      case '\\':
+        out += "\\\\";
+        break;
+      case '\n':
+        out += "\\n";
+        break;
+      case '\t':
+        out += "\\t";
+        break;
+      default:
+        if (static_cast<unsigned char>(c) < 0x20) {
+          char buffer[8];
+          std::snprintf(buffer, sizeof(buffer), "\\u%04x", c);
+          out += buffer;
+        } else {
+          out += c;
+        }
+    }
+  }
+  return out + "\"";
+}
+
+std::string JsonNumber(double value) {
+  if (!std::isfinite(value)) return "null";
+  char buffer[64];
+  std::snprintf(buffer, sizeof(buffer), "%.6g", value);
+  return buffer;
+}
+
+// A JSON object written key by key, one per line at `indent`.
+class JsonObject {
+ public:
+  explicit JsonObject(int indent = 0) : indent_(indent) {}
+  JsonObject& Raw(const std::string& key, const std::string& json) {
+    items_.push_back(JsonString(key) + ": " + json);
+    return *this;
+  }
+  JsonObject& Num(const std::string& key, double value) { return Raw(key, JsonNumber(value)); }
+  JsonObject& Str(const std::string& key, const std::string& value) {
+    return Raw(key, JsonString(value));
+  }
+  JsonObject& Bool(const std::string& key, bool value) {
+    return Raw(key, value ? "true" : "false");
+  }
+  std::string ToString() const {
+    const std::string pad(indent_ + 2, ' ');
+    std::string out = "{\n";
+    for (std::size_t i = 0; i < items_.size(); ++i) {
+      out += pad + items_[i] + (i + 1 < items_.size() ? ",\n" : "\n");
+    }
+    return out + std::string(indent_, ' ') + "}";
+  }
+
+ private:
+  int indent_;
+  std::vector<std::string> items_;
+};
+
+template <typename T, typename F>
+std::string JsonArray(const std::vector<T>& values, F&& to_json) {
+  std::string out = "[";
+  for (std::size_t i = 0; i < values.size(); ++i) out += (i ? ", " : "") + to_json(values[i]);
+  return out + "]";
+}
+
+std::string SummaryJson(const Summary& s, int indent) {
+  return JsonObject(indent)
+      .Num("frames", s.frames)
+      .Num("localized", s.localized)
+      .Num("ale_m", s.ale_m)
+      .Num("median_m", s.median_m)
+      .Num("p90_m", s.p90_m)
+      .Num("within_5m_pct", s.within_5m_pct)
+      .Num("within_10m_pct", s.within_10m_pct)
+      .Num("within_sigma_pct", s.within_sigma_pct)
+      .Num("median_time_s", s.median_time_s)
+      .Num("mean_time_s", s.mean_time_s)
+      .ToString();
+}
+
+std::string RowJson(const RowResult& row) {
+  JsonObject object(4);
+  object.Str("scene", row.scene)
+      .Str("method", row.method)
+      .Str("preset", row.preset)
+      .Num("frames", row.frames)
+      .Num("scene_frames", row.scene_frames)
+      .Raw("summary", SummaryJson(row.summary, 4));
+  if (row.has_alt) object.Raw("summary_truth_centre", SummaryJson(row.summary_alt, 4));
+  object.Num("index_build_s", row.index_build_s)
+      .Bool("index_loaded_from_cache", row.index_loaded)
+      .Num("index_file_mb", row.index_file_mb)
+      .Num("patches", row.patches)
+      .Num("index_resolution_m", row.index_resolution_m)
+      .Num("map_width_px", row.map_width)
+      .Num("map_height_px", row.map_height)
+      .Num("map_area_km2", row.map_area_km2)
+      .Num("peak_rss_mb", row.peak_rss_mb)
+      .Num("wall_s", row.wall_s)
+      .Num("load_average_before", row.load_before)
+      .Num("load_average_after", row.load_after);
+  if (row.map_features > 0) object.Num("map_features", static_cast<double>(row.map_features));
+  if (!row.recall.empty()) {
+    JsonObject recall(4);
+    for (std::size_t i = 0; i < row.recall.size(); ++i) {
+      recall.Num("at_" + std::to_string(RecallK()[i]), row.recall[i]);
+    }
+    object.Raw("recall_pct", recall.ToString());
+  }
+  const auto field = [&row](auto get) {
+    std::vector<std::string> values;
+    for (const FrameRecord& r : row.records) values.push_back(get(r));
+    return JsonArray(values, [](const std::string& s) { return s; });
+  };
+  JsonObject frames(4);
+  frames.Raw("frame", field([](const FrameRecord& r) { return JsonString(r.frame); }))
+      .Raw("success",
+           field([](const FrameRecord& r) { return std::string(r.success ? "1" : "0"); }))
+      .Raw("error_m", field([](const FrameRecord& r) {
+             return r.error_m < 0 ? std::string("null") : JsonNumber(r.error_m);
+           }));
+  if (row.has_alt) {
+    frames.Raw("error_truth_centre_m", field([](const FrameRecord& r) {
+                 return r.error_alt_m < 0 ? std::string("null") : JsonNumber(r.error_alt_m);
+               }));
+  }
+  frames.Raw("sigma_m", field([](const FrameRecord& r) { return JsonNumber(r.sigma_m); }))
+      .Raw("time_s", field([](const FrameRecord& r) { return JsonNumber(r.time_s); }))
+      .Raw("inliers", field([](const FrameRecord& r) { return JsonNumber(r.inliers); }))
+      .Raw("patches_matched", field([](const FrameRecord& r) { return JsonNumber(r.candidates); }))
+      .Raw("correct_patch_rank", field([](const FrameRecord& r) {
+             return r.correct_rank < 0 ? std::string("null") : JsonNumber(r.correct_rank);
+           }))
+      .Raw("reason", field([](const FrameRecord& r) { return JsonString(r.reason); }));
+  object.Raw("per_frame", frames.ToString());
+  return object.ToString();
+}
+
+// ---- targets ------------------------------------------------------------------------------------
+
+struct Target {
+  std::string what;
+  std::string measured;
+  bool evaluated = false;
+  bool met = false;
+  std::string note;  // by how much it is missed
+};
+
+std::string DefaultPreset() { return DefaultPresetName(); }
+
+// The preset with the highest within-5 m share on turku-native, then the fastest.
+std::string BestPreset(const std::vector<RowResult>& rows) {
+  const RowResult* best = nullptr;
+  for (const char* preset : {"sift", "orb", "sift-exhaustive", "orb-exhaustive"}) {
+    const RowResult* row = FindRow(rows, "turku-native", preset);
+    if (!row) continue;
+    if (!best || row->summary.within_5m_pct > best->summary.within_5m_pct ||
+        (row->summary.within_5m_pct == best->summary.within_5m_pct &&
+         row->summary.median_time_s < best->summary.median_time_s)) {
+      best = row;
+    }
+  }
+  return best ? best->method : "sift";
+}
+
+std::string Missed(double measured, double target, const std::string& unit, bool upper) {
+  const double by = upper ? measured - target : target - measured;
+  return "missed by " + Fmt(by, unit == "s" ? 3 : 2) + " " + unit + " (" +
+         Fmt(100.0 * by / target, 0) + "% of the target)";
+}
+
+// The presets the preset-dependent targets are evaluated for: the best one and the default.
+std::vector<std::string> TargetPresets(const std::vector<RowResult>& rows) {
+  const std::string best = BestPreset(rows);
+  if (best == DefaultPreset()) return {best};
+  return {best, DefaultPreset()};
+}
+
+std::string Label(const std::string& preset, const std::vector<RowResult>& rows) {
+  std::string label = preset;
+  if (preset == BestPreset(rows)) label += ", best";
+  if (preset == DefaultPreset()) label += ", default";
+  return label;
+}
+
+std::vector<Target> Targets(const std::vector<RowResult>& rows) {
+  std::vector<Target> targets;
+  for (const std::string& preset : TargetPresets(rows)) {
+    Target t;
+    t.what = "turku-native (" + Label(preset, rows) + "): median error <= 0.5 m, within 5 m >= 99%";
+    if (const RowResult* row = FindRow(rows, "turku-native", preset)) {
+      t.evaluated = true;
+      t.measured = "median " + Metres(row->summary.median_m) + " m, within 5 m " +
+                   Pct(row->summary.within_5m_pct);
+      t.met = row->summary.median_m <= 0.5 && row->summary.within_5m_pct >= 99;
+      if (row->summary.median_m > 0.5) t.note += Missed(row->summary.median_m, 0.5, "m", true);
+      if (row->summary.within_5m_pct < 99) {
+        t.note += (t.note.empty() ? "" : "; ") + std::string("within 5 m missed by ") +
+                  Fmt(99 - row->summary.within_5m_pct, 1) + " points";
+      }
+    }
+    targets.push_back(t);
+  }
+  for (const std::string& preset : TargetPresets(rows)) {
+    Target t;
+    t.what = "turku-1m (" + Label(preset, rows) +
+             "): within 5 m >= 90% and ALE <= 2.39 m (the paper's Village)";
+    if (const RowResult* row = FindRow(rows, "turku-1m", preset)) {
+      t.evaluated = true;
+      t.measured = "within 5 m " + Pct(row->summary.within_5m_pct) + ", ALE " +
+                   Metres(row->summary.ale_m) + " m";
+      t.met = row->summary.within_5m_pct >= 90 && row->summary.ale_m <= 2.39;
+      if (row->summary.within_5m_pct < 90) {
+        t.note += "within 5 m missed by " + Fmt(90 - row->summary.within_5m_pct, 1) + " points";
+      }
+      if (row->summary.ale_m > 2.39) {
+        t.note += (t.note.empty() ? "" : "; ") + Missed(row->summary.ale_m, 2.39, "m", true);
+      }
+    }
+    targets.push_back(t);
+  }
+  for (const char* naive_method : {"naive-sift", "naive-sift-flann"}) {
+    Target t;
+    t.what = std::string("turku-1m: the naive baseline (") + naive_method +
+             ") loses more than half the frames (within 5 m < 50%)";
+    if (const RowResult* row = FindRow(rows, "turku-1m", naive_method)) {
+      t.evaluated = true;
+      t.measured = "naive within 5 m " + Pct(row->summary.within_5m_pct) + ", localized " +
+                   Pct(LocalizedPct(*row));
+      t.met = row->summary.within_5m_pct < 50;
+      if (!t.met) {
+        t.note = "it keeps " + Pct(row->summary.within_5m_pct) + " of the frames within 5 m";
+      }
+    }
+    targets.push_back(t);
+  }
+  for (const std::string& preset : TargetPresets(rows)) {
+    Target t;
+    t.what = "turku-native (" + Label(preset, rows) +
+             "): median time per frame <= 0.2 s, no position prior, paper-size map";
+    if (const RowResult* row = FindRow(rows, "turku-native", preset)) {
+      t.evaluated = true;
+      t.measured = Seconds(row->summary.median_time_s) + " s median (" +
+                   std::to_string(row->map_width) + " x " + std::to_string(row->map_height) +
+                   " px map)";
+      t.met = row->summary.median_time_s <= 0.2;
+      if (!t.met) t.note = Missed(row->summary.median_time_s, 0.2, "s", true);
+    }
+    targets.push_back(t);
+  }
+  for (const std::string& preset : TargetPresets(rows)) {
+    for (const char* naive_method : {"naive-sift", "naive-sift-flann"}) {
+      Target t;
+      t.what = "turku-native (" + Label(preset, rows) + "): >= 5x faster than " + naive_method +
+               " at equal or better accuracy";
+      const RowResult* row = FindRow(rows, "turku-native", preset);
+      const RowResult* naive = FindRow(rows, "turku-native", naive_method);
+      if (row && naive) {
+        t.evaluated = true;
+        const double ratio = naive->summary.median_time_s / row->summary.median_time_s;
+        const bool accurate =
+            row->summary.within_5m_pct >= naive->summary.within_5m_pct &&
+            (naive->summary.localized == 0 || row->summary.median_m <= naive->summary.median_m);
+        t.measured = Fmt(ratio, 1) + "x (" + Seconds(naive->summary.median_time_s) + " s vs " +
+                     Seconds(row->summary.median_time_s) + " s); within 5 m " +
+                     Pct(row->summary.within_5m_pct) + " vs " + Pct(naive->summary.within_5m_pct) +
+                     ", median " + Metres(row->summary.median_m) + " m vs " +
+                     Metres(naive->summary.median_m) + " m";
+        t.met = ratio >= 5 && accurate;
+        if (ratio < 5) t.note = "speed-up missed by " + Fmt(5 - ratio, 1) + "x";
+        if (!accurate) t.note += (t.note.empty() ? "" : "; ") + std::string("less accurate");
+      }
+      targets.push_back(t);
+    }
+  }
+  {
+    Target t;
+    t.what = "scaling (sift): time per frame grows < 2x when the map area grows 16x";
+    const RowResult* one = FindRow(rows, "scale-1x", "sift");
+    const RowResult* sixteen = FindRow(rows, "scale-16x", "sift");
+    if (one && sixteen) {
+      t.evaluated = true;
+      const double growth = sixteen->summary.median_time_s / one->summary.median_time_s;
+      t.measured = Fmt(growth, 2) + "x (" + Seconds(one->summary.median_time_s) + " s -> " +
+                   Seconds(sixteen->summary.median_time_s) + " s)";
+      const RowResult* e1 = FindRow(rows, "scale-1x", "sift-exhaustive");
+      const RowResult* e16 = FindRow(rows, "scale-16x", "sift-exhaustive");
+      if (e1 && e16) {
+        t.measured +=
+            "; exhaustive " + Fmt(e16->summary.median_time_s / e1->summary.median_time_s, 1) + "x";
+      }
+      t.met = growth < 2;
+      if (!t.met) t.note = "missed by " + Fmt(growth - 2, 2) + "x";
+    }
+    targets.push_back(t);
+  }
+  return targets;
+}
+
+// ---- plots --------------------------------------------------------------------------------------
+
+const cv::Scalar kBlack(0, 0, 0), kGrey(200, 200, 200), kDarkGrey(110, 110, 110);
+
+cv::Scalar MethodColour(const std::string& method) {
+  static const std::map<std::string, cv::Scalar> colours = {{"sift", {200, 90, 20}},
+                                                            {"orb", {20, 140, 240}},
+                                                            {"sift-exhaustive", {60, 160, 40}},
+                                                            {"orb-exhaustive", {160, 60, 150}},
+                                                            {"naive-sift", {40, 40, 220}},
+                                                            {"naive-sift-flann", {130, 130, 250}},
+                                                            {"sift-no-altitude", {90, 90, 90}}};
+  const auto it = colours.find(method);
+  return it == colours.end() ? kBlack : it->second;
+}
+
+void Text(cv::Mat& image, const std::string& text, cv::Point at, double scale = 0.45,
+          const cv::Scalar& colour = kBlack, int thickness = 1) {
+  cv::putText(image, text, at, cv::FONT_HERSHEY_SIMPLEX, scale, colour, thickness, cv::LINE_AA);
+}
+
+// A plot area with logarithmic y (and optionally x) axes.
+struct Axes {
+  cv::Rect area;
+  double x0, x1, y0, y1;  // data range (log10 when the axis is logarithmic)
+  bool log_x = false;
+  cv::Point Map(double x, double y) const {
+    const double lx = log_x ? std::log10(x) : x;
+    const double ly = std::log10(std::max(y, std::pow(10.0, y0)));
+    return {
+        area.x + static_cast<int>(std::lround((lx - x0) / (x1 - x0) * area.width)),
+        area.y + area.height - static_cast<int>(std::lround((ly - y0) / (y1 - y0) * area.height))};
+  }
+  void DrawYGrid(cv::Mat& image, const std::vector<double>& ticks, const std::string& unit) const {
+    for (double tick : ticks) {
+      const int y = Map(x0 == x1 ? 0 : (log_x ? std::pow(10.0, x0) : x0), tick).y;
+      cv::line(image, {area.x, y}, {area.x + area.width, y}, kGrey, 1, cv::LINE_AA);
+      std::ostringstream label;
+      label << tick << unit;
+      Text(image, label.str(), {area.x - 62, y + 5}, 0.4, kDarkGrey);
+    }
+    cv::rectangle(image, area, kDarkGrey, 1);
+  }
+};
+
+void WriteErrorPlot(const std::string& path, const std::vector<Scene>& scenes,
+                    const std::vector<RowResult>& rows) {
+  std::vector<const Scene*> panels;
+  for (const Scene& scene : scenes) {
+    if (!IsScaling(scene) && FindRow(rows, scene.name, "sift")) panels.push_back(&scene);
+  }
+  if (panels.empty()) return;
+  const int width = 1100, panel_height = 300, top = 44;
+  cv::Mat image(top + panel_height * static_cast<int>(panels.size()) + 10, width, CV_8UC3,
+                cv::Scalar::all(255));
+  Text(image, "Localization error per frame against the frame-centre truth (log scale)", {70, 28},
+       0.6);
+  for (std::size_t p = 0; p < panels.size(); ++p) {
+    const Scene& scene = *panels[p];
+    // Frame positions: the frame order of the row with the most frames.
+    std::map<std::string, int> order;
+    int total = 0;
+    std::vector<const RowResult*> scene_rows;
+    for (const RowResult& row : rows) {
+      if (row.scene != scene.name) continue;
+      scene_rows.push_back(&row);
+      if (static_cast<int>(row.records.size()) > total) {
+        total = static_cast<int>(row.records.size());
+        order.clear();
+        for (int i = 0; i < total; ++i) order[row.records[i].frame] = i;
+      }
+    }
+    const int panel_top = top + static_cast<int>(p) * panel_height;
+    Text(image, scene.name + " (" + std::to_string(total) + " frames, by frame index)",
+         {70, panel_top + 20}, 0.5);
+    // The band above the axes holds one row of "no fix" crosses per method.
+    const int band = 12 * static_cast<int>(scene_rows.size()) + 6;
+    Axes axes;
+    axes.area = cv::Rect(70, panel_top + 30 + band, width - 300, panel_height - 70 - band);
+    axes.x0 = -0.5;
+    axes.x1 = std::max(1, total) - 0.5;
+    axes.y0 = -2;  // 0.01 m
+    axes.y1 = 3;   // 1000 m
+    axes.DrawYGrid(image, {0.01, 0.1, 1, 10, 100, 1000}, " m");
+    cv::rectangle(image, cv::Rect(axes.area.x, panel_top + 30, axes.area.width, band), kGrey, 1);
+    Text(image, "no fix", {axes.area.x - 62, panel_top + 30 + band / 2 + 5}, 0.4, kDarkGrey);
+    const int five = axes.Map(0, 5).y;
+    const cv::Scalar pink(120, 120, 255);
+    cv::line(image, {axes.area.x, five}, {axes.area.x + axes.area.width, five}, pink, 1,
+             cv::LINE_AA);
+    Text(image, "5 m", {axes.area.x + axes.area.width + 4, five + 4}, 0.4, pink);
+    for (std::size_t m = 0; m < scene_rows.size(); ++m) {
+      const RowResult& row = *scene_rows[m];
+      const cv::Scalar colour = MethodColour(row.method);
+      const bool full = row.records.size() == static_cast<std::size_t>(total);
+      cv::Point previous(-1, -1);
+      for (const FrameRecord& r : row.records) {
+        const int index = order.count(r.frame) ? order[r.frame] : 0;
+        const cv::Point at = axes.Map(index, std::min(std::max(r.error_m, 0.01), 999.0));
+        if (!r.success) {
+          cv::drawMarker(image, {at.x, panel_top + 30 + 9 + 12 * static_cast<int>(m)}, colour,
+                         cv::MARKER_TILTED_CROSS, 8, 2, cv::LINE_AA);
+          previous = {-1, -1};
+          continue;
+        }
+        if (previous.x >= 0 && full) cv::line(image, previous, at, colour, 1, cv::LINE_AA);
+        cv::circle(image, at, full ? 3 : 4, colour, full ? cv::FILLED : 2, cv::LINE_AA);
+        previous = at;
+      }
+      const cv::Point key(width - 215, axes.area.y + 10 + 18 * static_cast<int>(m));
+      cv::circle(image, key, 4, colour, full ? cv::FILLED : 2, cv::LINE_AA);
+      Text(image, row.method + (full ? "" : " (" + std::to_string(row.frames) + " frames)"),
+           {key.x + 10, key.y + 5}, 0.42);
+    }
+  }
+  cv::imwrite(path, image);
+}
+
+void WriteScalingPlot(const std::string& path, const std::vector<RowResult>& rows) {
+  std::vector<const RowResult*> series[2];
+  const char* methods[2] = {"sift", "sift-exhaustive"};
+  double max_time = 0.01, min_time = 10, max_area = 0, min_area = 1e9;
+  for (int m = 0; m < 2; ++m) {
+    for (int copies : {1, 4, 16, 64}) {
+      const RowResult* row = FindRow(rows, "scale-" + std::to_string(copies) + "x", methods[m]);
+      if (!row) continue;
+      series[m].push_back(row);
+      max_time = std::max(max_time, row->summary.median_time_s);
+      min_time = std::min(min_time, row->summary.median_time_s);
+      max_area = std::max(max_area, row->map_area_km2);
+      min_area = std::min(min_area, row->map_area_km2);
+    }
+  }
+  if (series[0].empty() && series[1].empty()) return;
+  cv::Mat image(520, 820, CV_8UC3, cv::Scalar::all(255));
+  Text(image, "Median time per frame vs map area (turku 1 m/px and its mosaics)", {70, 28}, 0.6);
+  Axes axes;
+  axes.area = cv::Rect(90, 60, 560, 390);
+  axes.log_x = true;
+  axes.x0 = std::floor(std::log10(min_area) * 2) / 2 - 0.15;
+  axes.x1 = std::ceil(std::log10(max_area) * 2) / 2 + 0.15;
+  axes.y0 = std::floor(std::log10(min_time));
+  axes.y1 = std::ceil(std::log10(max_time));
+  if (axes.y1 - axes.y0 < 2) axes.y1 = axes.y0 + 2;
+  std::vector<double> ticks;
+  for (int e = static_cast<int>(axes.y0); e <= static_cast<int>(axes.y1); ++e) {
+    ticks.push_back(std::pow(10.0, e));
+  }
+  axes.DrawYGrid(image, ticks, " s");
+  for (const RowResult* row : series[0].empty() ? series[1] : series[0]) {
+    const int x = axes.Map(row->map_area_km2, ticks.front()).x;
+    cv::line(image, {x, axes.area.y}, {x, axes.area.y + axes.area.height}, kGrey, 1);
+    Text(image, Fmt(row->map_area_km2, row->map_area_km2 < 10 ? 2 : 1),
+         {x - 16, axes.area.y + axes.area.height + 18}, 0.4, kDarkGrey);
+  }
+  Text(image, "map area, km^2 (log)", {axes.area.x + 200, axes.area.y + axes.area.height + 42},
+       0.45, kDarkGrey);
+  for (int m = 0; m < 2; ++m) {
+    const cv::Scalar colour = MethodColour(methods[m]);
+    cv::Point previous(-1, -1);
+    for (const RowResult* row : series[m]) {
+      const cv::Point at = axes.Map(row->map_area_km2, row->summary.median_time_s);
+      if (previous.x >= 0) cv::line(image, previous, at, colour, 2, cv::LINE_AA);
+      cv::circle(image, at, 4, colour, cv::FILLED, cv::LINE_AA);
+      Text(image, Seconds(row->summary.median_time_s) + " s", {at.x + 6, at.y - 6}, 0.4, colour);
+      previous = at;
+    }
+    const cv::Point key(axes.area.x + axes.area.width + 20, axes.area.y + 20 + 22 * m);
+    cv::circle(image, key, 5, colour, cv::FILLED, cv::LINE_AA);
+    Text(image, m == 0 ? "retrieval (sift)" : "exhaustive (sift)", {key.x + 10, key.y + 5}, 0.45);
+  }
+  cv::imwrite(path, image);
+}
+
+// ---- markdown -----------------------------------------------------------------------------------
+
+std::string LocalizationTable(const std::vector<Scene>& scenes,
+                              const std::vector<RowResult>& rows) {
+  std::ostringstream md;
+  md << "| scene | method | frames | ALE (m) | median (m) | within 5 m | localized | "
+        "time median (s) | time mean (s) | speed-up vs naive (BF / FLANN) | index build (s) | "
+        "peak memory (MB) | within 1 sigma |\n"
+     << "|---|---|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|\n";
+  for (const Scene& scene : scenes) {
+    if (IsScaling(scene)) continue;
+    const RowResult* naive = FindRow(rows, scene.name, "naive-sift");
+    const RowResult* naive_flann = FindRow(rows, scene.name, "naive-sift-flann");
+    for (const RowResult& row : rows) {
+      if (row.scene != scene.name) continue;
+      const Summary& s = row.summary;
+      const bool any = s.localized > 0;
+      const bool is_naive = row.method.rfind("naive", 0) == 0;
+      const auto speedup = [&](const RowResult* baseline) {
+        return baseline ? Fmt(baseline->summary.median_time_s / s.median_time_s, 1) + "x"
+                        : std::string("-");
+      };
+      md << "| " << scene.name << " | " << row.method << " | " << row.frames << " | "
+         << (any ? Metres(s.ale_m) : "-") << " | " << (any ? Metres(s.median_m) : "-") << " | "
+         << Pct(s.within_5m_pct) << " | " << Pct(LocalizedPct(row)) << " | "
+         << Seconds(s.median_time_s) << " | " << Seconds(s.mean_time_s) << " | "
+         << (is_naive ? std::string("-") : speedup(naive) + " / " + speedup(naive_flann)) << " | "
+         << Seconds(row.index_build_s) << (row.index_loaded ? "*" : "") << " | "
+         << Fmt(row.peak_rss_mb, 0) << " | " << (is_naive || !any ? "-" : Pct(s.within_sigma_pct))
+         << " |\n";
+    }
+  }
+  return md.str();
+}
+
+// ---- uncertainty calibration --------------------------------------------------------------------
+
+// sigma_m = hypot(scale * s_cov, floor) (LocalizerOptions); the fit looks for the scale and floor
+// that put 68% of the errors within sigma_m, over the simulated scenes, whose truth is exact.
+struct CalibrationRow {
+  std::string scene, method;
+  std::vector<std::pair<double, double>> errors;  // (error, s_cov)
+};
+
+struct Calibration {
+  double scale = 1, floor = 0;  // what the results were made with
+  double fit_scale = 1, fit_floor = 0;
+  std::vector<CalibrationRow> rows;
+};
+
+double WithinPct(const std::vector<std::pair<double, double>>& errors, double scale, double floor) {
+  if (errors.empty()) return 0;
+  int within = 0;
+  for (const auto& [error, s_cov] : errors) within += error <= std::hypot(scale * s_cov, floor);
+  return 100.0 * within / errors.size();
+}
+
+Calibration Calibrate(const std::vector<Scene>& scenes, const std::vector<RowResult>& rows) {
+  Calibration calibration;
+  bool first = true;
+  for (const RowResult& row : rows) {
+    const auto scene = std::find_if(scenes.begin(), scenes.end(),
+                                    [&](const Scene& s) { return s.name == row.scene; });
+    if (scene == scenes.end() || !scene->simulated || IsScaling(*scene) || row.preset.empty() ||
+        row.method == "sift-no-altitude" || row.uncertainty_scale <= 0) {
+      continue;
+    }
+    if (first) {
+      calibration.scale = row.uncertainty_scale;
+      calibration.floor = row.uncertainty_floor_m;
+      first = false;
+    }
+    CalibrationRow entry{row.scene, row.method, {}};
+    for (const FrameRecord& r : row.records) {
+      if (!r.success || r.error_m < 0) continue;
+      // The covariance part of sigma_m, from the model the row was made with.
+      const double floor = row.uncertainty_floor_m;
+      const double s_cov =
+          std::sqrt(std::max(0.0, r.sigma_m * r.sigma_m - floor * floor)) / row.uncertainty_scale;
+      entry.errors.push_back({r.error_m, s_cov});
+    }
+    if (!entry.errors.empty()) calibration.rows.push_back(entry);
+  }
+  std::vector<std::pair<double, double>> all;
+  for (const CalibrationRow& row : calibration.rows) {
+    all.insert(all.end(), row.errors.begin(), row.errors.end());
+  }
+  double best = std::numeric_limits<double>::infinity();
+  for (int a = 4; a <= 16; ++a) {    // scale 1 ... 4 in steps of 0.25
+    for (int f = 0; f <= 50; ++f) {  // floor 0 ... 0.5 m in steps of 1 cm
+      const double scale = a * 0.25, floor = f * 0.01;
+      // The share over all fixes counts 4 times the mean of the rows'.
+      double cost = 4 * std::pow(WithinPct(all, scale, floor) - 68, 2);
+      for (const CalibrationRow& row : calibration.rows) {
+        cost += std::pow(WithinPct(row.errors, scale, floor) - 68, 2) / calibration.rows.size();
+      }
+      if (cost < best) {
+        best = cost;
+        calibration.fit_scale = scale;
+        calibration.fit_floor = floor;
+      }
+    }
+  }
+  return calibration;
+}
+
+std::string CalibrationSection(const Calibration& c) {
+  if (c.rows.empty()) return "";
+  std::vector<std::pair<double, double>> all;
+  for (const CalibrationRow& row : c.rows)
+    all.insert(all.end(), row.errors.begin(), row.errors.end());
+  std::ostringstream md;
+  md << "\n## Uncertainty calibration\n\n"
+     << "`sigma_m = hypot(uncertainty_scale * s_cov, uncertainty_floor_m)`, s_cov the 68% radius "
+        "of the refined homography's covariance at the frame centre. Share of fixes within "
+        "sigma_m on the simulated scenes (exact truth), with the values these results were made "
+        "with (scale "
+     << Fmt(c.scale, 2) << ", floor " << Fmt(c.floor, 2) << " m), and with the values that fit "
+     << "68% best over these rows (scale " << Fmt(c.fit_scale, 2) << ", floor "
+     << Fmt(c.fit_floor, 2) << " m):\n\n"
+     << "| scene | method | fixes | within sigma | within sigma (fit) |\n|---|---|--:|--:|--:|\n";
+  for (const CalibrationRow& row : c.rows) {
+    md << "| " << row.scene << " | " << row.method << " | " << row.errors.size() << " | "
+       << Pct(WithinPct(row.errors, c.scale, c.floor)) << " | "
+       << Pct(WithinPct(row.errors, c.fit_scale, c.fit_floor)) << " |\n";
+  }
+  md << "| all | | " << all.size() << " | " << Pct(WithinPct(all, c.scale, c.floor)) << " | "
+     << Pct(WithinPct(all, c.fit_scale, c.fit_floor)) << " |\n";
+  return md.str();
+}
+
+}  // namespace
+
+std::string HeadlineTable(const std::vector<Scene>& scenes, const std::vector<RowResult>& rows) {
+  std::vector<std::string> methods = TargetPresets(rows);
+  methods.push_back("naive-sift");
+  methods.push_back("naive-sift-flann");
+  std::ostringstream md;
+  md << "| scene | method | ALE (m) | median (m) | within 5 m | localized | time per frame "
+        "(median) |\n|---|---|--:|--:|--:|--:|--:|\n";
+  for (const Scene& scene : scenes) {
+    if (IsScaling(scene)) continue;
+    for (const std::string& method : methods) {
+      const RowResult* row = FindRow(rows, scene.name, method);
+      if (!row) continue;
+      const Summary& s = row->summary;
+      const bool any = s.localized > 0;
+      md << "| " << scene.name << " | "
+         << (method == "naive-sift"         ? "naive OpenCV SIFT (BF)"
+             : method == "naive-sift-flann" ? "naive OpenCV SIFT (FLANN)"
+                                            : method)
+         << " | " << (any ? Metres(s.ale_m) : "-") << " | " << (any ? Metres(s.median_m) : "-")
+         << " | " << Pct(s.within_5m_pct) << " | " << Pct(LocalizedPct(*row)) << " | "
+         << Seconds(s.median_time_s) << " s |\n";
+    }
+  }
+  return md.str();
+}
+
+std::string WriteReport(const SuiteOptions& options, const RunInfo& info,
+                        const std::vector<Scene>& scenes, const std::vector<RowResult>& rows) {
+  fs::create_directories(options.results);
+  const std::string stem = options.results + "/" + options.date + (options.quick ? "-quick" : "");
+  const std::string stem_name = fs::path(stem).filename().string();
+  const std::vector<Target> targets = Targets(rows);
+  const Calibration calibration = Calibrate(scenes, rows);
+  double rows_wall_s = 0;
+  for (const RowResult& row : rows) rows_wall_s += row.wall_s;
+
+  // JSON: every number.
+  {
+    JsonObject root(0);
+    root.Str("date", options.date)
+        .Str("commit", info.commit)
+        .Raw("machine", JsonObject(2)
+                            .Str("cpu", info.cpu)
+                            .Num("cores", info.cores)
+                            .Str("opencv", info.opencv)
+                            .Num("load_average_start", info.load_start)
+                            .Num("load_average_end", info.load_end)
+                            .ToString())
+        .Raw("options", JsonObject(2)
+                            .Bool("quick", options.quick)
+                            .Num("frames_per_simulated_scene", options.frames)
+                            .Num("exhaustive_frames", options.exhaustive_frames)
+                            .Num("scaling_frames", options.scaling_frames)
+                            .Num("scaling_exhaustive_frames", options.scaling_exhaustive_frames)
+                            .ToString())
+        .Num("suite_wall_s", info.wall_s)
+        .Num("rows_wall_s", rows_wall_s)
+        .Str("best_preset", BestPreset(rows));
+    std::vector<std::string> scene_json;
+    for (const Scene& scene : scenes) {
+      scene_json.push_back(JsonObject(4)
+                               .Str("name", scene.name)
+                               .Str("description", scene.description)
+                               .Str("map", scene.map_label)
+                               .Num("copies", scene.copies)
+                               .ToString());
+    }
+    root.Raw(
+        "scenes", "[\n    " + [&] {
+          std::string joined;
+          for (std::size_t i = 0; i < scene_json.size(); ++i) {
+            joined += (i ? ",\n    " : "") + scene_json[i];
+          }
+          return joined;
+        }() + "\n  ]");
+    std::vector<std::string> row_json;
+    for (const RowResult& row : rows) row_json.push_back(RowJson(row));
+    std::string joined;
+    for (std::size_t i = 0; i < row_json.size(); ++i) joined += (i ? ",\n    " : "") + row_json[i];
+    root.Raw("rows", "[\n    " + joined + "\n  ]");
+    std::vector<std::string> target_json;
+    for (const Target& t : targets) {
+      target_json.push_back(JsonObject(4)
+                                .Str("target", t.what)
+                                .Str("measured", t.measured)
+                                .Raw("met", t.evaluated ? (t.met ? "true" : "false") : "null")
+                                .Str("note", t.note)
+                                .ToString());
+    }
+    joined.clear();
+    for (std::size_t i = 0; i < target_json.size(); ++i) {
+      joined += (i ? ",\n    " : "") + target_json[i];
+    }
+    root.Raw("targets", "[\n    " + joined + "\n  ]");
+    std::vector<std::string> calibration_rows;
+    for (const CalibrationRow& row : calibration.rows) {
+      calibration_rows.push_back(
+          JsonObject(6)
+              .Str("scene", row.scene)
+              .Str("method", row.method)
+              .Num("fixes", static_cast<double>(row.errors.size()))
+              .Num("within_sigma_pct", WithinPct(row.errors, calibration.scale, calibration.floor))
+              .Num("within_sigma_pct_fit",
+                   WithinPct(row.errors, calibration.fit_scale, calibration.fit_floor))
+              .ToString());
+    }
+    joined.clear();
+    for (std::size_t i = 0; i < calibration_rows.size(); ++i) {
+      joined += (i ? ",\n      " : "") + calibration_rows[i];
+    }
+    root.Raw("uncertainty_calibration", JsonObject(2)
+                                            .Num("uncertainty_scale", calibration.scale)
+                                            .Num("uncertainty_floor_m", calibration.floor)
+                                            .Num("fit_uncertainty_scale", calibration.fit_scale)
+                                            .Num("fit_uncertainty_floor_m", calibration.fit_floor)
+                                            .Raw("rows", "[\n      " + joined + "\n    ]")
+                                            .ToString());
+    std::ofstream(stem + ".json") << root.ToString() << "\n";
+  }
+
+  WriteErrorPlot(stem + "-errors.png", scenes, rows);
+  WriteScalingPlot(stem + "-scaling.png", rows);
+
+  std::ostringstream md;
+  md << "# glvl benchmark, " << options.date << (options.quick ? " (quick)" : "") << "\n\n"
+     << "Code: commit " << info.commit << ". Machine: " << info.cpu << ", " << info.cores
+     << " cores, OpenCV " << info.opencv << ". The rows took " << Fmt(rows_wall_s / 60, 1)
+     << " min (the sum of their wall times, index builds included); this run of the suite "
+     << Fmt(info.wall_s / 60, 1) << " min; load average " << Fmt(info.load_start, 1)
+     << " at the start, " << Fmt(info.load_end, 1)
+     << " at the end (other work on the machine slows the timings; each row's load average is in "
+        "the JSON). Made by `make bench` (`glvl-bench`, see bench/README.md); all numbers in `"
+     << stem_name << ".json`.\n\n";
+
+  md << "## Scenes\n\n| scene | frames | map | what |\n|---|--:|---|---|\n";
+  for (const Scene& scene : scenes) {
+    const RowResult* any = nullptr;
+    for (const RowResult& row : rows) {
+      if (row.scene == scene.name && !any) any = &row;
+    }
+    if (!any) continue;
+    const double mpp = any->map_area_km2 > 0 && any->map_width > 0
+                           ? std::sqrt(any->map_area_km2 * 1e6 / any->map_width / any->map_height)
+                           : 0;
+    md << "| " << scene.name << " | " << any->scene_frames << " | " << scene.map_label << ", "
+       << any->map_width << " x " << any->map_height << " px, " << Fmt(mpp, mpp < 0.5 ? 3 : 2)
+       << " m/px | " << scene.description << " |\n";
+  }
+
+  md << "\n## Localization (as the paper's Table II)\n\n"
+     << "Errors are geodesic distances from the fix to the frame-centre ground truth. ALE and "
+        "median are over localized frames; within 5 m is of all frames (a frame without a fix is "
+        "not within 5 m). Time per frame is the wall-clock time of `Localize()` (image decoding "
+        "excluded), on the machine above; no position prior is ever used, the altitude comes from "
+        "meta.csv or EXIF (except `sift-no-altitude`, which searches scales). Index build is "
+        "`PatchIndex::build_seconds()` (for the naive baselines: SIFT over the whole map, plus the "
+        "FLANN index; * = loaded from the cache, time from when it was built). Peak memory is the "
+        "row's process (ru_maxrss). Within 1 sigma: share of fixes whose error is at most their "
+        "sigma_m (honest: about 68%). Exhaustive rows use an evenly spaced subset of the "
+        "frames.\n\n"
+     << LocalizationTable(scenes, rows);
+
+  const RowResult* brighton = FindRow(rows, "brighton", "sift");
+  if (brighton && brighton->has_alt) {
+    md << "\n### brighton against both truths\n\n"
+       << "`truth.csv` is the camera position from EXIF GPS; `truth_centre.csv` is where the "
+          "OpenDroneMap reconstruction's optical axis meets the ground, the quantity glvl "
+          "estimates. The cameras are tilted 0.8-2.7 deg, so the two differ by 0.6-1.9 m.\n\n"
+       << "| method | median vs truth.csv (m) | median vs truth_centre.csv (m) | ALE vs truth.csv "
+          "| ALE vs truth_centre.csv | within 5 m (both) |\n|---|--:|--:|--:|--:|--:|\n";
+    for (const RowResult& row : rows) {
+      if (row.scene != "brighton" || !row.has_alt || row.summary.localized == 0) continue;
+      md << "| " << row.method << " | " << Metres(row.summary.median_m) << " | "
+         << Metres(row.summary_alt.median_m) << " | " << Metres(row.summary.ale_m) << " | "
+         << Metres(row.summary_alt.ale_m) << " | " << Pct(row.summary.within_5m_pct) << " / "
+         << Pct(row.summary_alt.within_5m_pct) << " |\n";
+    }
+  }
+
+  md << "\n## Retrieval alone (as the paper's Table III)\n\n"
+     << "Recall@K: share of frames for which one of the K best patches (VLAD, cosine similarity) "
+        "has a window holding the frame-centre truth (`Localizer::Retrieve`, "
+        "`Patch::Contains`). Exhaustive search ranks nothing: n/a (trivially 100% at K = all "
+        "patches).\n\n"
+     << "| scene | method | patches | R@1 | R@5 | R@10 | R@20 |\n|---|---|--:|--:|--:|--:|--:|\n";
+  for (const Scene& scene : scenes) {
+    for (const RowResult& row : rows) {
+      if (row.scene != scene.name || row.method.rfind("naive", 0) == 0 ||
+          row.method == "sift-no-altitude") {
+        continue;
+      }
+      md << "| " << scene.name << " | " << row.method << " | " << row.patches;
+      for (std::size_t i = 0; i < RecallK().size(); ++i) {
+        md << " | " << (row.recall.empty() ? "n/a" : Pct(row.recall[i]));
+      }
+      md << " |\n";
+    }
+  }
+
+  bool any_scaling = false;
+  for (const RowResult& row : rows) any_scaling |= row.scene.rfind("scale-", 0) == 0;
+  if (any_scaling) {
+    md << "\n## Scaling with the map area\n\n"
+       << "The turku 1 m/px map, and mosaics of 2 x 2, 4 x 4 and 8 x 8 copies of it: the "
+          "original once, unchanged and with its own georeference, at cell (n/2, n/2), the other "
+          "copies mirrored (a reflection cannot be undone by rotation-invariant features, a "
+          "rotation could), rolled cyclically by a random offset and colour graded. The frames "
+          "are turku-1m's (over the original copy); retrieval rows use "
+       << options.scaling_frames << " of them, exhaustive rows "
+       << options.scaling_exhaustive_frames
+       << ". Exhaustive search matches patches in map order and stops at the first strong one, "
+          "so its time depends on where the original copy lies.\n\n"
+       << "| map | area (km^2) | patches | method | frames | within 5 m | localized | "
+          "time median (s) | time mean (s) | index build (s) | index file (MB) | peak memory "
+          "(MB) | R@5 |\n|---|--:|--:|---|--:|--:|--:|--:|--:|--:|--:|--:|--:|\n";
+    for (const Scene& scene : scenes) {
+      if (!IsScaling(scene)) continue;
+      for (const RowResult& row : rows) {
+        if (row.scene != scene.name) continue;
+        md << "| " << scene.copies << "x (" << row.map_width << " x " << row.map_height << " px) | "
+           << Fmt(row.map_area_km2, 2) << " | " << row.patches << " | " << row.method << " | "
+           << row.frames << " | " << Pct(row.summary.within_5m_pct) << " | "
+           << Pct(LocalizedPct(row)) << " | " << Seconds(row.summary.median_time_s) << " | "
+           << Seconds(row.summary.mean_time_s) << " | " << Seconds(row.index_build_s)
+           << (row.index_loaded ? "*" : "") << " | " << Fmt(row.index_file_mb, 0) << " | "
+           << Fmt(row.peak_rss_mb, 0) << " | "
+           << (row.recall.size() > 1 ? Pct(row.recall[1]) : "n/a") << " |\n";
+      }
+    }
+  }
+
+  md << CalibrationSection(calibration);
+
+  md << "\n## Targets\n\n| target | measured | status |\n|---|---|---|\n";
+  for (const Target& t : targets) {
+    md << "| " << t.what << " | " << (t.evaluated ? t.measured : "not measured") << " | "
+       << (!t.evaluated ? "n/a"
+           : t.met      ? "met"
+                        : "**missed**: " + t.note)
+       << " |\n";
+  }
+  md << "\nBest preset (highest within 5 m on turku-native, then the fastest): `"
+     << BestPreset(rows) << "`; the default preset is `" << DefaultPreset()
+     << "`. The naive baseline is run twice: with exact nearest neighbours (naive-sift, "
+        "cv::BFMatcher) and with approximate ones (naive-sift-flann, as in OpenCV's "
+        "feature-homography tutorial).\n";
+
+  md << "\n## Plots\n\n![error per frame](" << stem_name << "-errors.png)\n\n![time per frame vs "
+     << "map area](" << stem_name << "-scaling.png)\n";
+
+  if (!options.notes.empty() && fs::exists(options.notes)) {
+    std::ifstream in(options.notes);
+    std::stringstream notes;
+    notes << in.rdbuf();
+    md << "\n## Closing note\n\n" << notes.str();
+  }
+  const std::string path = stem + ".md";
+  std::ofstream out(path);
+  out << md.str();
+  GLVL_CHECK_IO(out.good(), "cannot write '" << path << "'");
+  return path;
+}
+
+}  // namespace glvl::bench

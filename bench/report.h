@@ -1,0 +1,29 @@
+// The benchmark's outputs: <date>.md (paper-style tables, targets), <date>.json (every number)
+// and the plots <date>-errors.png and <date>-scaling.png.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "bench/bench.h"
+
+namespace glvl::bench {
+
+// What the results say about the machine and the run.
+struct RunInfo {
+  std::string commit;  // git commit of the code measured ("abc1234", "+ local changes")
+  std::string cpu;
+  int cores = 0;
+  std::string opencv;
+  double wall_s = 0;  // the whole suite
+  double load_start = 0, load_end = 0;
+};
+
+// Writes the markdown, JSON and plots into options.results and returns the markdown's path.
+std::string WriteReport(const SuiteOptions& options, const RunInfo& info,
+                        const std::vector<Scene>& scenes, const std::vector<RowResult>& rows);
+
+// The headline table (best preset and the naive baseline per scene), as in the README.
+std::string HeadlineTable(const std::vector<Scene>& scenes, const std::vector<RowResult>& rows);
+
+}  // namespace glvl::bench

@@ -1,0 +1,366 @@
+// One row of the benchmark, run in its own process: a method localizing a scene's frames.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <opencv2/imgcodecs.hpp>
+
+#include "bench/bench.h"
+#include "bench/naive_baseline.h"
+#include "libglvl/camera/camera.h"
+#include "libglvl/camera/frame_meta.h"
+#include "libglvl/localization/localizer.h"
+#include "libglvl/localization/presets.h"
+#include "libglvl/util/check.h"
+#include "libglvl/util/config.h"
+#include "libglvl/util/progress.h"
+#include "libglvl/util/strings.h"
+#include "libglvl/util/timer.h"
+#include "plugins/builtin_plugins.h"
+
+namespace glvl::bench {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::vector<std::string> ListFrames(const std::string& folder) {
+  GLVL_CHECK_IO(fs::is_directory(folder), "frames folder '" << folder << "' is missing");
+  std::vector<std::string> names;
+  for (const auto& entry : fs::directory_iterator(folder)) {
+    const std::string name = entry.path().filename().string();
+    if (EndsWithNoCase(name, ".jpg") || EndsWithNoCase(name, ".png")) names.push_back(name);
+  }
+  std::sort(names.begin(), names.end());
+  GLVL_CHECK_IO(!names.empty(), "no frames in '" << folder << "'");
+  return names;
+}
+
+// `count` frames spread evenly over `names` (all of them when count >= their number).
+std::vector<std::string> EvenSubset(const std::vector<std::string>& names, int count) {
+  const int n = static_cast<int>(names.size());
+  if (count <= 0 || count >= n) return names;
+  std::vector<std::string> subset;
+  for (int i = 0; i < count; ++i) subset.push_back(names[(2 * i + 1) * n / (2 * count)]);
+  return subset;
+}
+
+// The index resolution the sift preset uses on `map` (the naive baseline reads the map there).
+double SiftIndexResolution(const GeoMap& map) {
+  Config config = Preset("sift");
+  const LocalizerOptions options = LocalizerOptions::FromConfig(config);
+  return std::max(map.meters_per_pixel() / options.index.upsample, options.index.min_resolution_m);
+}
+
+std::vector<FrameResult> ToFrameResults(const std::vector<FrameRecord>& records,
+                                        const std::vector<Fix>& fixes) {
+  std::vector<FrameResult> results;
+  for (std::size_t i = 0; i < records.size(); ++i) {
+    FrameResult result;
+    result.frame = records[i].frame;
+    result.fix = fixes[i];
+    results.push_back(result);
+  }
+  return results;
+}
+
+}  // namespace
+
+double LoadAverage() {
+  double load[1] = {0};
+  return getloadavg(load, 1) == 1 ? load[0] : 0;
+}
+
+RowResult RunRow(const SuiteOptions& options, const Scene& scene, const Method& method) {
+  RegisterBuiltinPlugins();
+  Timer wall;
+  RowResult row;
+  row.scene = scene.name;
+  row.method = method.name;
+  row.preset = method.preset;
+  row.load_before = LoadAverage();
+  const GeoMap map = GeoMap::Open(scene.map);
+  row.map_width = map.width();
+  row.map_height = map.height();
+  row.map_area_km2 = map.width() * map.height() * std::pow(map.meters_per_pixel(), 2) / 1e6;
+
+  const std::vector<std::string> all = ListFrames(scene.frames);
+  row.scene_frames = static_cast<int>(all.size());
+  int count = 0;
+  if (scene.copies > 0) {
+    count = method.exhaustive ? options.scaling_exhaustive_frames : options.scaling_frames;
+  } else if (method.exhaustive && scene.simulated) {
+    count = options.exhaustive_frames;
+  }
+  const std::vector<std::string> names = EvenSubset(all, count);
+  row.frames = static_cast<int>(names.size());
+  const Camera camera = Camera::Load(scene.camera);
+  const std::map<std::string, FrameMeta> metas =
+      scene.meta.empty() ? std::map<std::string, FrameMeta>() : ReadFrameMetaCsv(scene.meta);
+  const std::map<std::string, LatLon> truth = ReadTruthCsv(scene.truth);
+  std::map<std::string, LatLon> truth_alt;
+  if (!scene.truth_alt.empty()) truth_alt = ReadTruthCsv(scene.truth_alt);
+
+  const std::string label = scene.name + " / " + method.name;
+  const bool interactive = ProgressBar::IsTerminal(2);
+  std::unique_ptr<Localizer> localizer;
+  std::unique_ptr<NaiveSiftBaseline> naive;
+  const std::string index_path =
+      options.work + "/index/" + scene.index_key + "-" + method.preset + ".idx";
+  if (method.naive) {
+    NaiveOptions naive_options;
+    naive_options.resolution_m = SiftIndexResolution(map);
+    naive_options.flann = method.flann;
+    std::cerr << label << ": SIFT over the whole map at " << naive_options.resolution_m
+              << " m/px\n";
+    naive = std::make_unique<NaiveSiftBaseline>(map, naive_options);
+    row.index_build_s = naive->build_seconds();
+    row.map_features = naive->map_features();
+    row.index_resolution_m = naive->resolution_m();
+    row.patches = 1;
+  } else {
+    ProgressBar bar(std::cerr, label + " index", interactive);
+    localizer = std::make_unique<Localizer>(
+        map, Preset(method.preset), index_path,
+        [&](std::size_t done, std::size_t total) { bar.Update(done, total); });
+    bar.Finish();
+    const PatchIndex& index = localizer->index();
+    row.index_build_s = index.build_seconds();
+    row.index_loaded = localizer->index_loaded();
+    row.index_file_mb = fs::file_size(index_path) / 1e6;
+    row.index_resolution_m = index.resolution_m();
+    row.uncertainty_scale = localizer->options().uncertainty_scale;
+    row.uncertainty_floor_m = localizer->options().uncertainty_floor_m;
+    for (const PatchIndex::Entry& entry : index.entries()) row.patches += entry.empty ? 0 : 1;
+  }
+
+  const auto input_for = [&](const std::string& name) {
+    FrameInput input;
+    input.name = name;
+    input.camera = camera;
+    if (scene.meta.empty()) {
+      input.meta = ReadImageMeta(scene.frames + "/" + name);
+    } else {
+      const auto meta = metas.find(name);
+      if (meta != metas.end()) input.meta = meta->second;
+    }
+    if (!method.altitude) input.meta.rel_alt_m.reset();
+    return input;
+  };
+
+  std::vector<Fix> fixes;
+  ProgressBar bar(std::cerr, label, interactive);
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    bar.Update(i, names.size(), names[i]);
+    const cv::Mat image = cv::imread(scene.frames + "/" + names[i], cv::IMREAD_COLOR);
+    GLVL_CHECK_IO(!image.empty(), "cannot read frame " << names[i]);
+    const FrameInput input = input_for(names[i]);
+    fixes.push_back(naive ? naive->Localize(image, input) : localizer->Localize(image, input));
+  }
+  bar.Update(names.size(), names.size());
+  bar.Finish();
+
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    FrameRecord record;
+    const Fix& fix = fixes[i];
+    record.frame = names[i];
+    record.success = fix.success;
+    record.sigma_m = fix.sigma_m;
+    record.time_s = fix.time_s;
+    record.inliers = fix.inliers;
+    record.candidates = fix.candidates_tried;
+    record.reason = fix.reason;
+    row.records.push_back(record);
+  }
+  std::vector<FrameResult> results = ToFrameResults(row.records, fixes);
+  ScoreResults(truth, &results);
+  row.summary = Summarize(results, row.index_build_s);
+  for (std::size_t i = 0; i < results.size(); ++i) {
+    if (results[i].fix.success) row.records[i].error_m = results[i].error_m;
+  }
+  if (!truth_alt.empty()) {
+    row.has_alt = true;
+    std::vector<FrameResult> alt = ToFrameResults(row.records, fixes);
+    ScoreResults(truth_alt, &alt);
+    row.summary_alt = Summarize(alt, row.index_build_s);
+    for (std::size_t i = 0; i < alt.size(); ++i) {
+      if (alt[i].fix.success) row.records[i].error_alt_m = alt[i].error_m;
+    }
+  }
+
+  // Retrieval alone: the rank of the first patch whose window holds the frame-centre truth.
+  if (localizer && method.retrieval && method.altitude) {
+    const int k = RecallK().back();
+    std::vector<int> hits(RecallK().size(), 0);
+    ProgressBar recall_bar(std::cerr, label + " recall", interactive);
+    for (std::size_t i = 0; i < names.size(); ++i) {
+      recall_bar.Update(i, names.size());
+      const cv::Mat image = cv::imread(scene.frames + "/" + names[i], cv::IMREAD_COLOR);
+      const std::vector<Candidate> candidates = localizer->Retrieve(image, input_for(names[i]), k);
+      const cv::Point2d truth_pixel = map.Wgs84ToPixel(truth.at(names[i]));
+      int rank = 0;
+      for (std::size_t c = 0; c < candidates.size(); ++c) {
+        if (localizer->index().entries()[candidates[c].patch].patch.Contains(truth_pixel)) {
+          rank = static_cast<int>(c) + 1;
+          break;
+        }
+      }
+      row.records[i].correct_rank = rank;
+      for (std::size_t j = 0; j < RecallK().size(); ++j) {
+        if (rank > 0 && rank <= RecallK()[j]) ++hits[j];
+      }
+    }
+    recall_bar.Update(names.size(), names.size());
+    recall_bar.Finish();
+    for (int hit : hits) row.recall.push_back(100.0 * hit / names.size());
+  }
+  row.load_after = LoadAverage();
+  row.wall_s = wall.Seconds();
+  return row;
+}
+
+// Rows travel from the child to the driver as a config file (YAML), read back with Config.
+void RowResult::Save(const std::string& path) const {
+  Config config;
+  config.Set("scene", scene);
+  config.Set("method", method);
+  config.Set("preset", preset);
+  config.Set("frames", frames);
+  config.Set("scene_frames", scene_frames);
+  const auto save_summary = [](Config block, const Summary& s) {
+    block.Set("frames", s.frames);
+    block.Set("localized", s.localized);
+    block.Set("ale_m", s.ale_m);
+    block.Set("median_m", s.median_m);
+    block.Set("p90_m", s.p90_m);
+    block.Set("within_5m_pct", s.within_5m_pct);
+    block.Set("within_10m_pct", s.within_10m_pct);
+    block.Set("within_sigma_pct", s.within_sigma_pct);
+    block.Set("median_time_s", s.median_time_s);
+    block.Set("mean_time_s", s.mean_time_s);
+    block.Set("index_time_s", s.index_time_s);
+  };
+  save_summary(config.Block("summary"), summary);
+  config.Set("has_alt", has_alt);
+  if (has_alt) save_summary(config.Block("summary_alt"), summary_alt);
+  config.Set("index_build_s", index_build_s);
+  config.Set("index_loaded", index_loaded);
+  config.Set("index_file_mb", index_file_mb);
+  config.Set("patches", patches);
+  config.Set("index_resolution_m", index_resolution_m);
+  config.Set("map_width", map_width);
+  config.Set("map_height", map_height);
+  config.Set("map_area_km2", map_area_km2);
+  config.Set("map_features", static_cast<double>(map_features));
+  config.Set("recall", recall);
+  config.Set("uncertainty_scale", uncertainty_scale);
+  config.Set("uncertainty_floor_m", uncertainty_floor_m);
+  config.Set("wall_s", wall_s);
+  config.Set("load_before", load_before);
+  config.Set("load_after", load_after);
+  config.Set("peak_rss_mb", peak_rss_mb);
+  Config frames_block = config.Block("records");
+  std::vector<std::string> names, reasons;
+  std::vector<int> success, inliers, candidates, ranks;
+  std::vector<double> errors, errors_alt, sigmas, times;
+  for (const FrameRecord& r : records) {
+    names.push_back(r.frame);
+    reasons.push_back(r.reason);
+    success.push_back(r.success ? 1 : 0);
+    inliers.push_back(r.inliers);
+    candidates.push_back(r.candidates);
+    ranks.push_back(r.correct_rank);
+    errors.push_back(r.error_m);
+    errors_alt.push_back(r.error_alt_m);
+    sigmas.push_back(r.sigma_m);
+    times.push_back(r.time_s);
+  }
+  frames_block.Set("frame", names);
+  frames_block.Set("success", success);
+  frames_block.Set("error_m", errors);
+  frames_block.Set("error_alt_m", errors_alt);
+  frames_block.Set("sigma_m", sigmas);
+  frames_block.Set("time_s", times);
+  frames_block.Set("inliers", inliers);
+  frames_block.Set("candidates", candidates);
+  frames_block.Set("correct_rank", ranks);
+  frames_block.Set("reason", reasons);
+  config.Save(path);
+}
+
+RowResult RowResult::Load(const std::string& path) {
+  Config config = Config::Load(path);
+  RowResult row;
+  config.Read("scene", &row.scene);
+  config.Read("method", &row.method);
+  config.Read("preset", &row.preset);
+  config.Read("frames", &row.frames);
+  config.Read("scene_frames", &row.scene_frames);
+  const auto load_summary = [](Config block, Summary* s) {
+    block.Read("frames", &s->frames);
+    block.Read("localized", &s->localized);
+    block.Read("ale_m", &s->ale_m);
+    block.Read("median_m", &s->median_m);
+    block.Read("p90_m", &s->p90_m);
+    block.Read("within_5m_pct", &s->within_5m_pct);
+    block.Read("within_10m_pct", &s->within_10m_pct);
+    block.Read("within_sigma_pct", &s->within_sigma_pct);
+    block.Read("median_time_s", &s->median_time_s);
+    block.Read("mean_time_s", &s->mean_time_s);
+    block.Read("index_time_s", &s->index_time_s);
+  };
+  load_summary(config.Block("summary"), &row.summary);
+  config.Read("has_alt", &row.has_alt);
+  if (row.has_alt) load_summary(config.Block("summary_alt"), &row.summary_alt);
+  config.Read("index_build_s", &row.index_build_s);
+  config.Read("index_loaded", &row.index_loaded);
+  config.Read("index_file_mb", &row.index_file_mb);
+  config.Read("patches", &row.patches);
+  config.Read("index_resolution_m", &row.index_resolution_m);
+  config.Read("map_width", &row.map_width);
+  config.Read("map_height", &row.map_height);
+  config.Read("map_area_km2", &row.map_area_km2);
+  double map_features = 0;
+  config.Read("map_features", &map_features);
+  row.map_features = static_cast<long>(map_features);
+  config.Read("recall", &row.recall);
+  config.Read("uncertainty_scale", &row.uncertainty_scale);
+  config.Read("uncertainty_floor_m", &row.uncertainty_floor_m);
+  config.Read("wall_s", &row.wall_s);
+  config.Read("load_before", &row.load_before);
+  config.Read("load_after", &row.load_after);
+  config.Read("peak_rss_mb", &row.peak_rss_mb);
+  Config frames_block = config.Block("records");
+  std::vector<std::string> names, reasons;
+  std::vector<int> success, inliers, candidates, ranks;
+  std::vector<double> errors, errors_alt, sigmas, times;
+  frames_block.Read("frame", &names);
+  frames_block.Read("success", &success);
+  frames_block.Read("error_m", &errors);
+  frames_block.Read("error_alt_m", &errors_alt);
+  frames_block.Read("sigma_m", &sigmas);
+  frames_block.Read("time_s", &times);
+  frames_block.Read("inliers", &inliers);
+  frames_block.Read("candidates", &candidates);
+  frames_block.Read("correct_rank", &ranks);
+  frames_block.Read("reason", &reasons);
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    FrameRecord r;
+    r.frame = names[i];
+    r.success = success.at(i) != 0;
+    r.error_m = errors.at(i);
+    r.error_alt_m = errors_alt.at(i);
+    r.sigma_m = sigmas.at(i);
+    r.time_s = times.at(i);
+    r.inliers = inliers.at(i);
+    r.candidates = candidates.at(i);
+    r.correct_rank = ranks.at(i);
+    r.reason = reasons.at(i);
+    row.records.push_back(r);
+  }
+  return row;
+}
+
+}  // namespace glvl::bench

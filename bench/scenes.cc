@@ -1,0 +1,376 @@
+// The benchmark's scenes and methods, and their preparation: simulated flights over the turku
+// test region, the turku map degraded to 1 m/px, and the mosaics of the scaling study.
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <opencv2/core.hpp>
+#include <sstream>
+
+#include "bench/bench.h"
+#include "libglvl/georef/geo_map.h"
+#include "libglvl/georef/raster_writer.h"
+#include "libglvl/simulation/map_degradation.h"
+#include "libglvl/simulation/simulation_options.h"
+#include "libglvl/simulation/simulator.h"
+#include "libglvl/util/check.h"
+#include "libglvl/util/csv.h"
+#include "libglvl/util/progress.h"
+#include "libglvl/util/strings.h"
+
+namespace glvl::bench {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string TurkuTiles(const SuiteOptions& options) {
+  return options.data + "/turku/tiles/map.csv";
+}
+std::string DegradedMapPath(const SuiteOptions& options) {
+  return options.work + "/maps/turku-1m.tif";
+}
+std::string MosaicPath(const SuiteOptions& options, int copies) {
+  return copies == 1 ? DegradedMapPath(options)
+                     : options.work + "/maps/turku-1m-x" + std::to_string(copies) + ".tif";
+}
+
+std::string ReadText(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+void WriteText(const std::string& path, const std::string& text) {
+  std::ofstream out(path);
+  out << text;
+  GLVL_CHECK_IO(out.good(), "cannot write '" << path << "'");
+}
+
+// The test region: the bounding box of tiles sat_map_00 ... sat_map_05 in map.csv,
+// [min_lat, min_lon, max_lat, max_lon]. The learned-encoder work trains on the other tiles.
+std::vector<double> TestRegion(const SuiteOptions& options) {
+  const CsvTable table = CsvTable::Read(TurkuTiles(options));
+  const int name = table.Column({"filename"});
+  const int top = table.Column({"top_left_lat"});
+  const int left = table.Column({"top_left_lon"});
+  const int bottom = table.Column({"bottom_right_lat"});
+  const int right = table.Column({"bottom_right_long", "bottom_right_lon"});
+  std::vector<double> box = {90, 180, -90, -180};
+  int found = 0;
+  for (std::size_t row = 0; row < table.rows(); ++row) {
+    const std::string file = table.Text(row, name);
+    bool test_tile = false;
+    for (int tile = 0; tile <= 5; ++tile) {
+      if (file == "sat_map_0" + std::to_string(tile) + ".png") test_tile = true;
+    }
+    if (!test_tile) continue;
+    ++found;
+    box[0] = std::min(box[0], table.Number(row, bottom));
+    box[1] = std::min(box[1], table.Number(row, left));
+    box[2] = std::max(box[2], table.Number(row, top));
+    box[3] = std::max(box[3], table.Number(row, right));
+  }
+  GLVL_CHECK_ARG(found == 6, TurkuTiles(options)
+                                 << ": expected tiles sat_map_00 ... 05, found " << found);
+  return box;
+}
+
+// The simulation options of a simulated scene.
+SimulationOptions SimulationFor(const SuiteOptions& options, const std::string& scene) {
+  const std::vector<double> area = TestRegion(options);
+  Config config;
+  Config overrides;
+  Config flight = overrides.Block("flight");
+  flight.Set("frames", options.frames);
+  flight.Set("area", area);
+  if (scene == "turku") {
+    config = SimulationPreset("realistic");
+    overrides.Set("seed", 1);
+  } else {
+    // The hard preset tilts up to 15 deg: below 110 m the footprint still fits the 345 m tall
+    // test region.
+    config = SimulationPreset("hard");
+    flight.Set("altitude_min_m", 70.0);
+    flight.Set("altitude_max_m", 110.0);
+    overrides.Set("seed", 2);
+  }
+  config.Merge(Config::Parse(overrides.ToYaml(), "glvl-bench"));
+  return SimulationOptions::FromConfig(config);
+}
+
+void Simulate(const SuiteOptions& options, const std::string& scene) {
+  const std::string dir = options.SimDir() + "/" + scene;
+  const SimulationOptions simulation = SimulationFor(options, scene);
+  const std::string signature = simulation.ToConfig().ToYaml();
+  const std::string marker = dir + "/bench-simulation.yaml";
+  if (fs::exists(marker) && ReadText(marker) == signature) {
+    std::cerr << "glvl-bench: scene " << scene << ": simulated frames in " << dir
+              << " are current\n";
+    return;
+  }
+  const GeoMap map = GeoMap::Open(TurkuTiles(options));
+  ProgressBar bar(std::cerr, "simulate " + scene, ProgressBar::IsTerminal(2));
+  const SimulationReport report = glvl::Simulate(
+      map, simulation, dir, [&](std::size_t done, std::size_t total) { bar.Update(done, total); });
+  bar.Finish();
+  std::cerr << "glvl-bench: simulated " << dir << ": " << report.BriefReport() << "\n";
+  WriteText(marker, signature);
+}
+
+void WriteDegraded(const SuiteOptions& options) {
+  const std::string path = DegradedMapPath(options);
+  const std::string marker = path + ".txt";
+  MapDegradationOptions degradation;
+  degradation.resolution_m = 1.0;
+  const std::string signature = "turku tiles degraded: resolution_m 1, no blur, no colour grade\n";
+  if (fs::exists(path) && fs::exists(marker) && ReadText(marker) == signature) return;
+  fs::create_directories(fs::path(path).parent_path());
+  std::cerr << "glvl-bench: writing " << path << " (turku map at 1 m/px)\n";
+  WriteDegradedMap(GeoMap::Open(TurkuTiles(options)), degradation, path);
+  WriteText(marker, signature);
+}
+
+// A copy of the map that no rotation-invariant feature confuses with the original: mirrored
+// (a reflection is never a rotation), rolled cyclically by a random offset (so that patches cut
+// different content) and colour graded. Seeded by `seed`.
+void MakeDistinctCopy(const cv::Mat& image, const cv::Mat& mask, std::uint64_t seed,
+                      cv::Mat* copy_image, cv::Mat* copy_mask) {
+  cv::RNG rng(seed);
+  const int flip = rng.uniform(0, 2);  // 0: upside down, 1: left-right
+  cv::Mat flipped, flipped_mask;
+  cv::flip(image, flipped, flip);
+  cv::flip(mask, flipped_mask, flip);
+  const int dx = rng.uniform(0, image.cols), dy = rng.uniform(0, image.rows);
+  const auto roll = [dx, dy](const cv::Mat& in) {
+    cv::Mat out(in.size(), in.type());
+    for (int y = 0; y < in.rows; ++y) {
+      const int sy = (y + dy) % in.rows;
+      for (int x = 0; x < in.cols; ++x) {
+        const int sx = (x + dx) % in.cols;
+        std::memcpy(out.ptr(y, x), in.ptr(sy, sx), in.elemSize());
+      }
+    }
+    return out;
+  };
+  *copy_mask = roll(flipped_mask);
+  cv::Mat rolled = roll(flipped);
+  // Colour grade: per-channel gain, gamma and offset.
+  double gain[3];
+  for (double& g : gain) g = rng.uniform(0.8, 1.2);
+  const double gamma = rng.uniform(0.75, 1.33);
+  const double offset = rng.uniform(-20.0, 20.0);
+  cv::Mat lut(1, 256, CV_8UC3);
+  for (int v = 0; v < 256; ++v) {
+    for (int c = 0; c < 3; ++c) {
+      const double graded = 255.0 * std::pow(v / 255.0, 1.0 / gamma) * gain[c] + offset;
+      lut.at<cv::Vec3b>(0, v)[c] = cv::saturate_cast<uchar>(graded);
+    }
+  }
+  GLVL_CHECK(rolled.type() == CV_8UC3);
+  cv::LUT(rolled, lut, *copy_image);
+}
+
+// The n x n mosaic: the 1 m/px map once, unchanged and with its own georeference, at cell
+// (n / 2, n / 2), and n^2 - 1 distinct copies around it.
+void WriteMosaic(const SuiteOptions& options, int n) {
+  const std::string path = MosaicPath(options, n * n);
+  const std::string marker = path + ".txt";
+  const std::string signature = GLVL_MESSAGE(
+      "mosaic " << n << "x" << n << " of turku-1m.tif; original at cell (" << n / 2 << ", " << n / 2
+                << "); copies mirrored, rolled and graded, seeds 1000 + n * 100 + cell\n");
+  if (fs::exists(path) && fs::exists(marker) && ReadText(marker) == signature) return;
+  std::cerr << "glvl-bench: writing " << path << " (" << n << " x " << n << " copies)\n";
+  const GeoMap map = GeoMap::Open(DegradedMapPath(options));
+  const MapPatch whole = map.Read(cv::Rect(0, 0, map.width(), map.height()));
+  GLVL_CHECK(whole.image.type() == CV_8UC3);
+  const int w = map.width(), h = map.height();
+  cv::Mat image(n * h, n * w, CV_8UC3, cv::Scalar::all(0));
+  cv::Mat mask(n * h, n * w, CV_8UC1, cv::Scalar(0));
+  const int origin_row = n / 2, origin_col = n / 2;
+  for (int row = 0; row < n; ++row) {
+    for (int col = 0; col < n; ++col) {
+      const cv::Rect cell(col * w, row * h, w, h);
+      if (row == origin_row && col == origin_col) {
+        whole.image.copyTo(image(cell));
+        whole.mask.copyTo(mask(cell));
+        continue;
+      }
+      cv::Mat copy_image, copy_mask;
+      MakeDistinctCopy(whole.image, whole.mask, 1000 + n * 100 + row * n + col, &copy_image,
+                       &copy_mask);
+      copy_image.copyTo(image(cell));
+      copy_mask.copyTo(mask(cell));
+    }
+  }
+  std::array<double, 6> g = map.geo_transform().gdal();
+  GLVL_CHECK_ARG(g[2] == 0 && g[4] == 0, path << ": the 1 m/px map is not north-up");
+  g[0] -= origin_col * w * g[1];
+  g[3] -= origin_row * h * g[5];
+  WriteGeoTiff(path, image, GeoTransform::FromGdal(g), map.crs().Wkt(), mask);
+  WriteText(marker, signature);
+}
+
+}  // namespace
+
+std::string SuiteOptions::SimDir() const { return work + (quick ? "/quick/sim" : "/sim"); }
+
+std::string SuiteOptions::Signature() const {
+  return GLVL_MESSAGE("frames " << frames << " exhaustive_frames " << exhaustive_frames
+                                << " scaling_frames " << scaling_frames
+                                << " scaling_exhaustive_frames " << scaling_exhaustive_frames
+                                << " quick " << quick);
+}
+
+const std::vector<int>& RecallK() {
+  static const std::vector<int> k = {1, 5, 10, 20};
+  return k;
+}
+
+std::vector<Scene> Scenes(const SuiteOptions& options) {
+  std::vector<Scene> scenes;
+  const std::string brighton = options.root + "/data/brighton";
+  Scene scene;
+  scene.name = "brighton";
+  scene.description =
+      "18 real DJI frames (800 px), nadir, 40 m; orthophoto of the same flight (0.5 m/px)";
+  scene.map = brighton + "/map/odm_orthophoto.tif";
+  scene.map_label = "brighton orthophoto";
+  scene.index_key = "brighton";
+  scene.frames = brighton + "/frames";
+  scene.truth = brighton + "/truth.csv";
+  scene.truth_alt = brighton + "/truth_centre.csv";
+  scene.camera = brighton + "/camera.yaml";
+  scenes.push_back(scene);
+
+  const std::string sim = options.SimDir();
+  scene = Scene();
+  scene.simulated = true;
+  scene.name = "turku-native";
+  scene.description =
+      "realistic simulated flight over the test tiles 00-05, 100-150 m, tilt <= 5 deg, heading "
+      "along track; the whole tile map at native resolution";
+  scene.map = TurkuTiles(options);
+  scene.map_label = "turku tiles";
+  scene.index_key = "turku-tiles";
+  scene.frames = sim + "/turku/frames";
+  scene.truth = sim + "/turku/truth.csv";
+  scene.meta = sim + "/turku/meta.csv";
+  scene.camera = sim + "/turku/camera.yaml";
+  scenes.push_back(scene);
+
+  scene.name = "turku-1m";
+  scene.description =
+      "the same frames; the map degraded to 1 m/px (texture-sparse, like the paper's Village)";
+  scene.map = DegradedMapPath(options);
+  scene.map_label = "turku at 1 m/px";
+  scene.index_key = "turku-1m";
+  scenes.push_back(scene);
+
+  scene.name = "turku-hard";
+  scene.description =
+      "hard simulated flight over tiles 00-05, 70-110 m: strong photometric change, season "
+      "shift, many changed regions, tilt <= 15 deg, random heading, JPEG 75; native map";
+  scene.map = TurkuTiles(options);
+  scene.map_label = "turku tiles";
+  scene.index_key = "turku-tiles";
+  scene.frames = sim + "/turku-hard/frames";
+  scene.truth = sim + "/turku-hard/truth.csv";
+  scene.meta = sim + "/turku-hard/meta.csv";
+  scene.camera = sim + "/turku-hard/camera.yaml";
+  scenes.push_back(scene);
+
+  if (options.scaling) {
+    for (int copies : {1, 4, 16, 64}) {
+      scene = scenes[2];  // turku-1m's frames
+      scene.name = "scale-" + std::to_string(copies) + "x";
+      scene.copies = copies;
+      scene.map = MosaicPath(options, copies);
+      const int n = static_cast<int>(std::lround(std::sqrt(copies)));
+      scene.description = copies == 1 ? "the turku 1 m/px map"
+                                      : GLVL_MESSAGE(n << " x " << n
+                                                       << " mosaic of the 1 m/px map: the "
+                                                          "original and mirrored, rolled, "
+                                                          "graded copies");
+      scene.map_label = GLVL_MESSAGE("turku 1 m/px, " << n << " x " << n << " copies");
+      scene.index_key = copies == 1 ? "turku-1m" : "turku-1m-x" + std::to_string(copies);
+      scenes.push_back(scene);
+    }
+  }
+  return scenes;
+}
+
+std::vector<Method> Methods() {
+  std::vector<Method> methods;
+  Method method;
+  method.name = method.preset = "sift";
+  methods.push_back(method);
+  method.name = method.preset = "orb";
+  methods.push_back(method);
+  method = Method();
+  method.retrieval = false;
+  method.exhaustive = true;
+  method.name = method.preset = "sift-exhaustive";
+  methods.push_back(method);
+  method.name = method.preset = "orb-exhaustive";
+  methods.push_back(method);
+  method = Method();
+  method.name = "naive-sift";
+  method.naive = true;
+  method.retrieval = false;
+  methods.push_back(method);
+  method.name = "naive-sift-flann";
+  method.flann = true;
+  methods.push_back(method);
+  method = Method();
+  method.name = "sift-no-altitude";
+  method.preset = "sift";
+  method.altitude = false;
+  methods.push_back(method);
+  return methods;
+}
+
+std::vector<Method> MethodsFor(const Scene& scene) {
+  std::vector<Method> methods;
+  for (const Method& method : Methods()) {
+    if (scene.copies > 0) {
+      if (method.name == "sift" || method.name == "sift-exhaustive") methods.push_back(method);
+    } else if (method.name == "sift-no-altitude") {
+      if (scene.name == "turku-native") methods.push_back(method);
+    } else {
+      methods.push_back(method);
+    }
+  }
+  return methods;
+}
+
+const Scene& FindScene(const std::vector<Scene>& scenes, const std::string& name) {
+  for (const Scene& scene : scenes) {
+    if (scene.name == name) return scene;
+  }
+  GLVL_THROW_ARG("unknown scene '" << name << "'");
+}
+
+Method FindMethod(const std::string& name) {
+  for (const Method& method : Methods()) {
+    if (method.name == name) return method;
+  }
+  GLVL_THROW_ARG("unknown method '" << name << "'");
+}
+
+void PrepareScenes(const SuiteOptions& options) {
+  fs::create_directories(options.SimDir());
+  fs::create_directories(options.work + "/index");
+  fs::create_directories(options.work + "/maps");
+  Simulate(options, "turku");
+  Simulate(options, "turku-hard");
+  WriteDegraded(options);
+  if (options.scaling) {
+    for (int n : {2, 4, 8}) WriteMosaic(options, n);
+  }
+}
+
+}  // namespace glvl::bench
