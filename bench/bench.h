@@ -100,8 +100,9 @@ struct RowResult {
   // The localizer's uncertainty model (LocalizerOptions) that made the row's sigma_m.
   double uncertainty_scale = 0;
   double uncertainty_floor_m = 0;
-  std::vector<double> recall;  // at kRecallK; empty: not applicable
+  std::vector<double> recall;  // at RecallK(), percent; empty: not applicable
   double wall_s = 0;           // the child's whole run
+  std::string started;         // when the row ran, UTC, "2026-12-14 05:16"
   double load_before = 0;      // 1-minute load average when the row started and ended
   double load_after = 0;
   double peak_rss_mb = 0;  // the child's ru_maxrss, filled in by the driver
@@ -131,5 +132,8 @@ RowResult RunRow(const SuiteOptions& options, const Scene& scene, const Method& 
 
 // 1-minute load average.
 double LoadAverage();
+// A row's timings were slowed by other work when the load average (its own process counts 1)
+// exceeded this on the 2-core machine.
+constexpr double kBusyLoad = 2.5;
 
 }  // namespace glvl::bench

@@ -21,6 +21,7 @@
 #include "bench/bench.h"
 #include "bench/report.h"
 #include "libglvl/localization/presets.h"
+#include "libglvl/util/config.h"
 #include "libglvl/util/strings.h"
 #include "libglvl/util/timer.h"
 
@@ -90,6 +91,32 @@ int RunChild(const std::vector<std::string>& args, const std::vector<std::string
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
+// The run information of the last run, for --report-only.
+void SaveRunInfo(const RunInfo& info, const std::string& path) {
+  Config config;
+  config.Set("commit", info.commit);
+  config.Set("cpu", info.cpu);
+  config.Set("cores", info.cores);
+  config.Set("opencv", info.opencv);
+  config.Set("wall_s", info.wall_s);
+  config.Set("load_start", info.load_start);
+  config.Set("load_end", info.load_end);
+  config.Save(path);
+}
+
+RunInfo LoadRunInfo(const std::string& path) {
+  Config config = Config::Load(path);
+  RunInfo info;
+  config.Read("commit", &info.commit);
+  config.Read("cpu", &info.cpu);
+  config.Read("cores", &info.cores);
+  config.Read("opencv", &info.opencv);
+  config.Read("wall_s", &info.wall_s);
+  config.Read("load_start", &info.load_start);
+  config.Read("load_end", &info.load_end);
+  return info;
+}
+
 // What a cached row must have been made with to be reused.
 std::string RowSignature(const SuiteOptions& options, const Method& method) {
   return options.Signature() + "\n" +
@@ -120,6 +147,7 @@ int Main(int argc, char** argv) {
   bool no_scaling = false;
   std::string child_row, child_out;
   bool child_prepare = false;
+  bool report_only = false;
   app.add_option("--root", options.root, "Repository root (data/brighton)")->capture_default_str();
   app.add_option("--data", options.data,
                  "Shared data folder with turku/ (default ROOT/../shared/data)");
@@ -147,6 +175,9 @@ int Main(int argc, char** argv) {
   app.add_flag("--reuse", options.reuse,
                "Take every row whose cached result matches (same options and preset) instead of "
                "running it again");
+  app.add_flag("--report-only", report_only,
+               "Write the results from the cached rows and run information of the last run, "
+               "running nothing (after editing the closing note, say)");
   app.add_option("--notes", options.notes,
                  "Markdown appended as the closing note (default ROOT/bench/closing_note.md)");
   app.add_option("--child-row", child_row)->group("");
@@ -191,20 +222,23 @@ int Main(int argc, char** argv) {
 
   // The driver.
   Timer wall;
+  const std::string run_info_path = RowsDir(options) + "/run.yaml";
   RunInfo info;
   info.load_start = LoadAverage();
   info.cpu = CpuModel();
   info.cores = static_cast<int>(std::thread::hardware_concurrency());
   info.opencv = CV_VERSION;
   info.commit = Command("git -C '" + options.root + "' rev-parse --short HEAD");
-  if (!Command("git -C '" + options.root +
-               "' status --porcelain -- libglvl plugins bench/*.cc bench/*.h")
-           .empty()) {
-    info.commit += " + local changes";
+  if (!Command("git -C '" + options.root + "' status --porcelain -- libglvl plugins").empty()) {
+    info.commit += " + uncommitted changes to libglvl or plugins";
   }
   const std::vector<std::string> args(argv, argv + argc);
+  if (report_only) {
+    options.reuse = true;
+    options.only = {"(none)"};
+  }
   std::cerr << "glvl-bench: preparing scenes in " << options.work << "\n";
-  if (RunChild(args, {"--child-prepare"}, nullptr) != 0) {
+  if (!report_only && RunChild(args, {"--child-prepare"}, nullptr) != 0) {
     std::cerr << "glvl-bench: preparing the scenes failed\n";
     return 1;
   }
@@ -268,6 +302,11 @@ int Main(int argc, char** argv) {
   }
   info.wall_s = wall.Seconds();
   info.load_end = LoadAverage();
+  if (report_only && fs::exists(run_info_path)) {
+    info = LoadRunInfo(run_info_path);
+  } else if (!report_only) {
+    SaveRunInfo(info, run_info_path);
+  }
   const std::string report = WriteReport(options, info, scenes, rows);
   std::cout << "\n"
             << HeadlineTable(scenes, rows) << "\nglvl-bench: wrote " << report

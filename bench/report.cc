@@ -54,6 +54,11 @@ const RowResult* FindRow(const std::vector<RowResult>& rows, const std::string& 
 
 bool IsScaling(const Scene& scene) { return scene.copies > 0; }
 
+// "+" after a time measured on a busy machine.
+std::string Busy(const RowResult& row) {
+  return std::max(row.load_before, row.load_after) > kBusyLoad ? "+" : "";
+}
+
 double LocalizedPct(const RowResult& row) {
   return row.summary.frames ? 100.0 * row.summary.localized / row.summary.frames : 0;
 }
@@ -166,6 +171,7 @@ std::string RowJson(const RowResult& row) {
       .Num("map_area_km2", row.map_area_km2)
       .Num("peak_rss_mb", row.peak_rss_mb)
       .Num("wall_s", row.wall_s)
+      .Str("started", row.started)
       .Num("load_average_before", row.load_before)
       .Num("load_average_after", row.load_after);
   if (row.map_features > 0) object.Num("map_features", static_cast<double>(row.map_features));
@@ -530,7 +536,10 @@ void WriteScalingPlot(const std::string& path, const std::vector<RowResult>& row
       const cv::Point at = axes.Map(row->map_area_km2, row->summary.median_time_s);
       if (previous.x >= 0) cv::line(image, previous, at, colour, 2, cv::LINE_AA);
       cv::circle(image, at, 4, colour, cv::FILLED, cv::LINE_AA);
-      Text(image, Seconds(row->summary.median_time_s) + " s", {at.x + 6, at.y - 6}, 0.4, colour);
+      const std::string label = Seconds(row->summary.median_time_s) + " s";
+      const cv::Point where(at.x + 8, at.y + (m == 0 ? 18 : -10));
+      Text(image, label, where, 0.42, cv::Scalar::all(255), 4);  // a halo over the grid
+      Text(image, label, where, 0.42, colour);
       previous = at;
     }
     const cv::Point key(axes.area.x + axes.area.width + 20, axes.area.y + 20 + 22 * m);
@@ -565,7 +574,7 @@ std::string LocalizationTable(const std::vector<Scene>& scenes,
       md << "| " << scene.name << " | " << row.method << " | " << row.frames << " | "
          << (any ? Metres(s.ale_m) : "-") << " | " << (any ? Metres(s.median_m) : "-") << " | "
          << Pct(s.within_5m_pct) << " | " << Pct(LocalizedPct(row)) << " | "
-         << Seconds(s.median_time_s) << " | " << Seconds(s.mean_time_s) << " | "
+         << Seconds(s.median_time_s) << Busy(row) << " | " << Seconds(s.mean_time_s) << " | "
          << (is_naive ? std::string("-") : speedup(naive) + " / " + speedup(naive_flann)) << " | "
          << Seconds(row.index_build_s) << (row.index_loaded ? "*" : "") << " | "
          << Fmt(row.peak_rss_mb, 0) << " | " << (is_naive || !any ? "-" : Pct(s.within_sigma_pct))
@@ -707,7 +716,13 @@ std::string WriteReport(const SuiteOptions& options, const RunInfo& info,
   const std::vector<Target> targets = Targets(rows);
   const Calibration calibration = Calibrate(scenes, rows);
   double rows_wall_s = 0;
-  for (const RowResult& row : rows) rows_wall_s += row.wall_s;
+  std::string first_started = "?", last_started = "?";
+  for (const RowResult& row : rows) {
+    rows_wall_s += row.wall_s;
+    if (row.started.empty()) continue;
+    if (first_started == "?" || row.started < first_started) first_started = row.started;
+    if (last_started == "?" || row.started > last_started) last_started = row.started;
+  }
 
   // JSON: every number.
   {
@@ -799,12 +814,14 @@ std::string WriteReport(const SuiteOptions& options, const RunInfo& info,
   std::ostringstream md;
   md << "# glvl benchmark, " << options.date << (options.quick ? " (quick)" : "") << "\n\n"
      << "Code: commit " << info.commit << ". Machine: " << info.cpu << ", " << info.cores
-     << " cores, OpenCV " << info.opencv << ". The rows took " << Fmt(rows_wall_s / 60, 1)
-     << " min (the sum of their wall times, index builds included); this run of the suite "
-     << Fmt(info.wall_s / 60, 1) << " min; load average " << Fmt(info.load_start, 1)
-     << " at the start, " << Fmt(info.load_end, 1)
-     << " at the end (other work on the machine slows the timings; each row's load average is in "
-        "the JSON). Made by `make bench` (`glvl-bench`, see bench/README.md); all numbers in `"
+     << " cores, OpenCV " << info.opencv << ". " << rows.size() << " rows, started between "
+     << first_started << " and " << last_started << "; their wall times add up to "
+     << Fmt(rows_wall_s / 60, 1)
+     << " min (index builds included). Other work on the machine slows the timings: a time "
+        "marked + was measured while the load average exceeded "
+     << Fmt(kBusyLoad, 1)
+     << " (each row's load average is in the JSON). Made by `make bench` (`glvl-bench`, see "
+        "bench/README.md); all numbers in `"
      << stem_name << ".json`.\n\n";
 
   md << "## Scenes\n\n| scene | frames | map | what |\n|---|--:|---|---|\n";
@@ -895,8 +912,8 @@ std::string WriteReport(const SuiteOptions& options, const RunInfo& info,
         md << "| " << scene.copies << "x (" << row.map_width << " x " << row.map_height << " px) | "
            << Fmt(row.map_area_km2, 2) << " | " << row.patches << " | " << row.method << " | "
            << row.frames << " | " << Pct(row.summary.within_5m_pct) << " | "
-           << Pct(LocalizedPct(row)) << " | " << Seconds(row.summary.median_time_s) << " | "
-           << Seconds(row.summary.mean_time_s) << " | " << Seconds(row.index_build_s)
+           << Pct(LocalizedPct(row)) << " | " << Seconds(row.summary.median_time_s) << Busy(row)
+           << " | " << Seconds(row.summary.mean_time_s) << " | " << Seconds(row.index_build_s)
            << (row.index_loaded ? "*" : "") << " | " << Fmt(row.index_file_mb, 0) << " | "
            << Fmt(row.peak_rss_mb, 0) << " | "
            << (row.recall.size() > 1 ? Pct(row.recall[1]) : "n/a") << " |\n";

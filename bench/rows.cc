@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -81,6 +82,12 @@ RowResult RunRow(const SuiteOptions& options, const Scene& scene, const Method& 
   row.method = method.name;
   row.preset = method.preset;
   row.load_before = LoadAverage();
+  {
+    const std::time_t now = std::time(nullptr);
+    char buffer[32];
+    std::strftime(buffer, sizeof(buffer), "%Y-%m-%d %H:%M UTC", std::gmtime(&now));
+    row.started = buffer;
+  }
   const GeoMap map = GeoMap::Open(scene.map);
   row.map_width = map.width();
   row.map_height = map.height();
@@ -258,6 +265,7 @@ void RowResult::Save(const std::string& path) const {
   config.Set("uncertainty_scale", uncertainty_scale);
   config.Set("uncertainty_floor_m", uncertainty_floor_m);
   config.Set("wall_s", wall_s);
+  config.Set("started", started);
   config.Set("load_before", load_before);
   config.Set("load_after", load_after);
   config.Set("peak_rss_mb", peak_rss_mb);
@@ -329,6 +337,7 @@ RowResult RowResult::Load(const std::string& path) {
   config.Read("uncertainty_scale", &row.uncertainty_scale);
   config.Read("uncertainty_floor_m", &row.uncertainty_floor_m);
   config.Read("wall_s", &row.wall_s);
+  config.Read("started", &row.started);
   config.Read("load_before", &row.load_before);
   config.Read("load_after", &row.load_after);
   config.Read("peak_rss_mb", &row.peak_rss_mb);
