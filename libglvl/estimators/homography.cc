@@ -106,12 +106,13 @@ std::string CheckGeometry(const cv::Matx33d& h, const std::vector<cv::Point2d>& 
                         << singular_values[1] << " and the other " << singular_values[0]
                         << " (ratio below " << kMinJacobianAnisotropy << ")");
   }
-  const double block_det = h(0, 0) * h(1, 1) - h(0, 1) * h(1, 0);
+  // Only the local Jacobian says whether the view is mirrored: the upper-left 2x2 block of H is the
+  // Jacobian at the source origin only when the perspective row is (0, 0, 1), and with targets in
+  // map pixels in the thousands it carries the translation times that row.
   const double local_det = cv::determinant(jacobian);
-  if (!(block_det > 0) || !(local_det > 0)) {
-    return GLVL_MESSAGE("the homography mirrors the image (determinant of its upper-left 2x2 block "
-                        << block_det << ", of its Jacobian at the inlier centroid " << local_det
-                        << "): a nadir camera view never does");
+  if (!(local_det > 0)) {
+    return GLVL_MESSAGE("the homography mirrors the image (determinant of its Jacobian at the "
+                        << "inlier centroid " << local_det << "): a nadir camera view never does");
   }
   return "";
 }

@@ -70,8 +70,9 @@ struct HomographyReport {
 // Estimates the homography H with target[i] ~ H * source[i] robustly with cv::findHomography, and
 // checks the model:
 //  - at least max(4, options.min_inliers) correspondences and options.min_inliers inliers;
-//  - H finite and, in the upper-left 2x2 block and in its local Jacobian at the inlier centroid,
-//    orientation-preserving (determinant > 0): a nadir camera view is never mirrored;
+//  - H finite and its local Jacobian at the inlier centroid orientation-preserving (determinant
+//    > 0): a nadir camera view is never mirrored. (The upper-left 2x2 block of H is not tested: far
+//    from the map origin it carries the translation times the perspective row.)
 //  - not near-singular: the local Jacobian at the inlier centroid squashes no direction by more
 //    than a factor of 100 relative to the other;
 //  - every inlier on the same side of the line that H sends to infinity.

@@ -113,6 +113,31 @@ TEST_CASE("EstimateHomography: a mirrored view is rejected", "[estimators]") {
   }
 }
 
+TEST_CASE("EstimateHomography: a tilted view far from the map origin is accepted",
+          "[estimators]") {
+  // Far from the origin the upper-left 2x2 block of H is not its local Jacobian: it carries the
+  // translation times the perspective row, and here its determinant is negative although the view
+  // is not mirrored (the Jacobian at every frame pixel is orientation-preserving).
+  const cv::Matx33d centre(1, 0, -test::kFrameWidth / 2, 0, 1, -test::kFrameHeight / 2, 0, 0, 1);
+  const cv::Matx33d tilt(1, 0, 0, 0, 1, 0, -1.5e-4, -1e-4, 1);
+  cv::Matx33d truth = test::ClockwiseSimilarity(35, 0.3, 9000, 7000) * tilt * centre;
+  truth *= 1.0 / truth(2, 2);
+  REQUIRE(truth(0, 0) * truth(1, 1) - truth(0, 1) * truth(1, 0) < 0);
+  REQUIRE(cv::determinant(HomographyJacobian(truth, {0, 0})) > 0);
+  REQUIRE(cv::determinant(HomographyJacobian(truth, {test::kFrameWidth, test::kFrameHeight})) > 0);
+  const std::string method = GENERATE("magsac", "usac", "ransac");
+  CAPTURE(method);
+  const test::Correspondences data = MakeCorrespondences(200, 0.3, 0.5, 8, truth);
+  RansacOptions options;
+  options.method = method;
+  const HomographyReport report = EstimateHomography(data.source, data.target, options);
+  CAPTURE(report.reason);
+  REQUIRE(report.success);
+  const cv::Point2d centre_pixel(test::kFrameWidth / 2, test::kFrameHeight / 2);
+  CHECK(cv::norm(ApplyHomography(report.target_from_source, centre_pixel) -
+                 ApplyHomography(truth, centre_pixel)) < 1.0);
+}
+
 TEST_CASE("EstimateHomography: a view collapsed onto a line is rejected", "[estimators]") {
   // Targets on a line: any model that fits them is singular.
   const cv::Matx33d collapse(0.3, 0.1, 2000, 0.15, 0.05, 1500, 0, 0, 1);
