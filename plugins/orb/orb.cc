@@ -4,6 +4,7 @@
 #include <cmath>
 #include <memory>
 #include <opencv2/features2d.hpp>
+#include <vector>
 
 #include "libglvl/util/check.h"
 
@@ -57,6 +58,24 @@ int UsableLevels(cv::Size size, float scale_factor, int levels) {
   return levels;
 }
 
+// cv::ORB reports a keypoint found at (x, y) of pyramid level k as (x, y) * s^k. Each level is
+// resized from the one before with pixel centres aligned (INTER_LINEAR_EXACT) to
+// cvRound(side / s^k) pixels, so that pixel's centre lies at (x + 0.5) * side / side_k - 0.5 in the
+// image: without this the coarser levels' keypoints are 0.1-0.7 px off, in each image's own axes.
+void CorrectPyramidPositions(cv::Size size, float scale_factor,
+                             std::vector<cv::KeyPoint>* keypoints) {
+  for (cv::KeyPoint& keypoint : *keypoints) {
+    if (keypoint.octave <= 0) continue;
+    // As cv::ORB computes its level scale and size.
+    const float scale = static_cast<float>(std::pow(static_cast<double>(scale_factor),
+                                                    static_cast<double>(keypoint.octave)));
+    const int width = cvRound(size.width / scale);
+    const int height = cvRound(size.height / scale);
+    keypoint.pt.x = (keypoint.pt.x / scale + 0.5f) * size.width / width - 0.5f;
+    keypoint.pt.y = (keypoint.pt.y / scale + 0.5f) * size.height / height - 0.5f;
+  }
+}
+
 class OrbDetector : public Detector {
  public:
   explicit OrbDetector(const OrbOptions& options) : options_(options) { ThrowIfInvalid(options_); }
@@ -77,6 +96,7 @@ class OrbDetector : public Detector {
     cv::Mat descriptors;
     orb->detectAndCompute(image, binary_mask, keypoints, descriptors);
     if (descriptors.empty()) descriptors.create(0, orb->descriptorSize(), CV_8U);
+    CorrectPyramidPositions(image.size(), scale_factor, &keypoints);
     // ORB tests a resized mask at its coarser levels, so a keypoint there can land on a masked
     // pixel at full resolution; FinishDetection() drops it, and any extra kept on tied scores.
     return FinishDetection(keypoints, descriptors, DescriptorNorm::kHamming, image.size(), mask,

@@ -75,6 +75,10 @@ class SiftDetector : public Detector {
     cv::Mat descriptors;
     sift->detectAndCompute(image, mask, keypoints, descriptors);
     if (descriptors.empty()) descriptors.create(0, sift->descriptorSize(), CV_32F);
+    // OpenCV 4.6 builds its first octave by doubling the image with pixel centres aligned
+    // (upsampled pixel u is image pixel u / 2 - 0.25), then halves the keypoint coordinates:
+    // every keypoint is 0.25 px right of and below its true position, in the image's own axes.
+    for (cv::KeyPoint& keypoint : keypoints) keypoint.pt -= cv::Point2f(0.25f, 0.25f);
     Features features = FinishDetection(keypoints, descriptors, DescriptorNorm::kL2, image.size(),
                                         mask, options_.max_features);
     if (options_.root_sift) ToRootSift(&features.descriptors);
