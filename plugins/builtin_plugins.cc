@@ -3,6 +3,7 @@
 #include "libglvl/feature/detector.h"
 #include "libglvl/feature/matcher.h"
 #include "libglvl/retrieval/global_descriptor.h"
+#include "plugins/dnn/dnn.h"
 #include "plugins/orb/orb.h"
 #include "plugins/sift/sift.h"
 
@@ -11,6 +12,7 @@ namespace glvl {
 void RegisterBuiltinPlugins() {
   RegisterSiftPlugin(&DetectorRegistry());
   RegisterOrbPlugin(&DetectorRegistry());
+  RegisterDnnPlugin(&DetectorRegistry(), &GlobalDescriptorRegistry());
   RegisterBuiltinMatchers(&MatcherRegistry());
   RegisterBuiltinRetrievers(&GlobalDescriptorRegistry());
 }

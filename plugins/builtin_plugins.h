@@ -5,8 +5,8 @@
 
 namespace glvl {
 
-// Detectors "sift" and "orb"; matchers "bruteforce" and "flann"; retrievers "exhaustive" and
-// "vlad".
+// Detectors "sift", "orb" and "dnn"; matchers "bruteforce" and "flann"; retrievers "exhaustive",
+// "vlad" and "dnn" (plugins/dnn: learned models through OpenCV DNN).
 void RegisterBuiltinPlugins();
 
 }  // namespace glvl
