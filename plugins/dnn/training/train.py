@@ -1,0 +1,298 @@
+"""Trains the GLVL encoder, joint and non-joint, and exports both to ONNX with C++ reference outputs.
+
+    make train [TRAIN_ARGS="--quick"]
+    PYTHONPATH=build/bindings/python build/train-venv/bin/python plugins/dnn/training/train.py
+
+joint     one encoder; epochs alternate retrieval (triplet) / local (keypoint CE + descriptor hinge)
+          objectives, each with its own Adam; the shared encoder gets both.
+separate  the non-joint baseline: the same architecture with two encoders (one per objective, both
+          from ImageNet), trained on the same alternating schedule with the same data, steps and
+          optimisers, so the only difference from `joint` is that no weight is shared.
+
+Writes build/train/<model>.pt, build/train/losses.csv, build/train/train.log,
+plugins/dnn/models/<model>.{onnx,yaml}, tests/dnn/data/<model>_reference.yml.gz.
+"""
+
+import argparse
+import csv
+import json
+import os
+import sys
+import time
+
+import cv2
+import numpy as np
+import torch
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import data  # noqa: E402
+import losses  # noqa: E402
+from model import build_model, export_onnx, count_parameters, GEM_EPS  # noqa: E402
+
+ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", "..", ".."))
+MODELS_DIR = os.path.join(ROOT, "plugins", "dnn", "models")
+TEST_DATA = os.path.join(ROOT, "tests", "dnn", "data")
+TEST_IMAGE = os.path.join(TEST_DATA, "brighton_256x320.png")
+
+# Reference post-processing (the C++ plugin implements the same).
+MAX_FEATURES = 500
+NMS_RADIUS = 4  # 9 x 9 max filter
+DETECTION_THRESHOLD = 0.015  # SuperPoint's
+TOLERANCE = 1e-3  # absolute, for the raw outputs
+
+
+class Log:
+    def __init__(self, path):
+        self.f = open(path, "a")
+
+    def __call__(self, msg):
+        line = f"[{time.strftime('%H:%M:%S')}] {msg}"
+        print(line, flush=True)
+        self.f.write(line + "\n")
+        self.f.flush()
+
+
+def tensors(d, ids):
+    f = lambda k: torch.from_numpy(d[k][ids])  # noqa: E731
+    return dict(patch=f("patch").float().unsqueeze(1) / 255.0,
+                view=f("view").float().unsqueeze(1) / 255.0,
+                vvalid=f("vvalid"), H=f("H").float(), lab_p=f("lab_p").long(),
+                lab_v=f("lab_v").long(), meta=f("meta").float())
+
+
+def local_losses(net, b):
+    n = b["patch"].shape[0]
+    semi, desc = net.forward_local(torch.cat([b["patch"], b["view"]]))
+    vcells = losses.cell_valid(b["vvalid"])
+    kp = 0.5 * (losses.keypoint_loss(semi[:n], b["lab_p"])
+                + losses.keypoint_loss(semi[n:], b["lab_v"], vcells))
+    ds, dpos, dneg = losses.descriptor_loss(desc[:n], desc[n:], b["H"], vcells)
+    return kp + ds, dict(kp=kp.item(), desc=ds.item(), desc_pos=dpos.item(), desc_neg=dneg.item())
+
+
+def retrieval_losses(net, b):
+    n = b["patch"].shape[0]
+    g = net.forward_global(torch.cat([b["patch"], b["view"]]))
+    loss, acc = losses.triplet_loss(g[:n], g[n:], b["meta"])
+    return loss, dict(triplet=loss.item(), batch_acc=acc.item(), gem_p=net.gem.p.item())
+
+
+def evaluate_losses(net, d, ids, bs):
+    net.eval()
+    sums, n = {}, 0
+    with torch.no_grad():
+        for i in range(0, len(ids) - bs + 1, bs):
+            b = tensors(d, ids[i:i + bs])
+            _, a = local_losses(net, b)
+            _, r = retrieval_losses(net, b)
+            for k, v in {**a, **r}.items():
+                sums[k] = sums.get(k, 0.0) + v
+            n += 1
+    net.train()
+    return {k: v / max(n, 1) for k, v in sums.items()}
+
+
+def train_model(name, separate, d, train_ids, val_ids, args, log, writer):
+    torch.manual_seed(args.seed)
+    rng = np.random.default_rng(args.seed)
+    net = build_model(args.descriptor_dim, 256, separate=separate).train()
+    log(f"{name}: {count_parameters(net)} parameters, separate={separate}")
+    opts = {"retrieval": torch.optim.Adam(net.retrieval_parameters(), lr=args.lr),
+            "local": torch.optim.Adam(net.local_parameters(), lr=args.lr)}
+    per_objective = (args.epochs + 1) // 2
+    done = {"retrieval": 0, "local": 0}
+    t_start = time.time()
+    for epoch in range(args.epochs):
+        objective = "retrieval" if epoch % 2 == 0 else "local"
+        opt = opts[objective]
+        # cosine decay over this objective's own epochs
+        lr = args.lr * (0.1 + 0.9 * 0.5 * (1 + np.cos(np.pi * done[objective] / per_objective)))
+        for g in opt.param_groups:
+            g["lr"] = lr
+        bs = args.batch_retrieval if objective == "retrieval" else args.batch_local
+        perm = rng.permutation(train_ids)
+        sums, steps, t0 = {}, 0, time.time()
+        for i in range(0, len(perm) - bs + 1, bs):
+            b = tensors(d, perm[i:i + bs])
+            fn = retrieval_losses if objective == "retrieval" else local_losses
+            loss, parts = fn(net, b)
+            opt.zero_grad(set_to_none=True)
+            loss.backward()
+            opt.step()
+            for k, v in parts.items():
+                sums[k] = sums.get(k, 0.0) + v
+            steps += 1
+            if steps % 50 == 0:
+                log(f"{name} epoch {epoch} {objective} step {steps}: "
+                    + " ".join(f"{k} {v / steps:.4f}" for k, v in sums.items())
+                    + f" ({(time.time() - t0) / steps:.2f} s/step)")
+        done[objective] += 1
+        train = {k: v / max(steps, 1) for k, v in sums.items()}
+        val = evaluate_losses(net, d, val_ids, args.batch_local)
+        row = dict(model=name, epoch=epoch, objective=objective, lr=round(lr, 6), steps=steps,
+                   seconds=round(time.time() - t0, 1),
+                   train_loss=round(train.get("triplet", train.get("kp", 0) + train.get("desc", 0)), 5),
+                   **{f"val_{k}": round(v, 5) for k, v in val.items()})
+        writer.writerow(row)
+        log(f"{name} epoch {epoch} {objective} done in {row['seconds']} s: train "
+            + json.dumps({k: round(v, 4) for k, v in train.items()}) + " val "
+            + json.dumps({k: round(v, 4) for k, v in val.items()}))
+    net.eval()
+    return net, time.time() - t_start, val
+
+
+# --- reference post-processing (same as the C++ plugin) -------------------------------------------
+
+def postprocess(semi, desc, max_features=MAX_FEATURES, nms_radius=NMS_RADIUS,
+                threshold=DETECTION_THRESHOLD):
+    """semi 65 x h x w, desc D x h x w -> keypoints N x 3 (x, y, score), descriptors N x D."""
+    c, h, w = semi.shape
+    e = np.exp(semi - semi.max(axis=0, keepdims=True))
+    prob = e / e.sum(axis=0, keepdims=True)
+    heat = prob[:64].reshape(8, 8, h, w).transpose(2, 0, 3, 1).reshape(h * 8, w * 8)
+    k = 2 * nms_radius + 1
+    peak = cv2.dilate(heat, np.ones((k, k), np.uint8))
+    ys, xs = np.nonzero((heat >= peak) & (heat >= threshold))
+    score = heat[ys, xs]
+    order = np.argsort(-score, kind="stable")[:max_features]
+    xs, ys, score = xs[order], ys[order], score[order]
+    # bilinear sampling: descriptor (i, j) sits at the cell centre (8 j + 3.5, 8 i + 3.5)
+    u = np.clip((xs - 3.5) / 8.0, 0, w - 1)
+    v = np.clip((ys - 3.5) / 8.0, 0, h - 1)
+    x0, y0 = np.floor(u).astype(int), np.floor(v).astype(int)
+    x1, y1 = np.minimum(x0 + 1, w - 1), np.minimum(y0 + 1, h - 1)
+    ax, ay = (u - x0)[None], (v - y0)[None]
+    s = (desc[:, y0, x0] * (1 - ax) * (1 - ay) + desc[:, y0, x1] * ax * (1 - ay)
+         + desc[:, y1, x0] * (1 - ax) * ay + desc[:, y1, x1] * ax * ay).T
+    s = s / np.maximum(np.linalg.norm(s, axis=1, keepdims=True), 1e-12)
+    kps = np.stack([xs, ys, score], 1).astype(np.float32)
+    return kps, s.astype(np.float32)
+
+
+def gem(global_map, p):
+    g = (np.maximum(global_map, GEM_EPS) ** p).mean(axis=(1, 2)) ** (1.0 / p)
+    return (g / max(np.linalg.norm(g), 1e-12)).astype(np.float32)
+
+
+def export(net, name, args, log):
+    onnx_path = os.path.join(MODELS_DIR, f"{name}.onnx")
+    export_onnx(net, onnx_path, 256, 320)
+    p = float(net.gem.p.clamp(min=1.0).item())
+    with open(os.path.join(MODELS_DIR, f"{name}.yaml"), "w") as f:
+        f.write(f"""# GLVL encoder ({'non-joint baseline: two encoders' if net.separate else 'jointly trained'}),
+# made by plugins/dnn/training/train.py; see MODEL_CARD.md.
+# Post-processing (C++): softmax over the 65 semi channels, drop the dustbin, depth-to-space,
+# 9x9 max-filter NMS, threshold, top-k; descriptor (i, j) belongs to the pixel (8j + 3.5, 8i + 3.5),
+# sampled bilinearly and L2-normalised. GeM: (mean(max(x, 1e-6)^p))^(1/p), then L2.
+model: {name}
+onnx: {name}.onnx
+input_scale: {1 / 255.0!r}
+input_multiple: 16
+cell: 8
+semi: semi
+desc: desc
+heatmap: ""
+global: global
+gem_p: {p:.6f}
+descriptor_dim: {net.descriptor_dim}
+global_dim: {net.global_dim}
+""")
+    gray = cv2.imread(TEST_IMAGE, cv2.IMREAD_GRAYSCALE)
+    assert gray is not None and gray.shape == (256, 320), TEST_IMAGE
+    x = gray.astype(np.float32)[None, None] * np.float32(1 / 255.0)
+    with torch.no_grad():
+        semi, desc, gmap = [t[0].numpy() for t in net(torch.from_numpy(x))]
+    kps, descs = postprocess(semi, desc)
+    g = gem(gmap, p)
+    ref = os.path.join(TEST_DATA, f"{name}_reference.yml.gz")
+    fs = cv2.FileStorage(ref, cv2.FILE_STORAGE_WRITE)
+    for key, val in (("semi", semi), ("desc", desc), ("global", gmap)):
+        fs.write(key, np.ascontiguousarray(val.reshape(val.shape[0], -1), np.float32))
+    fs.write("keypoints", kps)
+    fs.write("descriptors", descs)
+    fs.write("global_descriptor", g[None])
+    fs.write("tolerance", TOLERANCE)
+    fs.write("max_features", MAX_FEATURES)
+    fs.write("nms_radius", NMS_RADIUS)
+    fs.write("detection_threshold", DETECTION_THRESHOLD)
+    fs.write("gem_p", p)
+    fs.write("desc_sample", "bilinear at ((x - 3.5) / 8, (y - 3.5) / 8), clamped to the map")
+    fs.release()
+    # cv2.dnn on the ONNX must reproduce the PyTorch raw outputs
+    dnn = cv2.dnn.readNetFromONNX(onnx_path)
+    dnn.setInput(x)
+    outs = dnn.forward(["semi", "desc", "global"])
+    diffs = {k: float(np.abs(o[0] - r).max())
+             for k, o, r in zip(("semi", "desc", "global"), outs, (semi, desc, gmap))}
+    k2, d2 = postprocess(outs[0][0], outs[1][0])
+    big = np.zeros((1, 1, 608, 608), np.float32)
+    dnn.setInput(big)
+    dnn.forward(["semi", "desc", "global"])
+    ts = []
+    for _ in range(5):
+        t0 = time.time()
+        dnn.setInput(big)
+        dnn.forward(["semi", "desc", "global"])
+        ts.append(time.time() - t0)
+    log(f"{name}: exported {onnx_path} ({os.path.getsize(onnx_path) / 1e6:.2f} MB), gem_p {p:.3f}, "
+        f"{len(kps)} reference keypoints; cv2.dnn vs PyTorch max abs diff {diffs}; "
+        f"cv2.dnn keypoints {len(k2)} (same: {len(k2) == len(kps) and np.array_equal(k2[:, :2], kps[:, :2])}); "
+        f"cv2.dnn 608x608 forward {np.median(ts) * 1000:.0f} ms median")
+    assert max(diffs.values()) < TOLERANCE / 5, diffs
+    return dict(diffs=diffs, ms_608=np.median(ts) * 1000, keypoints=len(kps), gem_p=p)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--quick", action="store_true", help="tiny data and 2 epochs: a smoke test")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--samples", type=int, default=3200, help="pairs generated into the cache")
+    ap.add_argument("--val", type=int, default=160, help="of which held out for validation losses")
+    ap.add_argument("--epochs", type=int, default=6, help="alternating: even retrieval, odd local")
+    ap.add_argument("--batch-local", type=int, default=16)
+    ap.add_argument("--batch-retrieval", type=int, default=32)
+    ap.add_argument("--lr", type=float, default=5e-4)
+    ap.add_argument("--descriptor-dim", type=int, default=64)
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--models", default="joint,separate")
+    ap.add_argument("--out", default=os.path.join(ROOT, "build", "train"))
+    ap.add_argument("--cache", default=os.path.join(ROOT, "build", "train_cache"))
+    args = ap.parse_args()
+    if args.quick:
+        args.samples, args.val, args.epochs = 96, 32, 2
+    torch.set_num_threads(args.threads)
+    cv2.setNumThreads(args.threads)
+    os.makedirs(args.out, exist_ok=True)
+    log = Log(os.path.join(args.out, "train.log"))
+    log(f"train.py {json.dumps(vars(args))}")
+    t0 = time.time()
+    cache = data.generate(args.cache, args.samples, args.seed, log)
+    d = data.load(cache)
+    log(f"data: {cache} ({len(d['patch'])} pairs, {time.time() - t0:.0f} s, "
+        f"{(d['lab_p'] != 64).sum((1, 2)).mean():.0f} labelled keypoints per patch)")
+    ids = np.arange(len(d["patch"]))
+    val_ids, train_ids = ids[:args.val], ids[args.val:]
+    csv_path = os.path.join(args.out, "losses.csv")
+    fields = ["model", "epoch", "objective", "lr", "steps", "seconds", "train_loss", "val_kp",
+              "val_desc", "val_desc_pos", "val_desc_neg", "val_triplet", "val_batch_acc", "val_gem_p"]
+    summary = {}
+    with open(csv_path, "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=fields)
+        writer.writeheader()
+        for model in args.models.split(","):
+            name = f"glvl_{model}"
+            net, seconds, val = train_model(name, model == "separate", d, train_ids, val_ids, args,
+                                            log, writer)
+            f.flush()
+            torch.save(net.state_dict(), os.path.join(args.out, f"{name}.pt"))
+            info = export(net, name, args, log)
+            summary[name] = dict(train_seconds=round(seconds), final_val=val, **info,
+                                 parameters=count_parameters(net))
+            log(f"{name}: trained in {seconds / 60:.1f} min")
+    with open(os.path.join(args.out, "summary.json"), "w") as f:
+        json.dump(dict(args=vars(args), models=summary), f, indent=1)
+    log(f"all done in {(time.time() - t0) / 60:.1f} min")
+
+
+if __name__ == "__main__":
+    main()
