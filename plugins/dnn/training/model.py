@@ -51,10 +51,15 @@ def lite0_weights_path():
 
 
 class ReLU6(nn.Module):
-    """min(max(x, 0), 6) as relu(x) - relu(x - 6): exports to Relu/Sub, which OpenCV 4.6 loads."""
+    """min(max(x, 0), 6). Exported as relu(x) - relu(x - 6) (Relu/Sub, which OpenCV 4.6 loads);
+    trained as hardtanh (the same function, one fused op: faster on the CPU)."""
+
+    exporting = False  # set by export_onnx()
 
     def forward(self, x):
-        return F.relu(x) - F.relu(x - 6.0)
+        if ReLU6.exporting:
+            return F.relu(x) - F.relu(x - 6.0)
+        return F.hardtanh(x, 0.0, 6.0)
 
 
 def conv_bn(cin, cout, k, stride=1, groups=1, bias=False):
@@ -217,9 +222,13 @@ def export_onnx(net, path, height=256, width=320):
     net = net.eval()
     dummy = torch.zeros(1, 1, height, width)
     os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
-    with torch.no_grad():
-        torch.onnx.export(net, dummy, path, opset_version=11, input_names=["image"],
-                          output_names=["semi", "desc", "global"], do_constant_folding=True)
+    ReLU6.exporting = True
+    try:
+        with torch.no_grad():
+            torch.onnx.export(net, dummy, path, opset_version=11, input_names=["image"],
+                              output_names=["semi", "desc", "global"], do_constant_folding=True)
+    finally:
+        ReLU6.exporting = False
 
 
 def count_parameters(net):

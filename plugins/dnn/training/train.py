@@ -101,6 +101,8 @@ def train_model(name, separate, d, train_ids, val_ids, args, log, writer):
             "local": torch.optim.Adam(net.local_parameters(), lr=args.lr)}
     per_objective = (args.epochs + 1) // 2
     done = {"retrieval": 0, "local": 0}
+    stream = np.zeros(0, int)  # the training pairs in a running random order
+    val = {}
     t_start = time.time()
     for epoch in range(args.epochs):
         objective = "retrieval" if epoch % 2 == 0 else "local"
@@ -110,10 +112,12 @@ def train_model(name, separate, d, train_ids, val_ids, args, log, writer):
         for g in opt.param_groups:
             g["lr"] = lr
         bs = args.batch_retrieval if objective == "retrieval" else args.batch_local
-        perm = rng.permutation(train_ids)
         sums, steps, t0 = {}, 0, time.time()
-        for i in range(0, len(perm) - bs + 1, bs):
-            b = tensors(d, perm[i:i + bs])
+        for _ in range(max(1, args.pairs_per_epoch // bs)):
+            if len(stream) < bs:
+                stream = np.concatenate([stream, rng.permutation(train_ids)])
+            b = tensors(d, stream[:bs])
+            stream = stream[bs:]
             fn = retrieval_losses if objective == "retrieval" else local_losses
             loss, parts = fn(net, b)
             opt.zero_grad(set_to_none=True)
@@ -122,7 +126,7 @@ def train_model(name, separate, d, train_ids, val_ids, args, log, writer):
             for k, v in parts.items():
                 sums[k] = sums.get(k, 0.0) + v
             steps += 1
-            if steps % 50 == 0:
+            if steps % 10 == 0:
                 log(f"{name} epoch {epoch} {objective} step {steps}: "
                     + " ".join(f"{k} {v / steps:.4f}" for k, v in sums.items())
                     + f" ({(time.time() - t0) / steps:.2f} s/step)")
@@ -152,18 +156,22 @@ def postprocess(semi, desc, max_features=MAX_FEATURES, nms_radius=NMS_RADIUS,
     heat = prob[:64].reshape(8, 8, h, w).transpose(2, 0, 3, 1).reshape(h * 8, w * 8)
     k = 2 * nms_radius + 1
     peak = cv2.dilate(heat, np.ones((k, k), np.uint8))
-    ys, xs = np.nonzero((heat >= peak) & (heat >= threshold))
+    ys, xs = np.nonzero((heat >= peak) & (heat > threshold))
     score = heat[ys, xs]
     order = np.argsort(-score, kind="stable")[:max_features]
     xs, ys, score = xs[order], ys[order], score[order]
-    # bilinear sampling: descriptor (i, j) sits at the cell centre (8 j + 3.5, 8 i + 3.5)
-    u = np.clip((xs - 3.5) / 8.0, 0, w - 1)
-    v = np.clip((ys - 3.5) / 8.0, 0, h - 1)
+    # dense L2 normalisation (normalize_dense: true), then bilinear sampling with zero padding:
+    # descriptor (i, j) sits at the cell centre (8 j + 3.5, 8 i + 3.5), grid_sample's
+    # align_corners = false convention, as the C++ SampleMap()
+    desc = desc / np.maximum(np.linalg.norm(desc, axis=0, keepdims=True), 1e-12)
+    padded = np.pad(desc, ((0, 0), (1, 1), (1, 1)))
+    u = (xs + 0.5) / 8.0 - 0.5
+    v = (ys + 0.5) / 8.0 - 0.5
     x0, y0 = np.floor(u).astype(int), np.floor(v).astype(int)
-    x1, y1 = np.minimum(x0 + 1, w - 1), np.minimum(y0 + 1, h - 1)
     ax, ay = (u - x0)[None], (v - y0)[None]
-    s = (desc[:, y0, x0] * (1 - ax) * (1 - ay) + desc[:, y0, x1] * ax * (1 - ay)
-         + desc[:, y1, x0] * (1 - ax) * ay + desc[:, y1, x1] * ax * ay).T
+    x0, y0 = x0 + 1, y0 + 1  # into the padded map
+    s = (padded[:, y0, x0] * (1 - ax) * (1 - ay) + padded[:, y0, x0 + 1] * ax * (1 - ay)
+         + padded[:, y0 + 1, x0] * (1 - ax) * ay + padded[:, y0 + 1, x0 + 1] * ax * ay).T
     s = s / np.maximum(np.linalg.norm(s, axis=1, keepdims=True), 1e-12)
     kps = np.stack([xs, ys, score], 1).astype(np.float32)
     return kps, s.astype(np.float32)
@@ -182,8 +190,9 @@ def export(net, name, args, log):
         f.write(f"""# GLVL encoder ({'non-joint baseline: two encoders' if net.separate else 'jointly trained'}),
 # made by plugins/dnn/training/train.py; see MODEL_CARD.md.
 # Post-processing (C++): softmax over the 65 semi channels, drop the dustbin, depth-to-space,
-# 9x9 max-filter NMS, threshold, top-k; descriptor (i, j) belongs to the pixel (8j + 3.5, 8i + 3.5),
-# sampled bilinearly and L2-normalised. GeM: (mean(max(x, 1e-6)^p))^(1/p), then L2.
+# 9x9 max-filter NMS, threshold, top-k; the desc map L2-normalised per cell, descriptor (i, j) at
+# the pixel (8j + 3.5, 8i + 3.5), sampled bilinearly and L2-normalised again.
+# GeM: (mean(max(x, 1e-6)^p))^(1/p), then L2.
 model: {name}
 onnx: {name}.onnx
 input_scale: {1 / 255.0!r}
@@ -196,6 +205,10 @@ global: global
 gem_p: {p:.6f}
 descriptor_dim: {net.descriptor_dim}
 global_dim: {net.global_dim}
+detection_threshold: {DETECTION_THRESHOLD}
+nms_radius: {NMS_RADIUS}
+descriptor_sampling: bilinear
+normalize_dense: true
 """)
     gray = cv2.imread(TEST_IMAGE, cv2.IMREAD_GRAYSCALE)
     assert gray is not None and gray.shape == (256, 320), TEST_IMAGE
@@ -216,7 +229,8 @@ global_dim: {net.global_dim}
     fs.write("nms_radius", NMS_RADIUS)
     fs.write("detection_threshold", DETECTION_THRESHOLD)
     fs.write("gem_p", p)
-    fs.write("desc_sample", "bilinear at ((x - 3.5) / 8, (y - 3.5) / 8), clamped to the map")
+    fs.write("desc_sample", "desc L2-normalised per cell, bilinear at ((x + 0.5) / 8 - 0.5, "
+             "(y + 0.5) / 8 - 0.5) with zero padding, L2-normalised")
     fs.release()
     # cv2.dnn on the ONNX must reproduce the PyTorch raw outputs
     dnn = cv2.dnn.readNetFromONNX(onnx_path)
@@ -246,11 +260,12 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="tiny data and 2 epochs: a smoke test")
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--samples", type=int, default=3200, help="pairs generated into the cache")
-    ap.add_argument("--val", type=int, default=160, help="of which held out for validation losses")
+    ap.add_argument("--samples", type=int, default=2400, help="pairs generated into the cache")
+    ap.add_argument("--val", type=int, default=64, help="of which held out for validation losses")
     ap.add_argument("--epochs", type=int, default=6, help="alternating: even retrieval, odd local")
+    ap.add_argument("--pairs-per-epoch", type=int, default=768)
     ap.add_argument("--batch-local", type=int, default=16)
-    ap.add_argument("--batch-retrieval", type=int, default=32)
+    ap.add_argument("--batch-retrieval", type=int, default=24)
     ap.add_argument("--lr", type=float, default=5e-4)
     ap.add_argument("--descriptor-dim", type=int, default=64)
     ap.add_argument("--threads", type=int, default=2)
@@ -259,7 +274,7 @@ def main():
     ap.add_argument("--cache", default=os.path.join(ROOT, "build", "train_cache"))
     args = ap.parse_args()
     if args.quick:
-        args.samples, args.val, args.epochs = 96, 32, 2
+        args.samples, args.val, args.epochs, args.pairs_per_epoch = 96, 32, 2, 64
     torch.set_num_threads(args.threads)
     cv2.setNumThreads(args.threads)
     os.makedirs(args.out, exist_ok=True)
