@@ -47,6 +47,32 @@ const PresetEntry kPresets[] = {
      "retriever: {name: exhaustive}\n"
      "ransac: {min_inliers: 12}\n"
      "localizer: {top_k: 0}\n"},
+    // The learned presets (plugins/dnn). XFeat is not rotation invariant (a few tens of degrees):
+    // it suits frames near north-up. Its VLAD retrieval reuses the XFeat descriptors, as sift's
+    // does: the "dnn" retriever over XFeat's map (no global head) localized the same simulated
+    // frames but doubles the index's forward passes. The glvl presets need the trained models
+    // (plugins/dnn/models/glvl_*.onnx, `make train`); without them a run stops with an error that
+    // names the missing file.
+    {"dnn-xfeat", "VLAD retrieval + XFeat matching (learned, pretrained; frames near north-up)",
+     "detector: {name: dnn, model: xfeat, max_features: 2000}\n"
+     "matcher: {name: bruteforce, ratio: 0.9, mutual: true}\n"
+     "retriever: {name: vlad, words: 64}\n"
+     "ransac: {min_inliers: 10}\n"},
+    {"dnn-glvl", "GLVL encoder, jointly trained: learned retrieval + learned matching",
+     "detector: {name: dnn, model: glvl_joint, max_features: 2000}\n"
+     "matcher: {name: bruteforce, ratio: 0.9, mutual: true}\n"
+     "retriever: {name: dnn, model: glvl_joint}\n"
+     "ransac: {min_inliers: 10}\n"},
+    {"dnn-glvl-separate", "GLVL encoder, non-joint ablation: one encoder per objective",
+     "detector: {name: dnn, model: glvl_separate, max_features: 2000}\n"
+     "matcher: {name: bruteforce, ratio: 0.9, mutual: true}\n"
+     "retriever: {name: dnn, model: glvl_separate}\n"
+     "ransac: {min_inliers: 10}\n"},
+    {"dnn-glvl-sift", "GLVL learned retrieval + RootSIFT matching",
+     "detector: {name: sift, max_features: 2500, contrast_threshold: 0.01}\n"
+     "matcher: {name: bruteforce, ratio: 0.9, mutual: false}\n"
+     "retriever: {name: dnn, model: glvl_joint}\n"
+     "ransac: {min_inliers: 10}\n"},
 };
 
 }  // namespace
