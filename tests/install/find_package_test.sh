@@ -11,3 +11,9 @@ cmake --build "$work/consumer" > /dev/null
 output="$("$work/consumer/consumer" "$source/data/brighton/map/odm_orthophoto.tif")"
 echo "consumer printed: $output"
 [ "$output" = "0.50 m/px" ]
+# The bundled models are installed, and found there through GLVL_MODEL_DIR.
+models="$work/prefix/share/glvl/models"
+[ -f "$models/xfeat.onnx" ] && [ -f "$models/xfeat.yaml" ] && [ -f "$models/LICENSE-xfeat" ]
+output="$(GLVL_MODEL_DIR="$models" "$work/consumer/consumer" --dnn)"
+echo "consumer printed: $output"
+[ "$output" = "xfeat: 64-d descriptors" ]
