@@ -99,7 +99,7 @@ struct RowResult {
   long map_features = 0;  // naive baseline: SIFT features on the map
   // The localizer's uncertainty model (LocalizerOptions) that made the row's sigma_m.
   double uncertainty_scale = 0;
-  double uncertainty_floor_m = 0;
+  double uncertainty_floor_px = 0;
   std::vector<double> recall;  // at RecallK(), percent; empty: not applicable
   double wall_s = 0;           // the child's whole run
   std::string started;         // when the row ran, UTC, "2026-12-14 05:16"

@@ -586,23 +586,30 @@ std::string LocalizationTable(const std::vector<Scene>& scenes,
 
 // ---- uncertainty calibration --------------------------------------------------------------------
 
-// sigma_m = hypot(scale * s_cov, floor) (LocalizerOptions); the fit looks for the scale and floor
-// that put 68% of the errors within sigma_m, over the simulated scenes, whose truth is exact.
+// sigma_m = hypot(scale * s_cov, floor_px * r) (LocalizerOptions; r the index resolution); the fit
+// looks for the scale and floor that put 68% of the errors within sigma_m, over the simulated
+// scenes, whose truth is exact.
+struct CalibrationError {
+  double error_m, s_cov_m, resolution_m;
+};
+
 struct CalibrationRow {
   std::string scene, method;
-  std::vector<std::pair<double, double>> errors;  // (error, s_cov)
+  std::vector<CalibrationError> errors;
 };
 
 struct Calibration {
-  double scale = 1, floor = 0;  // what the results were made with
+  double scale = 1, floor = 0;  // what the results were made with (floor in index pixels)
   double fit_scale = 1, fit_floor = 0;
   std::vector<CalibrationRow> rows;
 };
 
-double WithinPct(const std::vector<std::pair<double, double>>& errors, double scale, double floor) {
+double WithinPct(const std::vector<CalibrationError>& errors, double scale, double floor_px) {
   if (errors.empty()) return 0;
   int within = 0;
-  for (const auto& [error, s_cov] : errors) within += error <= std::hypot(scale * s_cov, floor);
+  for (const CalibrationError& e : errors) {
+    within += e.error_m <= std::hypot(scale * e.s_cov_m, floor_px * e.resolution_m);
+  }
   return 100.0 * within / errors.size();
 }
 
@@ -618,27 +625,27 @@ Calibration Calibrate(const std::vector<Scene>& scenes, const std::vector<RowRes
     }
     if (first) {
       calibration.scale = row.uncertainty_scale;
-      calibration.floor = row.uncertainty_floor_m;
+      calibration.floor = row.uncertainty_floor_px;
       first = false;
     }
     CalibrationRow entry{row.scene, row.method, {}};
     for (const FrameRecord& r : row.records) {
       if (!r.success || r.error_m < 0) continue;
       // The covariance part of sigma_m, from the model the row was made with.
-      const double floor = row.uncertainty_floor_m;
+      const double floor = row.uncertainty_floor_px * row.index_resolution_m;
       const double s_cov =
           std::sqrt(std::max(0.0, r.sigma_m * r.sigma_m - floor * floor)) / row.uncertainty_scale;
-      entry.errors.push_back({r.error_m, s_cov});
+      entry.errors.push_back({r.error_m, s_cov, row.index_resolution_m});
     }
     if (!entry.errors.empty()) calibration.rows.push_back(entry);
   }
-  std::vector<std::pair<double, double>> all;
+  std::vector<CalibrationError> all;
   for (const CalibrationRow& row : calibration.rows) {
     all.insert(all.end(), row.errors.begin(), row.errors.end());
   }
   double best = std::numeric_limits<double>::infinity();
   for (int a = 4; a <= 16; ++a) {    // scale 1 ... 4 in steps of 0.25
-    for (int f = 0; f <= 50; ++f) {  // floor 0 ... 0.5 m in steps of 1 cm
+    for (int f = 0; f <= 100; ++f) {  // floor 0 ... 1 index pixel in steps of 0.01
       const double scale = a * 0.25, floor = f * 0.01;
       // The share over all fixes counts 4 times the mean of the rows'.
       double cost = 4 * std::pow(WithinPct(all, scale, floor) - 68, 2);
@@ -657,18 +664,18 @@ Calibration Calibrate(const std::vector<Scene>& scenes, const std::vector<RowRes
 
 std::string CalibrationSection(const Calibration& c) {
   if (c.rows.empty()) return "";
-  std::vector<std::pair<double, double>> all;
+  std::vector<CalibrationError> all;
   for (const CalibrationRow& row : c.rows)
     all.insert(all.end(), row.errors.begin(), row.errors.end());
   std::ostringstream md;
   md << "\n## Uncertainty calibration\n\n"
-     << "`sigma_m = hypot(uncertainty_scale * s_cov, uncertainty_floor_m)`, s_cov the 68% radius "
-        "of the refined homography's covariance at the frame centre. Share of fixes within "
-        "sigma_m on the simulated scenes (exact truth), with the values these results were made "
-        "with (scale "
-     << Fmt(c.scale, 2) << ", floor " << Fmt(c.floor, 2) << " m), and with the values that fit "
+     << "`sigma_m = hypot(uncertainty_scale * s_cov, uncertainty_floor_px * r)`, s_cov the 68% "
+        "radius of the refined homography's covariance at the frame centre, r the index "
+        "resolution. Share of fixes within sigma_m on the simulated scenes (exact truth), with "
+        "the values these results were made with (scale "
+     << Fmt(c.scale, 2) << ", floor " << Fmt(c.floor, 2) << " px), and with the values that fit "
      << "68% best over these rows (scale " << Fmt(c.fit_scale, 2) << ", floor "
-     << Fmt(c.fit_floor, 2) << " m):\n\n"
+     << Fmt(c.fit_floor, 2) << " px):\n\n"
      << "| scene | method | fixes | within sigma | within sigma (fit) |\n|---|---|--:|--:|--:|\n";
   for (const CalibrationRow& row : c.rows) {
     md << "| " << row.scene << " | " << row.method << " | " << row.errors.size() << " | "
@@ -800,9 +807,9 @@ std::string WriteReport(const SuiteOptions& options, const RunInfo& info,
     }
     root.Raw("uncertainty_calibration", JsonObject(2)
                                             .Num("uncertainty_scale", calibration.scale)
-                                            .Num("uncertainty_floor_m", calibration.floor)
+                                            .Num("uncertainty_floor_px", calibration.floor)
                                             .Num("fit_uncertainty_scale", calibration.fit_scale)
-                                            .Num("fit_uncertainty_floor_m", calibration.fit_floor)
+                                            .Num("fit_uncertainty_floor_px", calibration.fit_floor)
                                             .Raw("rows", "[\n      " + joined + "\n    ]")
                                             .ToString());
     std::ofstream(stem + ".json") << root.ToString() << "\n";

@@ -139,7 +139,7 @@ RowResult RunRow(const SuiteOptions& options, const Scene& scene, const Method& 
     row.index_file_mb = fs::file_size(index_path) / 1e6;
     row.index_resolution_m = index.resolution_m();
     row.uncertainty_scale = localizer->options().uncertainty_scale;
-    row.uncertainty_floor_m = localizer->options().uncertainty_floor_m;
+    row.uncertainty_floor_px = localizer->options().uncertainty_floor_px;
     for (const PatchIndex::Entry& entry : index.entries()) row.patches += entry.empty ? 0 : 1;
   }
 
@@ -263,7 +263,7 @@ void RowResult::Save(const std::string& path) const {
   config.Set("map_features", static_cast<double>(map_features));
   config.Set("recall", recall);
   config.Set("uncertainty_scale", uncertainty_scale);
-  config.Set("uncertainty_floor_m", uncertainty_floor_m);
+  config.Set("uncertainty_floor_px", uncertainty_floor_px);
   config.Set("wall_s", wall_s);
   config.Set("started", started);
   config.Set("load_before", load_before);
@@ -335,7 +335,7 @@ RowResult RowResult::Load(const std::string& path) {
   row.map_features = static_cast<long>(map_features);
   config.Read("recall", &row.recall);
   config.Read("uncertainty_scale", &row.uncertainty_scale);
-  config.Read("uncertainty_floor_m", &row.uncertainty_floor_m);
+  config.Read("uncertainty_floor_px", &row.uncertainty_floor_px);
   config.Read("wall_s", &row.wall_s);
   config.Read("started", &row.started);
   config.Read("load_before", &row.load_before);

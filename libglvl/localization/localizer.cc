@@ -32,10 +32,10 @@ bool LocalizerOptions::IsValid(std::string* error) const {
   } else if (!(heading_tolerance_deg >= 0 && heading_tolerance_deg <= 180)) {
     *error = GLVL_MESSAGE("LocalizerOptions.heading_tolerance_deg = " << heading_tolerance_deg
                                                                       << ", must be in [0, 180]");
-  } else if (!(uncertainty_scale > 0 && uncertainty_floor_m >= 0)) {
+  } else if (!(uncertainty_scale > 0 && uncertainty_floor_px >= 0)) {
     *error = GLVL_MESSAGE("LocalizerOptions.uncertainty_scale = "
-                          << uncertainty_scale << ", uncertainty_floor_m = " << uncertainty_floor_m
-                          << ": need scale > 0 and floor >= 0");
+                          << uncertainty_scale << ", uncertainty_floor_px = "
+                          << uncertainty_floor_px << ": need scale > 0 and floor >= 0");
   } else if (max_frame_size < 64) {
     *error =
         GLVL_MESSAGE("LocalizerOptions.max_frame_size = " << max_frame_size << ", must be >= 64");
@@ -56,7 +56,7 @@ LocalizerOptions LocalizerOptions::FromConfig(Config& config) {
   block.Read("scale_tolerance", &options.scale_tolerance);
   block.Read("heading_tolerance_deg", &options.heading_tolerance_deg);
   block.Read("uncertainty_scale", &options.uncertainty_scale);
-  block.Read("uncertainty_floor_m", &options.uncertainty_floor_m);
+  block.Read("uncertainty_floor_px", &options.uncertainty_floor_px);
   block.Read("max_frame_size", &options.max_frame_size);
   block.CheckNoUnknownKeys();
   ThrowIfInvalid(options, block.Where());
@@ -227,8 +227,11 @@ FrameSetup Localizer::Impl::Setup(const cv::Mat& image, const FrameInput& frame)
   const double longest = std::max(gray.cols, gray.rows);
   for (double mpp : hypotheses) {
     double resize = std::min(1.0, mpp / index.resolution_m());
-    resize = std::min(resize, options.max_frame_size / longest);
-    setup.resizes.push_back(std::max(resize, 32.0 / longest));
+    resize = std::max(std::min(resize, options.max_frame_size / longest), 32.0 / longest);
+    // Every hypothesis finer than the index resolution clamps to the same factor: try it once.
+    if (std::find(setup.resizes.begin(), setup.resizes.end(), resize) == setup.resizes.end()) {
+      setup.resizes.push_back(resize);
+    }
   }
   return setup;
 }
@@ -392,8 +395,8 @@ Fix Localizer::Localize(const cv::Mat& image, const FrameInput& frame) const {
   fix.lat = position.lat;
   fix.lon = position.lon;
   fix.heading_deg = std::fmod(map_up_azimuth + ImageRotationDeg(H, centre) + 720.0, 360.0);
-  fix.sigma_m =
-      std::hypot(impl.options.uncertainty_scale * s_cov_m, impl.options.uncertainty_floor_m);
+  fix.sigma_m = std::hypot(impl.options.uncertainty_scale * s_cov_m,
+                           impl.options.uncertainty_floor_px * res);
   fix.inliers = best.homography.num_inliers;
   fix.matches = best.matches;
   fix.patch = best.candidate_patch;

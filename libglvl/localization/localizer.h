@@ -53,15 +53,17 @@ struct LocalizerOptions {
   // than this. 0 (the default) disables the check: the detectors are rotation invariant, and a
   // DJI GimbalYawDegree can be 180 degrees off the image (brighton's return leg is).
   double heading_tolerance_deg = 0;
-  // Uncertainty model: sigma_m = sqrt((uncertainty_scale * s_cov)^2 + uncertainty_floor_m^2)
-  // with s_cov the 68% radius of the propagated covariance. The scale absorbs what the
-  // covariance does not know (ground relief, map error); calibrated on the benchmark so that
-  // about 68% of errors fall within sigma_m: over the simulated turku scenes (exact truth) 1.5
-  // and 0.17 m put 69% of the fixes within sigma_m. The floor dominates: with hundreds of
-  // inliers s_cov is a few centimetres, while the errors are about half an index pixel of
-  // keypoint bias (bench/results/ gives within_sigma_pct per scene).
-  double uncertainty_scale = 1.5;
-  double uncertainty_floor_m = 0.17;
+  // Uncertainty model: sigma_m = sqrt((uncertainty_scale * s_cov)^2 + (uncertainty_floor_px *
+  // r)^2), with s_cov the 68% radius in metres of the propagated covariance at the frame centre
+  // and r the index resolution (m/px). The floor is in index pixels because what the covariance
+  // does not know (keypoint localisation limits, resampling of frame and map) scales with the
+  // pixels matched, not with metres. Calibrated on the benchmark's simulated scenes (exact
+  // truth) so that about 68% of errors fall within sigma_m: scale 1 and floor 0.22 px put 58-75%
+  // of each row's fixes within sigma_m, 66% over all (bench/results/, "Uncertainty
+  // calibration"). Real ground relief and map error are not modelled: brighton's errors against
+  // its reconstruction truth are several times larger (README, "Data notes").
+  double uncertainty_scale = 1.0;
+  double uncertainty_floor_px = 0.22;
   // Frames larger than this (pixels, longest side) after scale normalisation are shrunk first.
   int max_frame_size = 1600;
 

@@ -113,7 +113,7 @@ TEST_CASE("Localizer: bad configs name the key and list what is accepted", "[loc
   RegisterBuiltinPlugins();
   GLVL_CHECK_THROWS(
       Localizer(map, ResolveConfig(Config::Parse("detector: {name: surf}\n", "run.yaml"))),
-      std::invalid_argument, "unknown detector 'surf'; registered: orb, sift");
+      std::invalid_argument, "unknown detector 'surf'; registered: dnn, orb, sift");
   GLVL_CHECK_THROWS(
       Localizer(map, ResolveConfig(Config::Parse("localizer: {top_kk: 3}\n", "run.yaml"))),
       std::invalid_argument, "localizer: unknown key 'top_kk'; known keys:");

@@ -18,7 +18,7 @@ def test_bad_config_is_value_error(geo_map):
         glvl.Localizer(geo_map, {"detector": {"max_feature": 100}})
     with pytest.raises(ValueError, match="expected an integer"):
         glvl.Localizer(geo_map, {"detector": {"max_features": "many"}})
-    with pytest.raises(ValueError, match="unknown detector 'surf'; registered: orb, sift"):
+    with pytest.raises(ValueError, match="unknown detector 'surf'; registered: dnn, orb, sift"):
         glvl.Localizer(geo_map, {"detector": {"name": "surf"}})
     with pytest.raises(ValueError, match="unknown preset 'sfit'; presets: sift, orb"):
         glvl.Localizer(geo_map, "sfit")
