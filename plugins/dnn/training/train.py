@@ -126,7 +126,7 @@ def train_model(name, separate, d, train_ids, val_ids, args, log, writer):
             for k, v in parts.items():
                 sums[k] = sums.get(k, 0.0) + v
             steps += 1
-            if steps % 10 == 0:
+            if steps % 20 == 0:
                 log(f"{name} epoch {epoch} {objective} step {steps}: "
                     + " ".join(f"{k} {v / steps:.4f}" for k, v in sums.items())
                     + f" ({(time.time() - t0) / steps:.2f} s/step)")
@@ -262,17 +262,24 @@ def main():
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--samples", type=int, default=2400, help="pairs generated into the cache")
     ap.add_argument("--val", type=int, default=64, help="of which held out for validation losses")
-    ap.add_argument("--epochs", type=int, default=6, help="alternating: even retrieval, odd local")
-    ap.add_argument("--pairs-per-epoch", type=int, default=768)
+    ap.add_argument("--epochs", type=int, default=10, help="alternating: even retrieval, odd local")
+    ap.add_argument("--pairs-per-epoch", type=int, default=1536)
     ap.add_argument("--batch-local", type=int, default=16)
     ap.add_argument("--batch-retrieval", type=int, default=24)
     ap.add_argument("--lr", type=float, default=5e-4)
     ap.add_argument("--descriptor-dim", type=int, default=64)
-    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--threads", type=int, default=2, help="torch threads per model process")
+    ap.add_argument("--jobs", type=int, default=2,
+                    help="train the models in this many parallel processes (each seeded alone, "
+                         "so the result does not depend on it); on a busy 2-core machine two "
+                         "1-thread processes beat one 2-thread process")
     ap.add_argument("--models", default="joint,separate")
     ap.add_argument("--out", default=os.path.join(ROOT, "build", "train"))
     ap.add_argument("--cache", default=os.path.join(ROOT, "build", "train_cache"))
     args = ap.parse_args()
+    models = args.models.split(",")
+    if args.jobs > 1 and len(models) > 1:
+        return run_parallel(args, models)
     if args.quick:
         args.samples, args.val, args.epochs, args.pairs_per_epoch = 96, 32, 2, 64
     torch.set_num_threads(args.threads)
@@ -287,14 +294,15 @@ def main():
         f"{(d['lab_p'] != 64).sum((1, 2)).mean():.0f} labelled keypoints per patch)")
     ids = np.arange(len(d["patch"]))
     val_ids, train_ids = ids[:args.val], ids[args.val:]
-    csv_path = os.path.join(args.out, "losses.csv")
+    suffix = "" if len(models) > 1 else "_" + models[0]
+    csv_path = os.path.join(args.out, f"losses{suffix}.csv")
     fields = ["model", "epoch", "objective", "lr", "steps", "seconds", "train_loss", "val_kp",
               "val_desc", "val_desc_pos", "val_desc_neg", "val_triplet", "val_batch_acc", "val_gem_p"]
     summary = {}
     with open(csv_path, "w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=fields)
         writer.writeheader()
-        for model in args.models.split(","):
+        for model in models:
             name = f"glvl_{model}"
             net, seconds, val = train_model(name, model == "separate", d, train_ids, val_ids, args,
                                             log, writer)
@@ -304,9 +312,39 @@ def main():
             summary[name] = dict(train_seconds=round(seconds), final_val=val, **info,
                                  parameters=count_parameters(net))
             log(f"{name}: trained in {seconds / 60:.1f} min")
-    with open(os.path.join(args.out, "summary.json"), "w") as f:
+    with open(os.path.join(args.out, f"summary{suffix}.json"), "w") as f:
         json.dump(dict(args=vars(args), models=summary), f, indent=1)
     log(f"all done in {(time.time() - t0) / 60:.1f} min")
+
+
+def run_parallel(args, models):
+    """One process per model (after generating the shared cache once), then merged outputs."""
+    import subprocess
+    os.makedirs(args.out, exist_ok=True)
+    log = Log(os.path.join(args.out, "train.log"))
+    t0 = time.time()
+    if not args.quick:
+        data.generate(args.cache, args.samples, args.seed, log)
+    threads = max(1, args.threads // args.jobs)
+    procs = [subprocess.Popen([sys.executable, os.path.abspath(__file__)] + sys.argv[1:]
+                              + ["--models", m, "--jobs", "1", "--threads", str(threads)])
+             for m in models]
+    codes = [p.wait() for p in procs]
+    if any(codes):
+        raise SystemExit(f"training processes failed: {dict(zip(models, codes))}")
+    rows, summary = [], {}
+    for m in models:
+        with open(os.path.join(args.out, f"losses_{m}.csv")) as f:
+            r = list(csv.reader(f))
+            rows += r if not rows else r[1:]
+        with open(os.path.join(args.out, f"summary_{m}.json")) as f:
+            s = json.load(f)
+            summary.update(s["models"])
+    with open(os.path.join(args.out, "losses.csv"), "w", newline="") as f:
+        csv.writer(f).writerows(rows)
+    with open(os.path.join(args.out, "summary.json"), "w") as f:
+        json.dump(dict(args=vars(args), models=summary), f, indent=1)
+    log(f"all done in {(time.time() - t0) / 60:.1f} min ({len(models)} parallel processes)")
 
 
 if __name__ == "__main__":
