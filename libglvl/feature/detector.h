@@ -42,6 +42,11 @@ class Detector {
 
   // The registered name ("sift").
   virtual std::string Name() const = 0;
+  // True when the features of an image turned by any angle match those of the image (SIFT and
+  // ORB assign each keypoint an orientation). The Localizer turns the frame towards the map
+  // (north up) before detecting with a detector that is not, and otherwise searches rotations
+  // (LocalizerOptions::rotation_step_deg).
+  virtual bool RotationInvariant() const { return true; }
 };
 
 // The registry of detector plugins (kind "detector"). Empty until plugins register themselves.

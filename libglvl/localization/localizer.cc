@@ -29,6 +29,11 @@ bool LocalizerOptions::IsValid(std::string* error) const {
   } else if (!(scale_tolerance == 0 || scale_tolerance > 1)) {
     *error = GLVL_MESSAGE("LocalizerOptions.scale_tolerance = " << scale_tolerance
                                                                 << ", must be 0 (off) or > 1");
+  } else if (!(rotation_step_deg >= 0 && rotation_step_deg < 360 &&
+                 (rotation_step_deg == 0 ||
+                  std::abs(std::remainder(360.0, rotation_step_deg)) < 1e-9))) {
+    *error = GLVL_MESSAGE("LocalizerOptions.rotation_step_deg = "
+                          << rotation_step_deg << ", must be 0 (off) or divide 360");
   } else if (!(heading_tolerance_deg >= 0 && heading_tolerance_deg <= 180)) {
     *error = GLVL_MESSAGE("LocalizerOptions.heading_tolerance_deg = " << heading_tolerance_deg
                                                                       << ", must be in [0, 180]");
@@ -54,6 +59,7 @@ LocalizerOptions LocalizerOptions::FromConfig(Config& config) {
   block.Read("scale_search_max_mpp", &options.scale_search_max_mpp);
   block.Read("scale_search_step", &options.scale_search_step);
   block.Read("scale_tolerance", &options.scale_tolerance);
+  block.Read("rotation_step_deg", &options.rotation_step_deg);
   block.Read("heading_tolerance_deg", &options.heading_tolerance_deg);
   block.Read("uncertainty_scale", &options.uncertainty_scale);
   block.Read("uncertainty_floor_px", &options.uncertainty_floor_px);
@@ -87,6 +93,9 @@ struct FrameSetup {
   cv::Point2d centre;                  // principal point, frame pixels
   std::optional<double> expected_mpp;  // from altitude and focal length
   std::vector<double> resizes;         // factors to resize the frame by, one per hypothesis
+  // Clockwise turns of the frame content before detection, degrees, in the order tried: {0} for
+  // rotation-invariant detectors.
+  std::vector<double> rotations;
 };
 
 // The frame's features at one scale: keypoints in (undistorted) frame pixels and its global
@@ -134,7 +143,7 @@ struct Localizer::Impl {
   }
 
   FrameSetup Setup(const cv::Mat& image, const FrameInput& frame) const;
-  PreparedFrame Prepare(const FrameSetup& setup, double resize) const;
+  PreparedFrame Prepare(const FrameSetup& setup, double resize, double rotation_deg) const;
   Attempt Match(const FrameSetup& setup, const PreparedFrame& prepared,
                 const FrameMeta& meta) const;
 };
@@ -233,20 +242,57 @@ FrameSetup Localizer::Impl::Setup(const cv::Mat& image, const FrameInput& frame)
       setup.resizes.push_back(resize);
     }
   }
+  // Turning the content clockwise by the heading puts north up.
+  const bool invariant = detector->RotationInvariant() && retriever->RotationInvariant();
+  const double first = invariant ? 0 : frame.meta.yaw_deg.value_or(0);
+  setup.rotations = {first};
+  if (!invariant && options.rotation_step_deg > 0) {
+    const int steps = static_cast<int>(std::lround(360 / options.rotation_step_deg));
+    std::vector<int> order;
+    if (frame.meta.yaw_deg && steps % 2 == 0) order.push_back(steps / 2);
+    for (int i = 1; i < steps; ++i) {
+      if (std::find(order.begin(), order.end(), i) == order.end()) order.push_back(i);
+    }
+    for (int i : order) {
+      setup.rotations.push_back(std::fmod(first + i * options.rotation_step_deg, 360.0));
+    }
+  }
   return setup;
 }
 
-PreparedFrame Localizer::Impl::Prepare(const FrameSetup& setup, double resize) const {
+PreparedFrame Localizer::Impl::Prepare(const FrameSetup& setup, double resize,
+                                       double rotation_deg) const {
   PreparedFrame prepared;
   const cv::Mat& gray = setup.gray;
   cv::Mat scaled = gray;
   if (resize != 1.0) cv::resize(gray, scaled, cv::Size(), resize, resize, cv::INTER_AREA);
-  prepared.features = detector->Detect(scaled);
+  // The detector's image: `scaled`, or `scaled` turned clockwise on a canvas that holds all of it,
+  // with a mask that keeps keypoints off the canvas corners' edges.
+  cv::Mat detected = scaled, mask;
+  cv::Matx23d scaled_from_detected(1, 0, 0, 0, 1, 0);
+  if (rotation_deg != 0) {
+    const cv::Point2f middle((scaled.cols - 1) / 2.0f, (scaled.rows - 1) / 2.0f);
+    // OpenCV's angle turns the content counterclockwise on screen.
+    cv::Mat turn = cv::getRotationMatrix2D(middle, -rotation_deg, 1.0);
+    const cv::Rect2f bounds = cv::RotatedRect(middle, scaled.size(), rotation_deg).boundingRect2f();
+    const cv::Size canvas(cvCeil(bounds.width), cvCeil(bounds.height));
+    turn.at<double>(0, 2) += (canvas.width - 1) / 2.0 - middle.x;
+    turn.at<double>(1, 2) += (canvas.height - 1) / 2.0 - middle.y;
+    cv::warpAffine(scaled, detected, turn, canvas, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+    cv::warpAffine(cv::Mat(scaled.size(), CV_8U, cv::Scalar(255)), mask, turn, canvas,
+                   cv::INTER_NEAREST, cv::BORDER_CONSTANT);
+    cv::erode(mask, mask, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(9, 9)));
+    cv::Mat inverse;
+    cv::invertAffineTransform(turn, inverse);
+    scaled_from_detected = cv::Matx23d(inverse);
+  }
+  prepared.features = detector->Detect(detected, mask);
   // Keypoints in frame pixels, undistorted when the camera has distortion.
   const double sx = static_cast<double>(gray.cols) / scaled.cols;
   const double sy = static_cast<double>(gray.rows) / scaled.rows;
   for (const cv::KeyPoint& keypoint : prepared.features.keypoints) {
-    prepared.points.push_back({(keypoint.pt.x + 0.5) * sx - 0.5, (keypoint.pt.y + 0.5) * sy - 0.5});
+    const cv::Vec2d p = scaled_from_detected * cv::Vec3d(keypoint.pt.x, keypoint.pt.y, 1);
+    prepared.points.push_back({(p[0] + 0.5) * sx - 0.5, (p[1] + 0.5) * sy - 0.5});
   }
   const std::optional<Camera>& camera = setup.camera;
   if (camera && camera->HasDistortion() && !prepared.points.empty()) {
@@ -256,7 +302,7 @@ PreparedFrame Localizer::Impl::Prepare(const FrameSetup& setup, double resize) c
                         cv::noArray(), K);
     prepared.points = undistorted;
   }
-  prepared.descriptor = retriever->Describe(scaled, prepared.features);
+  prepared.descriptor = retriever->Describe(detected, prepared.features);
   return prepared;
 }
 
@@ -351,16 +397,21 @@ Fix Localizer::Localize(const cv::Mat& image, const FrameInput& frame) const {
   const cv::Point2d& centre = setup.centre;
   Attempt best;
   std::string first_reason;
-  for (double resize : setup.resizes) {
-    Attempt attempt = impl.Match(setup, impl.Prepare(setup, resize), frame.meta);
-    fix.candidates_tried += attempt.candidates_tried;
-    if (!attempt.success && first_reason.empty()) first_reason = attempt.reason;
-    if (attempt.success &&
-        (!best.success || attempt.homography.num_inliers > best.homography.num_inliers)) {
-      best = std::move(attempt);
-      if (impl.options.early_exit_inliers > 0 &&
-          best.homography.num_inliers >= impl.options.early_exit_inliers) {
-        break;
+  bool done = false;
+  for (std::size_t r = 0; r < setup.resizes.size() && !done; ++r) {
+    for (double rotation : setup.rotations) {
+      Attempt attempt =
+          impl.Match(setup, impl.Prepare(setup, setup.resizes[r], rotation), frame.meta);
+      fix.candidates_tried += attempt.candidates_tried;
+      if (!attempt.success && first_reason.empty()) first_reason = attempt.reason;
+      if (attempt.success &&
+          (!best.success || attempt.homography.num_inliers > best.homography.num_inliers)) {
+        best = std::move(attempt);
+        if (impl.options.early_exit_inliers > 0 &&
+            best.homography.num_inliers >= impl.options.early_exit_inliers) {
+          done = true;
+          break;
+        }
       }
     }
   }
@@ -413,7 +464,8 @@ std::vector<Candidate> Localizer::Retrieve(const cv::Mat& image, const FrameInpu
                                            int k) const {
   const FrameSetup setup = impl_->Setup(image, frame);
   if (!setup.failure.empty()) return {};
-  return impl_->index.TopK(impl_->Prepare(setup, setup.resizes.front()).descriptor, k);
+  return impl_->index
+      .TopK(impl_->Prepare(setup, setup.resizes.front(), setup.rotations.front()).descriptor, k);
 }
 
 }  // namespace glvl

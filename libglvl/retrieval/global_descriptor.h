@@ -24,6 +24,9 @@ class GlobalDescriptor {
   // The registered name ("vlad").
   virtual std::string Name() const = 0;
 
+  // True when an image turned by any angle gets the same descriptor (VLAD pools rotation-invariant
+  // local features). The Localizer turns frames north up for one that is not.
+  virtual bool RotationInvariant() const { return true; }
   // True when the descriptor learns from the map (VLAD's vocabulary). Train() is then called
   // once, when an index is built, before any Describe().
   virtual bool NeedsTraining() const { return false; }

@@ -91,6 +91,8 @@ class DnnDetector : public Detector {
 
   DescriptorNorm Norm() const override { return DescriptorNorm::kL2; }
   std::string Name() const override { return "dnn"; }
+  // Convolutional features are learned upright: the Localizer turns frames north up.
+  bool RotationInvariant() const override { return false; }
 
  private:
   std::shared_ptr<const DnnModel> model_;
@@ -106,6 +108,7 @@ class DnnRetriever : public GlobalDescriptor {
   }
 
   std::string Name() const override { return "dnn"; }
+  bool RotationInvariant() const override { return false; }
 
   cv::Mat Describe(const cv::Mat& image, const Features&) const override {
     GLVL_CHECK_ARG(!image.empty() && image.type() == CV_8UC1,

@@ -67,6 +67,50 @@ TEST_CASE("Localizer: a synthetic perspective view is localized within half a ma
   CHECK(fix.time_s > 0);
 }
 
+TEST_CASE("Localizer: frames are turned north up for a detector that is not rotation invariant",
+          "[localization]") {
+  // XFeat (plugins/dnn) is learned upright. The frame below is turned 120 degrees.
+  test::TempDir dir;
+  const GeoMap map = WriteSyntheticMap(dir.File("map.tif"), {600, 500}, 0.5, 21);
+  RegisterBuiltinPlugins();
+  const auto localizer_with = [&](const std::string& localizer_yaml) {
+    return std::make_unique<Localizer>(
+        map, ResolveConfig(Config::Parse("preset: dnn-xfeat\n"
+                                         "index: {tiling: {size: 150, stride: 75}}\n"
+                                         "localizer: " +
+                                         localizer_yaml + "\n")),
+        dir.File("index.idx"));
+  };
+  const double heading = -120;
+  const cv::Point2d centre(310.25, 260.75);
+  const cv::Matx33d map_from_frame = NadirMapFromFrame({640, 480}, centre, 0.2 / 0.5, heading);
+  const cv::Mat frame = RenderView(map, map_from_frame, {640, 480});
+  const std::unique_ptr<Localizer> search = localizer_with("{rotation_step_deg: 45}");
+  const std::unique_ptr<Localizer> no_search = localizer_with("{rotation_step_deg: 0}");
+  FrameInput input = Scene::Frame(0.2);
+  SECTION("without a heading the rotation search finds it") {
+    const Fix fix = search->Localize(frame, input);
+    CAPTURE(fix.reason);
+    REQUIRE(fix.success);
+    CHECK(cv::norm(map.Wgs84ToPixel({fix.lat, fix.lon}) - centre) < 1.0);
+  }
+  SECTION("with the heading it is found at the first try") {
+    input.meta.yaw_deg = heading + 360;
+    const Fix fix = no_search->Localize(frame, input);
+    CAPTURE(fix.reason);
+    REQUIRE(fix.success);
+    CHECK(cv::norm(map.Wgs84ToPixel({fix.lat, fix.lon}) - centre) < 1.0);
+  }
+  SECTION("a heading 180 degrees off is recovered by the search") {
+    input.meta.yaw_deg = heading + 180;
+    CHECK(search->Localize(frame, input).success);
+    CHECK_FALSE(no_search->Localize(frame, input).success);
+  }
+  SECTION("without a heading or a search the turned frame is not found") {
+    CHECK_FALSE(no_search->Localize(frame, input).success);
+  }
+}
+
 TEST_CASE("Localizer: without altitude, a scale search finds the frame", "[localization]") {
   Scene scene;
   const cv::Point2d centre(300, 600);
