@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "libglvl/localization/evaluation.h"
+#include "libglvl/util/config.h"
 
 namespace glvl::bench {
 
@@ -59,6 +60,8 @@ struct Method {
   // "sift", "sift-exhaustive", "naive-sift", "naive-sift-flann", "sift-no-altitude"
   std::string name;
   std::string preset;  // glvl preset, empty for the naive baseline
+  std::string overrides;  // YAML merged over the preset (a retriever from another preset); "" none
+  bool learned = false;   // uses plugins/dnn: run on brighton, turku-native and turku-1m only
   bool naive = false;
   bool flann = false;     // naive baseline: approximate nearest neighbours
   bool altitude = true;   // give the localizer the altitude from meta.csv / EXIF
@@ -111,6 +114,9 @@ struct RowResult {
   void Save(const std::string& path) const;
   static RowResult Load(const std::string& path);
 };
+
+// The localizer configuration of a glvl method: its preset with its overrides.
+Config MethodConfig(const Method& method);
 
 // Recall@K is measured at these K.
 const std::vector<int>& RecallK();

@@ -120,7 +120,7 @@ RunInfo LoadRunInfo(const std::string& path) {
 // What a cached row must have been made with to be reused.
 std::string RowSignature(const SuiteOptions& options, const Method& method) {
   return options.Signature() + "\n" +
-         (method.preset.empty() ? "naive" : Preset(method.preset).ToYaml());
+         (method.preset.empty() ? "naive" : MethodConfig(method).ToYaml());
 }
 
 std::string RowsDir(const SuiteOptions& options) {

@@ -369,6 +369,62 @@ std::vector<Target> Targets(const std::vector<RowResult>& rows) {
     }
     targets.push_back(t);
   }
+  // The learned plugins (issue 6), on the turku test region with the map at 1 m/px.
+  {
+    Target t;
+    t.what = "turku-1m: GLVL retrieval (dnn-glvl) recall@1 above the classical retriever's (sift)";
+    const RowResult* glvl = FindRow(rows, "turku-1m", "dnn-glvl");
+    const RowResult* classical = FindRow(rows, "turku-1m", "sift");
+    if (glvl && classical && !glvl->recall.empty() && !classical->recall.empty()) {
+      t.evaluated = true;
+      t.measured = "R@1 " + Pct(glvl->recall[0]) + " vs " + Pct(classical->recall[0]) +
+                   " (dnn-glvl-separate " +
+                   (FindRow(rows, "turku-1m", "dnn-glvl-separate") &&
+                            !FindRow(rows, "turku-1m", "dnn-glvl-separate")->recall.empty()
+                        ? Pct(FindRow(rows, "turku-1m", "dnn-glvl-separate")->recall[0])
+                        : std::string("-")) +
+                   ")";
+      t.met = glvl->recall[0] > classical->recall[0];
+      if (!t.met) t.note = "missed by " + Fmt(classical->recall[0] - glvl->recall[0], 1) + " points";
+    }
+    targets.push_back(t);
+  }
+  {
+    // The best learned preset: the most frames within 5 m, then the lowest median error.
+    const RowResult* best = nullptr;
+    for (const char* method :
+         {"dnn-glvl", "dnn-glvl-separate", "dnn-glvl-sift", "dnn-xfeat", "vlad-glvl", "glvl-xfeat"}) {
+      const RowResult* row = FindRow(rows, "turku-1m", method);
+      if (!row) continue;
+      if (!best || row->summary.within_5m_pct > best->summary.within_5m_pct ||
+          (row->summary.within_5m_pct == best->summary.within_5m_pct &&
+           row->summary.median_m < best->summary.median_m)) {
+        best = row;
+      }
+    }
+    const RowResult* sift = FindRow(rows, "turku-1m", "sift");
+    Target t;
+    t.what = "turku-1m: the best learned method (" + (best ? best->method : std::string("-")) +
+             ") at least as accurate as sift and faster per frame";
+    if (best && sift) {
+      t.evaluated = true;
+      t.measured = "within 5 m " + Pct(best->summary.within_5m_pct) + " vs " +
+                   Pct(sift->summary.within_5m_pct) + ", median " + Metres(best->summary.median_m) +
+                   " m vs " + Metres(sift->summary.median_m) + " m, " +
+                   Seconds(best->summary.median_time_s) + " s vs " +
+                   Seconds(sift->summary.median_time_s) + " s per frame";
+      const bool accurate = best->summary.within_5m_pct >= sift->summary.within_5m_pct &&
+                            best->summary.median_m <= sift->summary.median_m;
+      const bool faster = best->summary.median_time_s < sift->summary.median_time_s;
+      t.met = accurate && faster;
+      if (!accurate) t.note = "less accurate";
+      if (!faster) {
+        t.note += (t.note.empty() ? "" : "; ") + std::string("slower by ") +
+                  Fmt(best->summary.median_time_s / sift->summary.median_time_s, 1) + "x";
+      }
+    }
+    targets.push_back(t);
+  }
   return targets;
 }
 

@@ -115,7 +115,8 @@ RowResult RunRow(const SuiteOptions& options, const Scene& scene, const Method& 
   std::unique_ptr<Localizer> localizer;
   std::unique_ptr<NaiveSiftBaseline> naive;
   const std::string index_path =
-      options.work + "/index/" + scene.index_key + "-" + method.preset + ".idx";
+      options.work + "/index/" + scene.index_key + "-" +
+      (method.overrides.empty() ? method.preset : method.name) + ".idx";
   if (method.naive) {
     NaiveOptions naive_options;
     naive_options.resolution_m = SiftIndexResolution(map);
@@ -130,7 +131,7 @@ RowResult RunRow(const SuiteOptions& options, const Scene& scene, const Method& 
   } else {
     ProgressBar bar(std::cerr, label + " index", interactive);
     localizer = std::make_unique<Localizer>(
-        map, Preset(method.preset), index_path,
+        map, MethodConfig(method), index_path,
         [&](std::size_t done, std::size_t total) { bar.Update(done, total); });
     bar.Finish();
     const PatchIndex& index = localizer->index();

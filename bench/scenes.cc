@@ -13,6 +13,7 @@
 #include "bench/bench.h"
 #include "libglvl/georef/geo_map.h"
 #include "libglvl/georef/raster_writer.h"
+#include "libglvl/localization/presets.h"
 #include "libglvl/simulation/map_degradation.h"
 #include "libglvl/simulation/simulation_options.h"
 #include "libglvl/simulation/simulator.h"
@@ -85,6 +86,11 @@ SimulationOptions SimulationFor(const SuiteOptions& options, const std::string& 
   Config config;
   Config overrides;
   Config flight = overrides.Block("flight");
+  // A compass heading, as a flight controller without GNSS reports it: the learned detectors
+  // turn frames north up with it (SIFT and ORB ignore it).
+  Config meta = overrides.Block("meta");
+  meta.Set("heading", true);
+  meta.Set("heading_noise_deg", 5.0);
   flight.Set("frames", options.frames);
   flight.Set("area", area);
   if (scene == "turku") {
@@ -330,7 +336,31 @@ std::vector<Method> Methods() {
   method.preset = "sift";
   method.altitude = false;
   methods.push_back(method);
+  // The learned plugins (plugins/dnn), as the paper's table: joint and non-joint GLVL encoder,
+  // GLVL retrieval + SIFT, classical retrieval + GLVL matching, XFeat with either retrieval.
+  method = Method();
+  method.learned = true;
+  for (const char* preset : {"dnn-glvl", "dnn-glvl-separate", "dnn-glvl-sift", "dnn-xfeat"}) {
+    method.name = method.preset = preset;
+    methods.push_back(method);
+  }
+  method.name = "vlad-glvl";
+  method.preset = "dnn-glvl";
+  method.overrides = "retriever: {name: vlad, words: 64}\n";
+  methods.push_back(method);
+  method.name = "glvl-xfeat";
+  method.preset = "dnn-xfeat";
+  method.overrides = "retriever: {name: dnn, model: glvl_joint}\n";
+  methods.push_back(method);
   return methods;
+}
+
+Config MethodConfig(const Method& method) {
+  Config config = Preset(method.preset);
+  if (!method.overrides.empty()) {
+    config.Merge(Config::Parse(method.overrides, "glvl-bench method " + method.name));
+  }
+  return config;
 }
 
 std::vector<Method> MethodsFor(const Scene& scene) {
@@ -340,6 +370,8 @@ std::vector<Method> MethodsFor(const Scene& scene) {
       if (method.name == "sift" || method.name == "sift-exhaustive") methods.push_back(method);
     } else if (method.name == "sift-no-altitude") {
       if (scene.name == "turku-native") methods.push_back(method);
+    } else if (method.learned) {
+      if (scene.name != "turku-hard") methods.push_back(method);
     } else {
       methods.push_back(method);
     }
