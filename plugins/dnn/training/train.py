@@ -141,8 +141,36 @@ def train_model(name, separate, d, train_ids, val_ids, args, log, writer):
         log(f"{name} epoch {epoch} {objective} done in {row['seconds']} s: train "
             + json.dumps({k: round(v, 4) for k, v in train.items()}) + " val "
             + json.dumps({k: round(v, 4) for k, v in val.items()}))
+    before = val
+    recalibrate_bn(net, d, train_ids, args.batch_local)
+    val = evaluate_losses(net, d, val_ids, args.batch_local)
+    log(f"{name}: batch-norm statistics recalibrated; val before "
+        + json.dumps({k: round(v, 4) for k, v in before.items()}) + " after "
+        + json.dumps({k: round(v, 4) for k, v in val.items()}))
     net.eval()
     return net, time.time() - t_start, val
+
+
+def recalibrate_bn(net, d, ids, bs, batches=24):
+    """Exact batch-norm statistics for the final weights (cumulative average over fixed batches).
+
+    Lite0's BN momentum 0.01 lets the running statistics lag the weights by ~100 steps, and the
+    heads' statistics only move in local epochs; the exported graph uses the running values.
+    """
+    bns = [m for m in net.modules() if isinstance(m, torch.nn.BatchNorm2d)]
+    for m in bns:
+        m.reset_running_stats()
+        m.momentum = None
+    net.train()
+    with torch.no_grad():
+        for i in range(min(batches, len(ids) // bs)):
+            b = tensors(d, ids[i * bs:(i + 1) * bs])
+            x = torch.cat([b["patch"], b["view"]])
+            net.forward_local(x)
+            net.forward_global_map(x)
+    for m in bns:
+        m.momentum = 0.01
+    net.eval()
 
 
 # --- reference post-processing (same as the C++ plugin) -------------------------------------------
@@ -274,11 +302,13 @@ def main():
                          "so the result does not depend on it); on a busy 2-core machine two "
                          "1-thread processes beat one 2-thread process")
     ap.add_argument("--models", default="joint,separate")
+    ap.add_argument("--export-only", action="store_true",
+                    help="no training: load build/train/<model>.pt, recalibrate batch norm, export")
     ap.add_argument("--out", default=os.path.join(ROOT, "build", "train"))
     ap.add_argument("--cache", default=os.path.join(ROOT, "build", "train_cache"))
     args = ap.parse_args()
     models = args.models.split(",")
-    if args.jobs > 1 and len(models) > 1:
+    if args.jobs > 1 and len(models) > 1 and not args.export_only:
         return run_parallel(args, models)
     if args.quick:
         args.samples, args.val, args.epochs, args.pairs_per_epoch = 96, 32, 2, 64
@@ -294,7 +324,7 @@ def main():
         f"{(d['lab_p'] != 64).sum((1, 2)).mean():.0f} labelled keypoints per patch)")
     ids = np.arange(len(d["patch"]))
     val_ids, train_ids = ids[:args.val], ids[args.val:]
-    suffix = "" if len(models) > 1 else "_" + models[0]
+    suffix = ("" if len(models) > 1 else "_" + models[0]) + ("_export" if args.export_only else "")
     csv_path = os.path.join(args.out, f"losses{suffix}.csv")
     fields = ["model", "epoch", "objective", "lr", "steps", "seconds", "train_loss", "val_kp",
               "val_desc", "val_desc_pos", "val_desc_neg", "val_triplet", "val_batch_acc", "val_gem_p"]
@@ -304,8 +334,19 @@ def main():
         writer.writeheader()
         for model in models:
             name = f"glvl_{model}"
-            net, seconds, val = train_model(name, model == "separate", d, train_ids, val_ids, args,
-                                            log, writer)
+            if args.export_only:
+                net = build_model(args.descriptor_dim, 256, separate=model == "separate")
+                net.load_state_dict(torch.load(os.path.join(args.out, f"{name}.pt")))
+                before = evaluate_losses(net, d, val_ids, args.batch_local)
+                recalibrate_bn(net, d, train_ids, args.batch_local)
+                val, seconds = evaluate_losses(net, d, val_ids, args.batch_local), 0.0
+                net.eval()
+                log(f"{name}: loaded, batch norm recalibrated; val before "
+                    + json.dumps({k: round(v, 4) for k, v in before.items()}) + " after "
+                    + json.dumps({k: round(v, 4) for k, v in val.items()}))
+            else:
+                net, seconds, val = train_model(name, model == "separate", d, train_ids, val_ids,
+                                                args, log, writer)
             f.flush()
             torch.save(net.state_dict(), os.path.join(args.out, f"{name}.pt"))
             info = export(net, name, args, log)
