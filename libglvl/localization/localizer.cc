@@ -93,8 +93,8 @@ struct FrameSetup {
   cv::Point2d centre;                  // principal point, frame pixels
   std::optional<double> expected_mpp;  // from altitude and focal length
   std::vector<double> resizes;         // factors to resize the frame by, one per hypothesis
-  // Clockwise turns of the frame content before detection, degrees, in the order tried: {0} for
-  // rotation-invariant detectors.
+  // Clockwise turns of the frame content, degrees, in the order tried: {0} when the detector and
+  // the retriever are rotation invariant. Only the one that is not sees the turned frame.
   std::vector<double> rotations;
 };
 
@@ -129,6 +129,9 @@ struct Localizer::Impl {
   std::unique_ptr<GlobalDescriptor> retriever;
   PatchIndex index;
   bool index_loaded = false;
+  // Azimuth of the map's up direction at its centre, degrees clockwise from north (the meridian
+  // convergence of a projected map; 0 for a north-up geographic one).
+  double map_up_deg = 0;
 
   explicit Impl(const GeoMap& map_in) : map(map_in) {}
 
@@ -159,6 +162,9 @@ Localizer::Localizer(const GeoMap& map, Config config, const std::string& index_
   Config retriever_block = config.Block("retriever");
   impl.retriever = GlobalDescriptorRegistry().Create(retriever_block);
   impl.options = LocalizerOptions::FromConfig(config);
+  const cv::Point2d map_centre((map.width() - 1) / 2.0, (map.height() - 1) / 2.0);
+  impl.map_up_deg = GeodesicAzimuth(map.PixelToWgs84(map_centre),
+                                    map.PixelToWgs84(map_centre + cv::Point2d(0, -10)));
   config.Accept("preset");  // the name of the preset it was resolved from (ResolveConfig())
   config.CheckNoUnknownKeys();
   impl.config = config;
@@ -242,9 +248,11 @@ FrameSetup Localizer::Impl::Setup(const cv::Mat& image, const FrameInput& frame)
       setup.resizes.push_back(resize);
     }
   }
-  // Turning the content clockwise by the heading puts north up.
+  // Turning the content clockwise by the heading puts north up; less the map's up azimuth, the
+  // map's up.
   const bool invariant = detector->RotationInvariant() && retriever->RotationInvariant();
-  const double first = invariant ? 0 : frame.meta.yaw_deg.value_or(0);
+  const double first =
+      invariant || !frame.meta.yaw_deg ? 0 : std::fmod(*frame.meta.yaw_deg - map_up_deg + 720, 360);
   setup.rotations = {first};
   if (!invariant && options.rotation_step_deg > 0) {
     const int steps = static_cast<int>(std::lround(360 / options.rotation_step_deg));
@@ -266,10 +274,12 @@ PreparedFrame Localizer::Impl::Prepare(const FrameSetup& setup, double resize,
   const cv::Mat& gray = setup.gray;
   cv::Mat scaled = gray;
   if (resize != 1.0) cv::resize(gray, scaled, cv::Size(), resize, resize, cv::INTER_AREA);
-  // The detector's image: `scaled`, or `scaled` turned clockwise on a canvas that holds all of it,
-  // with a mask that keeps keypoints off the canvas corners' edges.
-  cv::Mat detected = scaled, mask;
-  cv::Matx23d scaled_from_detected(1, 0, 0, 0, 1, 0);
+  // `turned`: `scaled` turned clockwise on a canvas that holds all of it, the corners filled with
+  // the frame's mean (a learned model normalises over the whole input), and a mask that keeps
+  // keypoints two cells off the corners' edges. Only a detector or retriever that is not rotation
+  // invariant sees it.
+  cv::Mat turned = scaled, mask;
+  cv::Matx23d scaled_from_turned(1, 0, 0, 0, 1, 0);
   if (rotation_deg != 0) {
     const cv::Point2f middle((scaled.cols - 1) / 2.0f, (scaled.rows - 1) / 2.0f);
     // OpenCV's angle turns the content counterclockwise on screen.
@@ -278,15 +288,19 @@ PreparedFrame Localizer::Impl::Prepare(const FrameSetup& setup, double resize,
     const cv::Size canvas(cvCeil(bounds.width), cvCeil(bounds.height));
     turn.at<double>(0, 2) += (canvas.width - 1) / 2.0 - middle.x;
     turn.at<double>(1, 2) += (canvas.height - 1) / 2.0 - middle.y;
-    cv::warpAffine(scaled, detected, turn, canvas, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+    cv::warpAffine(scaled, turned, turn, canvas, cv::INTER_LINEAR, cv::BORDER_CONSTANT,
+                   cv::mean(scaled));
     cv::warpAffine(cv::Mat(scaled.size(), CV_8U, cv::Scalar(255)), mask, turn, canvas,
                    cv::INTER_NEAREST, cv::BORDER_CONSTANT);
-    cv::erode(mask, mask, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(9, 9)));
+    cv::erode(mask, mask, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(33, 33)));
     cv::Mat inverse;
     cv::invertAffineTransform(turn, inverse);
-    scaled_from_detected = cv::Matx23d(inverse);
+    scaled_from_turned = cv::Matx23d(inverse);
   }
-  prepared.features = detector->Detect(detected, mask);
+  const bool turn_detector = !detector->RotationInvariant();
+  prepared.features = turn_detector ? detector->Detect(turned, mask) : detector->Detect(scaled);
+  const cv::Matx23d scaled_from_detected =
+      turn_detector ? scaled_from_turned : cv::Matx23d(1, 0, 0, 0, 1, 0);
   // Keypoints in frame pixels, undistorted when the camera has distortion.
   const double sx = static_cast<double>(gray.cols) / scaled.cols;
   const double sy = static_cast<double>(gray.rows) / scaled.rows;
@@ -302,7 +316,9 @@ PreparedFrame Localizer::Impl::Prepare(const FrameSetup& setup, double resize,
                         cv::noArray(), K);
     prepared.points = undistorted;
   }
-  prepared.descriptor = retriever->Describe(detected, prepared.features);
+  // VLAD pools the features; a learned retriever describes the pixels, turned when it must be.
+  prepared.descriptor =
+      retriever->Describe(retriever->RotationInvariant() ? scaled : turned, prepared.features);
   return prepared;
 }
 
@@ -400,6 +416,8 @@ Fix Localizer::Localize(const cv::Mat& image, const FrameInput& frame) const {
   bool done = false;
   for (std::size_t r = 0; r < setup.resizes.size() && !done; ++r) {
     for (double rotation : setup.rotations) {
+      // Further turns are fallbacks: the first that gives a fix at this scale is kept.
+      if (best.success && rotation != setup.rotations.front()) break;
       Attempt attempt =
           impl.Match(setup, impl.Prepare(setup, setup.resizes[r], rotation), frame.meta);
       fix.candidates_tried += attempt.candidates_tried;

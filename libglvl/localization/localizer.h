@@ -50,10 +50,11 @@ struct LocalizerOptions {
   // by more than this factor (1.5: from 1/1.5 to 1.5 times). 0 disables the check.
   double scale_tolerance = 1.5;
   // Detectors and retrievers that are not rotation invariant (RotationInvariant(), the dnn
-  // plugin) see the frame turned towards the map: by its known heading (FrameMeta::yaw_deg) first, then
-  // by that heading plus 180 degrees (a DJI gimbal yaw can be off by that) and every other
-  // multiple of this step; without a heading, every multiple of the step from 0. In degrees,
-  // dividing 360; 0 tries only the heading (or the frame as it is). Unused for SIFT and ORB.
+  // plugin) see the frame turned towards the map's up: by its known heading (FrameMeta::yaw_deg)
+  // first, then, when that gives no fix at a scale, by the heading plus 180 degrees (a DJI gimbal
+  // yaw can be off by that; when the step divides 180) and every other multiple of this step;
+  // without a heading, every multiple of the step from 0. In degrees, dividing 360; 0 tries only
+  // the heading (or the frame as it is). Unused when both are rotation invariant (SIFT, ORB, VLAD).
   double rotation_step_deg = 45;
   // With a known heading (FrameMeta::yaw_deg), reject a homography whose heading differs by more
   // than this. 0 (the default) disables the check: the detectors are rotation invariant, and a

@@ -29,6 +29,9 @@ bool DnnModelSpec::IsValid(std::string* error) const {
     *error = GLVL_MESSAGE(where << ": input_multiple = " << input_multiple << ", must be >= 1");
   } else if (cell < 1) {
     *error = GLVL_MESSAGE(where << ": cell = " << cell << ", must be >= 1");
+  } else if (input_multiple % cell != 0) {
+    *error = GLVL_MESSAGE(where << ": input_multiple = " << input_multiple
+                                << " is not a multiple of cell = " << cell);
   } else if (semi.empty() || desc.empty()) {
     *error = GLVL_MESSAGE(where << ": semi and desc must name outputs of the graph");
   } else if (!(gem_p > 0) || !std::isfinite(gem_p)) {

@@ -124,8 +124,8 @@ TEST_CASE("Dnn: C++ outputs equal the PyTorch reference for every committed mode
 
   // Keypoints: with the reference's max_features, at least 95% of the reference keypoints have a
   // C++ keypoint within 0.5 px, and the two descriptors of at least 95% of those pairs have a dot
-  // product above 0.99. (Not all: the C++ side samples on cell centres and pads where XFeat's
-  // reference code resizes, so scores near the cut-off of the top 500 may swap.)
+  // product above 0.99. (Not all: scores near the cut-off of the top 500 may swap, and the
+  // sampling conventions differ slightly, see below.)
   cv::Mat keypoints, descriptors;
   reference["keypoints"] >> keypoints;
   reference["descriptors"] >> descriptors;
@@ -137,6 +137,7 @@ TEST_CASE("Dnn: C++ outputs equal the PyTorch reference for every committed mode
   const Features features = detector->Detect(image);
   CHECK(features.size() == static_cast<std::size_t>(keypoints.rows));
   int near = 0, similar = 0;
+  double dot_sum = 0;
   for (int r = 0; r < keypoints.rows; ++r) {
     const cv::Point2f point(keypoints.at<float>(r, 0), keypoints.at<float>(r, 1));
     int best = -1;
@@ -147,10 +148,17 @@ TEST_CASE("Dnn: C++ outputs equal the PyTorch reference for every committed mode
     }
     if (best < 0) continue;
     ++near;
-    if (features.descriptors.row(best).dot(descriptors.row(r)) > 0.99) ++similar;
+    const double dot = features.descriptors.row(best).dot(descriptors.row(r));
+    dot_sum += dot;
+    if (dot > 0.99) ++similar;
   }
+  CAPTURE(near, similar, dot_sum / std::max(near, 1));
   CHECK(near >= 0.95 * keypoints.rows);
   CHECK(similar >= 0.95 * near);
+  // On average the descriptors agree to 5e-4: XFeat's reference samples the map at x / (W - 1)
+  // of its width, up to 1/16 cell from the pixel-centre convention the C++ side uses (measured:
+  // mean dot product 0.99976 for xfeat).
+  CHECK(dot_sum / std::max(near, 1) > 0.9995);
 
   // The global descriptor, for models that have one.
   cv::Mat global;

@@ -15,3 +15,4 @@ global_dim: 0
 detection_threshold: 0.05
 nms_radius: 2
 descriptor_sampling: bicubic
+normalize_dense: true

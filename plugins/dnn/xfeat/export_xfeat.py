@@ -161,6 +161,7 @@ global_dim: 0
 detection_threshold: {DETECTION_THRESHOLD}
 nms_radius: {NMS_RADIUS}
 descriptor_sampling: bicubic
+normalize_dense: true
 """)
 
     # XFeat's own sparse features, as its detectAndCompute() gives them.
