@@ -59,7 +59,7 @@ struct Scene {
 struct Method {
   // "sift", "sift-exhaustive", "naive-sift", "naive-sift-flann", "sift-no-altitude"
   std::string name;
-  std::string preset;  // glvl preset, empty for the naive baseline
+  std::string preset;     // glvl preset, empty for the naive baseline
   std::string overrides;  // YAML merged over the preset (a retriever from another preset); "" none
   bool learned = false;   // uses plugins/dnn: run on brighton, turku-native and turku-1m only
   bool naive = false;

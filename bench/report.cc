@@ -385,15 +385,16 @@ std::vector<Target> Targets(const std::vector<RowResult>& rows) {
                         : std::string("-")) +
                    ")";
       t.met = glvl->recall[0] > classical->recall[0];
-      if (!t.met) t.note = "missed by " + Fmt(classical->recall[0] - glvl->recall[0], 1) + " points";
+      if (!t.met)
+        t.note = "missed by " + Fmt(classical->recall[0] - glvl->recall[0], 1) + " points";
     }
     targets.push_back(t);
   }
   {
     // The best learned preset: the most frames within 5 m, then the lowest median error.
     const RowResult* best = nullptr;
-    for (const char* method :
-         {"dnn-glvl", "dnn-glvl-separate", "dnn-glvl-sift", "dnn-xfeat", "vlad-glvl", "glvl-xfeat"}) {
+    for (const char* method : {"dnn-glvl", "dnn-glvl-separate", "dnn-glvl-sift", "dnn-xfeat",
+                               "vlad-glvl", "glvl-xfeat"}) {
       const RowResult* row = FindRow(rows, "turku-1m", method);
       if (!row) continue;
       if (!best || row->summary.within_5m_pct > best->summary.within_5m_pct ||
@@ -700,7 +701,7 @@ Calibration Calibrate(const std::vector<Scene>& scenes, const std::vector<RowRes
     all.insert(all.end(), row.errors.begin(), row.errors.end());
   }
   double best = std::numeric_limits<double>::infinity();
-  for (int a = 4; a <= 16; ++a) {    // scale 1 ... 4 in steps of 0.25
+  for (int a = 2; a <= 16; ++a) {     // scale 0.5 ... 4 in steps of 0.25
     for (int f = 0; f <= 100; ++f) {  // floor 0 ... 1 index pixel in steps of 0.01
       const double scale = a * 0.25, floor = f * 0.01;
       // The share over all fixes counts 4 times the mean of the rows'.

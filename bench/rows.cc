@@ -114,9 +114,8 @@ RowResult RunRow(const SuiteOptions& options, const Scene& scene, const Method& 
   const bool interactive = ProgressBar::IsTerminal(2);
   std::unique_ptr<Localizer> localizer;
   std::unique_ptr<NaiveSiftBaseline> naive;
-  const std::string index_path =
-      options.work + "/index/" + scene.index_key + "-" +
-      (method.overrides.empty() ? method.preset : method.name) + ".idx";
+  const std::string index_path = options.work + "/index/" + scene.index_key + "-" +
+                                 (method.overrides.empty() ? method.preset : method.name) + ".idx";
   if (method.naive) {
     NaiveOptions naive_options;
     naive_options.resolution_m = SiftIndexResolution(map);

@@ -30,8 +30,8 @@ bool LocalizerOptions::IsValid(std::string* error) const {
     *error = GLVL_MESSAGE("LocalizerOptions.scale_tolerance = " << scale_tolerance
                                                                 << ", must be 0 (off) or > 1");
   } else if (!(rotation_step_deg >= 0 && rotation_step_deg < 360 &&
-                 (rotation_step_deg == 0 ||
-                  std::abs(std::remainder(360.0, rotation_step_deg)) < 1e-9))) {
+               (rotation_step_deg == 0 ||
+                std::abs(std::remainder(360.0, rotation_step_deg)) < 1e-9))) {
     *error = GLVL_MESSAGE("LocalizerOptions.rotation_step_deg = "
                           << rotation_step_deg << ", must be 0 (off) or divide 360");
   } else if (!(heading_tolerance_deg >= 0 && heading_tolerance_deg <= 180)) {
@@ -464,8 +464,8 @@ Fix Localizer::Localize(const cv::Mat& image, const FrameInput& frame) const {
   fix.lat = position.lat;
   fix.lon = position.lon;
   fix.heading_deg = std::fmod(map_up_azimuth + ImageRotationDeg(H, centre) + 720.0, 360.0);
-  fix.sigma_m = std::hypot(impl.options.uncertainty_scale * s_cov_m,
-                           impl.options.uncertainty_floor_px * res);
+  fix.sigma_m =
+      std::hypot(impl.options.uncertainty_scale * s_cov_m, impl.options.uncertainty_floor_px * res);
   fix.inliers = best.homography.num_inliers;
   fix.matches = best.matches;
   fix.patch = best.candidate_patch;
@@ -482,8 +482,8 @@ std::vector<Candidate> Localizer::Retrieve(const cv::Mat& image, const FrameInpu
                                            int k) const {
   const FrameSetup setup = impl_->Setup(image, frame);
   if (!setup.failure.empty()) return {};
-  return impl_->index
-      .TopK(impl_->Prepare(setup, setup.resizes.front(), setup.rotations.front()).descriptor, k);
+  return impl_->index.TopK(
+      impl_->Prepare(setup, setup.resizes.front(), setup.rotations.front()).descriptor, k);
 }
 
 }  // namespace glvl

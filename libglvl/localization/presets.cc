@@ -47,13 +47,13 @@ const PresetEntry kPresets[] = {
      "retriever: {name: exhaustive}\n"
      "ransac: {min_inliers: 12}\n"
      "localizer: {top_k: 0}\n"},
-    // The learned presets (plugins/dnn). XFeat is not rotation invariant (a few tens of degrees):
-    // it suits frames near north-up. Its VLAD retrieval reuses the XFeat descriptors, as sift's
-    // does: the "dnn" retriever over XFeat's map (no global head) localized the same simulated
-    // frames but doubles the index's forward passes. The glvl presets need the trained models
-    // (plugins/dnn/models/glvl_*.onnx, `make train`); without them a run stops with an error that
-    // names the missing file.
-    {"dnn-xfeat", "VLAD retrieval + XFeat matching (learned, pretrained; frames near north-up)",
+    // The learned presets (plugins/dnn). They are not rotation invariant: the localizer turns
+    // frames north up by their heading, or searches turns (rotation_step_deg). XFeat's VLAD
+    // retrieval reuses the XFeat descriptors, as sift's does: the "dnn" retriever over XFeat's map
+    // (no global head) localized the same simulated frames but doubles the index's forward passes.
+    // The glvl presets need the trained models (plugins/dnn/models/glvl_*.onnx, `make train`);
+    // without them a run stops with an error that names the missing file.
+    {"dnn-xfeat", "VLAD retrieval + XFeat matching (learned, pretrained)",
      "detector: {name: dnn, model: xfeat, max_features: 2000}\n"
      "matcher: {name: bruteforce, ratio: 0.9, mutual: true}\n"
      "retriever: {name: vlad, words: 64}\n"

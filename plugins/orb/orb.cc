@@ -67,8 +67,8 @@ void CorrectPyramidPositions(cv::Size size, float scale_factor,
   for (cv::KeyPoint& keypoint : *keypoints) {
     if (keypoint.octave <= 0) continue;
     // As cv::ORB computes its level scale and size.
-    const float scale = static_cast<float>(std::pow(static_cast<double>(scale_factor),
-                                                    static_cast<double>(keypoint.octave)));
+    const float scale = static_cast<float>(
+        std::pow(static_cast<double>(scale_factor), static_cast<double>(keypoint.octave)));
     const int width = cvRound(size.width / scale);
     const int height = cvRound(size.height / scale);
     keypoint.pt.x = (keypoint.pt.x / scale + 0.5f) * size.width / width - 0.5f;

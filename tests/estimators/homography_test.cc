@@ -113,8 +113,7 @@ TEST_CASE("EstimateHomography: a mirrored view is rejected", "[estimators]") {
   }
 }
 
-TEST_CASE("EstimateHomography: a tilted view far from the map origin is accepted",
-          "[estimators]") {
+TEST_CASE("EstimateHomography: a tilted view far from the map origin is accepted", "[estimators]") {
   // Far from the origin the upper-left 2x2 block of H is not its local Jacobian: it carries the
   // translation times the perspective row, and here its determinant is negative although the view
   // is not mirrored (the Jacobian at every frame pixel is orientation-preserving).

@@ -75,10 +75,11 @@ TEST_CASE("Localizer: frames are turned north up for a detector that is not rota
   RegisterBuiltinPlugins();
   const auto localizer_with = [&](const std::string& localizer_yaml) {
     return std::make_unique<Localizer>(
-        map, ResolveConfig(Config::Parse("preset: dnn-xfeat\n"
-                                         "index: {tiling: {size: 150, stride: 75}}\n"
-                                         "localizer: " +
-                                         localizer_yaml + "\n")),
+        map,
+        ResolveConfig(Config::Parse("preset: dnn-xfeat\n"
+                                    "index: {tiling: {size: 150, stride: 75}}\n"
+                                    "localizer: " +
+                                    localizer_yaml + "\n")),
         dir.File("index.idx"));
   };
   const double heading = -120;
