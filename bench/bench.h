@@ -61,7 +61,7 @@ struct Method {
   std::string name;
   std::string preset;     // glvl preset, empty for the naive baseline
   std::string overrides;  // YAML merged over the preset (a retriever from another preset); "" none
-  bool learned = false;   // uses plugins/dnn: run on brighton, turku-native and turku-1m only
+  bool learned = false;   // uses plugins/dnn: brighton and turku-1m (and two on turku-native)
   bool naive = false;
   bool flann = false;     // naive baseline: approximate nearest neighbours
   bool altitude = true;   // give the localizer the altitude from meta.csv / EXIF

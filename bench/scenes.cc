@@ -371,7 +371,13 @@ std::vector<Method> MethodsFor(const Scene& scene) {
     } else if (method.name == "sift-no-altitude") {
       if (scene.name == "turku-native") methods.push_back(method);
     } else if (method.learned) {
-      if (scene.name != "turku-hard") methods.push_back(method);
+      // All of them where the targets are (turku-1m) and on the real frames; the two
+      // learned end-to-end methods on the native map.
+      if (scene.name == "turku-1m" || scene.name == "brighton" ||
+          (scene.name == "turku-native" &&
+           (method.name == "dnn-glvl" || method.name == "dnn-xfeat"))) {
+        methods.push_back(method);
+      }
     } else {
       methods.push_back(method);
     }
