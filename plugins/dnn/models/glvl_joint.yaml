@@ -13,10 +13,10 @@ semi: semi
 desc: desc
 heatmap: ""
 global: global
-gem_p: 3.000985
+gem_p: 2.985272
 descriptor_dim: 64
 global_dim: 256
-detection_threshold: 0.015
+detection_threshold: 0.002
 nms_radius: 4
 descriptor_sampling: bilinear
 normalize_dense: true

@@ -37,7 +37,7 @@ TEST_IMAGE = os.path.join(TEST_DATA, "brighton_256x320.png")
 # Reference post-processing (the C++ plugin implements the same).
 MAX_FEATURES = 500
 NMS_RADIUS = 4  # 9 x 9 max filter
-DETECTION_THRESHOLD = 0.015  # SuperPoint's
+DETECTION_THRESHOLD = 0.002  # the trained heads are not peaky: ~any 9x9 local maximum, ranked by probability
 TOLERANCE = 1e-3  # absolute, for the raw outputs
 
 
