@@ -211,10 +211,13 @@ def gem(global_map, p):
 
 
 def export(net, name, args, log):
-    onnx_path = os.path.join(MODELS_DIR, f"{name}.onnx")
+    models_dir, refs_dir = args.models_dir, args.references_dir
+    os.makedirs(models_dir, exist_ok=True)
+    os.makedirs(refs_dir, exist_ok=True)
+    onnx_path = os.path.join(models_dir, f"{name}.onnx")
     export_onnx(net, onnx_path, 256, 320)
     p = float(net.gem.p.clamp(min=1.0).item())
-    with open(os.path.join(MODELS_DIR, f"{name}.yaml"), "w") as f:
+    with open(os.path.join(models_dir, f"{name}.yaml"), "w") as f:
         f.write(f"""# GLVL encoder ({'non-joint baseline: two encoders' if net.separate else 'jointly trained'}),
 # made by plugins/dnn/training/train.py; see MODEL_CARD.md.
 # Post-processing (C++): softmax over the 65 semi channels, drop the dustbin, depth-to-space,
@@ -245,7 +248,7 @@ normalize_dense: true
         semi, desc, gmap = [t[0].numpy() for t in net(torch.from_numpy(x))]
     kps, descs = postprocess(semi, desc)
     g = gem(gmap, p)
-    ref = os.path.join(TEST_DATA, f"{name}_reference.yml.gz")
+    ref = os.path.join(refs_dir, f"{name}_reference.yml.gz")
     fs = cv2.FileStorage(ref, cv2.FILE_STORAGE_WRITE)
     for key, val in (("semi", semi), ("desc", desc), ("global", gmap)):
         fs.write(key, np.ascontiguousarray(val.reshape(val.shape[0], -1), np.float32))
@@ -306,12 +309,21 @@ def main():
                     help="no training: load build/train/<model>.pt, recalibrate batch norm, export")
     ap.add_argument("--out", default=os.path.join(ROOT, "build", "train"))
     ap.add_argument("--cache", default=os.path.join(ROOT, "build", "train_cache"))
+    ap.add_argument("--models-dir", default="",
+                    help=f"where the ONNX + sidecars go (default {MODELS_DIR}; with --quick <out>/models)")
+    ap.add_argument("--references-dir", default="",
+                    help=f"where the C++ reference files go (default {TEST_DATA}; with --quick <out>/references)")
     args = ap.parse_args()
+    if args.quick and args.out == ap.get_default("out"):
+        args.out = os.path.join(ROOT, "build", "train_quick")  # never overwrite the real run
+    args.models_dir = args.models_dir or (os.path.join(args.out, "models") if args.quick else MODELS_DIR)
+    args.references_dir = args.references_dir or (
+        os.path.join(args.out, "references") if args.quick else TEST_DATA)
     models = args.models.split(",")
-    if args.jobs > 1 and len(models) > 1 and not args.export_only:
-        return run_parallel(args, models)
     if args.quick:
         args.samples, args.val, args.epochs, args.pairs_per_epoch = 96, 32, 2, 64
+    if args.jobs > 1 and len(models) > 1 and not args.export_only:
+        return run_parallel(args, models)
     torch.set_num_threads(args.threads)
     cv2.setNumThreads(args.threads)
     os.makedirs(args.out, exist_ok=True)
@@ -364,8 +376,7 @@ def run_parallel(args, models):
     os.makedirs(args.out, exist_ok=True)
     log = Log(os.path.join(args.out, "train.log"))
     t0 = time.time()
-    if not args.quick:
-        data.generate(args.cache, args.samples, args.seed, log)
+    data.generate(args.cache, args.samples, args.seed, log)  # once, before the processes share it
     threads = max(1, args.threads // args.jobs)
     procs = [subprocess.Popen([sys.executable, os.path.abspath(__file__)] + sys.argv[1:]
                               + ["--models", m, "--jobs", "1", "--threads", str(threads)])
