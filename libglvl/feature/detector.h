@@ -47,6 +47,9 @@ class Detector {
   // (north up) before detecting with a detector that is not, and otherwise searches rotations
   // (LocalizerOptions::rotation_step_deg).
   virtual bool RotationInvariant() const { return true; }
+  // What the features depend on beyond the config block, for the index cache: "" for SIFT and
+  // ORB; the dnn plugin's model files' hash (a retrained model must not reuse an index).
+  virtual std::string Fingerprint() const { return ""; }
 };
 
 // The registry of detector plugins (kind "detector"). Empty until plugins register themselves.

@@ -168,8 +168,13 @@ Localizer::Localizer(const GeoMap& map, Config config, const std::string& index_
   config.Accept("preset");  // the name of the preset it was resolved from (ResolveConfig())
   config.CheckNoUnknownKeys();
   impl.config = config;
+  // The config blocks, and for learned plugins the model files they load.
+  const auto described = [](const Config& block, const std::string& fingerprint) {
+    return block.ToYaml() + (fingerprint.empty() ? "" : "fingerprint: " + fingerprint + "\n");
+  };
   const std::string signature = PatchIndex::Signature(
-      map, impl.options.index, detector_block.ToYaml(), retriever_block.ToYaml());
+      map, impl.options.index, described(detector_block, impl.detector->Fingerprint()),
+      described(retriever_block, impl.retriever->Fingerprint()));
   if (!index_path.empty() && std::filesystem::exists(index_path)) {
     try {
       impl.index =

@@ -27,6 +27,8 @@ class GlobalDescriptor {
   // True when an image turned by any angle gets the same descriptor (VLAD pools rotation-invariant
   // local features). The Localizer turns frames north up for one that is not.
   virtual bool RotationInvariant() const { return true; }
+  // What the descriptors depend on beyond the config block (see Detector::Fingerprint()).
+  virtual std::string Fingerprint() const { return ""; }
   // True when the descriptor learns from the map (VLAD's vocabulary). Train() is then called
   // once, when an index is built, before any Describe().
   virtual bool NeedsTraining() const { return false; }

@@ -93,6 +93,7 @@ class DnnDetector : public Detector {
   std::string Name() const override { return "dnn"; }
   // Convolutional features are learned upright: the Localizer turns frames north up.
   bool RotationInvariant() const override { return false; }
+  std::string Fingerprint() const override { return model_->fingerprint(); }
 
  private:
   std::shared_ptr<const DnnModel> model_;
@@ -109,6 +110,7 @@ class DnnRetriever : public GlobalDescriptor {
 
   std::string Name() const override { return "dnn"; }
   bool RotationInvariant() const override { return false; }
+  std::string Fingerprint() const override { return model_->fingerprint(); }
 
   cv::Mat Describe(const cv::Mat& image, const Features&) const override {
     GLVL_CHECK_ARG(!image.empty() && image.type() == CV_8UC1,

@@ -6,10 +6,14 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iterator>
 #include <map>
 #include <mutex>
 #include <opencv2/dnn.hpp>
 #include <opencv2/imgproc.hpp>
+#include <sstream>
 
 #include "libglvl/util/check.h"
 #include "libglvl/util/config.h"
@@ -150,6 +154,7 @@ struct DnnModel::Impl {
   mutable std::mutex mutex;
   mutable cv::dnn::Net net;
   std::vector<std::string> output_names;  // the outputs the sidecar names, in DnnOutputs order
+  std::string fingerprint;                // hash of the sidecar and graph bytes
   // The last image and its outputs.
   mutable std::uint64_t last_hash = 0;
   mutable cv::Mat last_image;
@@ -161,16 +166,35 @@ struct DnnModel::Impl {
 
 namespace {
 
-// FNV-1a over the pixels, row by row (the image may be a view), and the size.
-std::uint64_t HashPixels(const cv::Mat& image) {
+// FNV-1a.
+struct Fnv1a {
   std::uint64_t hash = 1469598103934665603ull;
-  auto mix = [&hash](const unsigned char* bytes, std::size_t count) {
+  void operator()(const unsigned char* bytes, std::size_t count) {
     for (std::size_t i = 0; i < count; ++i) hash = (hash ^ bytes[i]) * 1099511628211ull;
-  };
+  }
+};
+
+// The pixels, row by row (the image may be a view), and the size.
+std::uint64_t HashPixels(const cv::Mat& image) {
+  Fnv1a mix;
   const int size[2] = {image.rows, image.cols};
   mix(reinterpret_cast<const unsigned char*>(size), sizeof(size));
   for (int row = 0; row < image.rows; ++row) mix(image.ptr<unsigned char>(row), image.cols);
-  return hash;
+  return mix.hash;
+}
+
+// The bytes of the sidecar and of the graph, as 16 hex digits.
+std::string HashFiles(const std::vector<std::string>& paths) {
+  Fnv1a mix;
+  for (const std::string& path : paths) {
+    std::ifstream in(path, std::ios::binary);
+    GLVL_CHECK_IO(in, "cannot read '" << path << "'");
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    mix(reinterpret_cast<const unsigned char*>(bytes.data()), bytes.size());
+  }
+  std::ostringstream hex;
+  hex << std::hex << std::setw(16) << std::setfill('0') << mix.hash;
+  return hex.str();
 }
 
 bool SamePixels(const cv::Mat& a, const cv::Mat& b) {
@@ -247,6 +271,7 @@ DnnModel::DnnModel(DnnModelSpec spec) : impl_(std::make_unique<Impl>()) {
     GLVL_THROW_IO(s.onnx << ": OpenCV DNN cannot load the graph: " << e.what());
   }
   GLVL_CHECK_IO(!impl.net.empty(), s.onnx << ": OpenCV DNN loaded an empty graph");
+  impl.fingerprint = HashFiles({s.path, s.onnx});
   impl.net.setPreferableBackend(cv::dnn::DNN_BACKEND_OPENCV);
   impl.net.setPreferableTarget(cv::dnn::DNN_TARGET_CPU);
   // Every output the sidecar names must be a layer of the graph.
@@ -282,6 +307,7 @@ DnnModel::DnnModel(DnnModelSpec spec) : impl_(std::make_unique<Impl>()) {
 DnnModel::~DnnModel() = default;
 
 const DnnModelSpec& DnnModel::spec() const { return impl_->spec; }
+const std::string& DnnModel::fingerprint() const { return impl_->fingerprint; }
 
 long long DnnModel::ForwardPasses() const {
   std::lock_guard<std::mutex> lock(impl_->mutex);

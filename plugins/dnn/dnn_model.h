@@ -109,6 +109,9 @@ class DnnModel {
   DnnModel& operator=(const DnnModel&) = delete;
 
   const DnnModelSpec& spec() const;
+  // A hash of the sidecar's and the graph's bytes (16 hex digits): what a feature or descriptor
+  // computed with this model depends on beyond its options.
+  const std::string& fingerprint() const;
 
   // Runs the graph on `image` (CV_8UC1, not empty). The outputs of the last image are kept: the
   // same pixels again (compared exactly, after a hash) return them without a forward pass.

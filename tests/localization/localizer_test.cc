@@ -1,5 +1,7 @@
 #include "libglvl/localization/localizer.h"
 
+#include <filesystem>
+#include <fstream>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
@@ -110,6 +112,28 @@ TEST_CASE("Localizer: frames are turned north up for a detector that is not rota
   SECTION("without a heading or a search the turned frame is not found") {
     CHECK_FALSE(no_search->Localize(frame, input).success);
   }
+}
+
+TEST_CASE("Localizer: an index made with another model file is rebuilt", "[localization]") {
+  // The config names the model; the index also depends on the model's bytes.
+  test::TempDir dir;
+  const GeoMap map = WriteSyntheticMap(dir.File("map.tif"), {300, 300}, 0.5, 4);
+  RegisterBuiltinPlugins();
+  for (const char* file : {"xfeat.yaml", "xfeat.onnx"}) {
+    std::filesystem::copy_file(test::SourcePath(std::string("plugins/dnn/models/") + file),
+                               dir.File(file));
+  }
+  const auto localizer = [&] {
+    return Localizer(map,
+                     ResolveConfig(Config::Parse("preset: dnn-xfeat\n"
+                                                 "detector: {name: dnn, model: " +
+                                                 dir.File("xfeat.yaml") + "}\n")),
+                     dir.File("index.idx"));
+  };
+  CHECK_FALSE(localizer().index_loaded());
+  CHECK(localizer().index_loaded());
+  std::ofstream(dir.File("xfeat.yaml"), std::ios::app) << "# retrained\n";
+  CHECK_FALSE(localizer().index_loaded());
 }
 
 TEST_CASE("Localizer: without altitude, a scale search finds the frame", "[localization]") {
