@@ -414,8 +414,9 @@ std::vector<Target> Targets(const std::vector<RowResult>& rows) {
                    " m vs " + Metres(sift->summary.median_m) + " m, " +
                    Seconds(best->summary.median_time_s) + " s vs " +
                    Seconds(sift->summary.median_time_s) + " s per frame";
+      // Equal at the table's precision (1 cm) counts as "as accurate".
       const bool accurate = best->summary.within_5m_pct >= sift->summary.within_5m_pct &&
-                            best->summary.median_m <= sift->summary.median_m;
+                            best->summary.median_m <= sift->summary.median_m + 0.005;
       const bool faster = best->summary.median_time_s < sift->summary.median_time_s;
       t.met = accurate && faster;
       if (!accurate) t.note = "less accurate";
@@ -696,18 +697,24 @@ Calibration Calibrate(const std::vector<Scene>& scenes, const std::vector<RowRes
     }
     if (!entry.errors.empty()) calibration.rows.push_back(entry);
   }
-  std::vector<CalibrationError> all;
+  // The fit uses the rows with at least kMinFitFixes fixes: a share over a handful of fixes says
+  // little (the learned rows that rarely localize).
+  constexpr std::size_t kMinFitFixes = 20;
+  std::vector<CalibrationRow> fitted;
   for (const CalibrationRow& row : calibration.rows) {
-    all.insert(all.end(), row.errors.begin(), row.errors.end());
+    if (row.errors.size() >= kMinFitFixes) fitted.push_back(row);
   }
+  std::vector<CalibrationError> all;
+  for (const CalibrationRow& row : fitted)
+    all.insert(all.end(), row.errors.begin(), row.errors.end());
   double best = std::numeric_limits<double>::infinity();
   for (int a = 2; a <= 16; ++a) {     // scale 0.5 ... 4 in steps of 0.25
     for (int f = 0; f <= 100; ++f) {  // floor 0 ... 1 index pixel in steps of 0.01
       const double scale = a * 0.25, floor = f * 0.01;
       // The share over all fixes counts 4 times the mean of the rows'.
       double cost = 4 * std::pow(WithinPct(all, scale, floor) - 68, 2);
-      for (const CalibrationRow& row : calibration.rows) {
-        cost += std::pow(WithinPct(row.errors, scale, floor) - 68, 2) / calibration.rows.size();
+      for (const CalibrationRow& row : fitted) {
+        cost += std::pow(WithinPct(row.errors, scale, floor) - 68, 2) / fitted.size();
       }
       if (cost < best) {
         best = cost;
@@ -731,7 +738,7 @@ std::string CalibrationSection(const Calibration& c) {
         "resolution. Share of fixes within sigma_m on the simulated scenes (exact truth), with "
         "the values these results were made with (scale "
      << Fmt(c.scale, 2) << ", floor " << Fmt(c.floor, 2) << " px), and with the values that fit "
-     << "68% best over these rows (scale " << Fmt(c.fit_scale, 2) << ", floor "
+     << "68% best over the rows with at least 20 fixes (scale " << Fmt(c.fit_scale, 2) << ", floor "
      << Fmt(c.fit_floor, 2) << " px):\n\n"
      << "| scene | method | fixes | within sigma | within sigma (fit) |\n|---|---|--:|--:|--:|\n";
   for (const CalibrationRow& row : c.rows) {
