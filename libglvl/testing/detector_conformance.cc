@@ -6,6 +6,7 @@
 #include <functional>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
+#include <thread>
 
 #include "libglvl/util/check.h"
 
@@ -282,6 +283,36 @@ class Checker {
 
 std::vector<std::string> CheckDetectorConformance(const Detector& detector) {
   return Checker(detector).Run();
+}
+
+std::vector<std::string> CheckConcurrentDetection(const Detector& detector, cv::Size size) {
+  std::vector<cv::Mat> images;
+  for (int i = 0; i < 4; ++i) images.push_back(MakeShapesImage(size, 30 + i));
+  std::vector<Features> serial;
+  for (const cv::Mat& image : images) serial.push_back(detector.Detect(image));
+  std::vector<Features> parallel(images.size());
+  std::vector<std::thread> threads;
+  for (std::size_t i = 0; i < images.size(); ++i) {
+    threads.emplace_back([&, i] { parallel[i] = detector.Detect(images[i]); });
+  }
+  for (std::thread& thread : threads) thread.join();
+  std::vector<std::string> failures;
+  for (std::size_t i = 0; i < images.size(); ++i) {
+    bool same = parallel[i].size() == serial[i].size() &&
+                parallel[i].descriptors.size() == serial[i].descriptors.size();
+    for (std::size_t k = 0; same && k < serial[i].size(); ++k) {
+      same = parallel[i].keypoints[k].pt == serial[i].keypoints[k].pt;
+    }
+    same = same && (serial[i].descriptors.empty() ||
+                    cv::norm(parallel[i].descriptors, serial[i].descriptors, cv::NORM_INF) == 0);
+    if (!same) {
+      failures.push_back(GLVL_MESSAGE(detector.Name() << ": image " << i << " gave "
+                                                      << parallel[i].size() << " features from a "
+                                                      << "thread, " << serial[i].size()
+                                                      << " alone, or other values"));
+    }
+  }
+  return failures;
 }
 
 }  // namespace glvl

@@ -33,6 +33,12 @@ namespace glvl {
 //    std::invalid_argument.
 std::vector<std::string> CheckDetectorConformance(const Detector& detector);
 
+// For a plugin that may be called from several threads (detector.h): runs `detector` on four
+// generated images of `size` one after the other, then on the same four from four threads at
+// once, and returns one message per image whose keypoints or descriptors differ; empty when
+// they are identical.
+std::vector<std::string> CheckConcurrentDetection(const Detector& detector, cv::Size size);
+
 // A textured 8-bit gray test image: random filled rectangles, circles and lines on a gradient,
 // lightly blurred. The same size and seed always give the same image.
 cv::Mat MakeShapesImage(cv::Size size, std::uint64_t seed);

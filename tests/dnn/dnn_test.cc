@@ -7,7 +7,6 @@
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 #include <stdexcept>
-#include <thread>
 
 #include "libglvl/testing/detector_conformance.h"
 #include "libglvl/util/strings.h"
@@ -233,21 +232,10 @@ TEST_CASE("Dnn: a detector and a retriever of one model share one forward pass",
 }
 
 TEST_CASE("Dnn: detectors of one model give the same features from several threads", "[dnn]") {
-  const std::unique_ptr<Detector> detector = CreateDetector("model: xfeat\nmax_features: 300\n");
-  std::vector<cv::Mat> images;
-  for (int i = 0; i < 4; ++i) images.push_back(MakeShapesImage(cv::Size(160, 128), 40 + i));
-  std::vector<Features> serial;
-  for (const cv::Mat& image : images) serial.push_back(detector->Detect(image));
-  std::vector<Features> parallel(images.size());
-  std::vector<std::thread> threads;
-  for (std::size_t i = 0; i < images.size(); ++i) {
-    threads.emplace_back([&, i] { parallel[i] = detector->Detect(images[i]); });
-  }
-  for (std::thread& thread : threads) thread.join();
-  for (std::size_t i = 0; i < images.size(); ++i) {
-    REQUIRE(parallel[i].size() == serial[i].size());
-    CHECK(cv::norm(parallel[i].descriptors, serial[i].descriptors, cv::NORM_INF) == 0);
-  }
+  const std::vector<std::string> failures = CheckConcurrentDetection(
+      *CreateDetector("model: xfeat\nmax_features: 300\n"), cv::Size(160, 128));
+  for (const std::string& failure : failures) UNSCOPED_INFO(failure);
+  CHECK(failures.empty());
 }
 
 TEST_CASE("Dnn: the retriever gives an L2-normalised GeM descriptor", "[dnn]") {

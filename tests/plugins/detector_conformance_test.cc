@@ -1,7 +1,5 @@
 #include "libglvl/testing/detector_conformance.h"
 
-#include <thread>
-
 #include "libglvl/util/strings.h"
 #include "tests/plugins/plugin_test_util.h"
 #include "tests/test_util.h"
@@ -82,21 +80,10 @@ TEST_CASE("Detector plugins: a mask keeps the budget for the region it keeps", "
 
 TEST_CASE("Detector plugins give the same features when called from several threads", "[plugins]") {
   const std::string name = GENERATE("sift", "orb");
-  const std::unique_ptr<Detector> detector = test::CreateDetector(name);
-  std::vector<cv::Mat> images;
-  for (int i = 0; i < 4; ++i) images.push_back(MakeShapesImage(cv::Size(320, 240), 30 + i));
-  std::vector<Features> serial;
-  for (const cv::Mat& image : images) serial.push_back(detector->Detect(image));
-  std::vector<Features> parallel(images.size());
-  std::vector<std::thread> threads;
-  for (std::size_t i = 0; i < images.size(); ++i) {
-    threads.emplace_back([&, i] { parallel[i] = detector->Detect(images[i]); });
-  }
-  for (std::thread& thread : threads) thread.join();
-  for (std::size_t i = 0; i < images.size(); ++i) {
-    REQUIRE(parallel[i].size() == serial[i].size());
-    CHECK(cv::norm(parallel[i].descriptors, serial[i].descriptors, cv::NORM_INF) == 0);
-  }
+  const std::vector<std::string> failures =
+      CheckConcurrentDetection(*test::CreateDetector(name), cv::Size(320, 240));
+  for (const std::string& failure : failures) UNSCOPED_INFO(failure);
+  CHECK(failures.empty());
 }
 
 }  // namespace
