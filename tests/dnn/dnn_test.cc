@@ -308,11 +308,19 @@ TEST_CASE("Dnn: bad models and options are errors naming the file and key", "[dn
                           "/superpoint.yaml (models in " + ModelsDir());
   }
   SECTION("a bundled model that is not trained yet says how to make it") {
-    if (!fs::exists(Sidecar("glvl_separate"))) {
-      GLVL_CHECK_THROWS(CreateRetriever("model: glvl_separate\n"), std::invalid_argument,
-                        "glvl_separate.yaml (models in");
-      GLVL_CHECK_THROWS(CreateRetriever("model: glvl_separate\n"), std::invalid_argument,
-                        "the GLVL models are made by `make train`");
+    // A models folder without the GLVL models, as before `make train`.
+    const std::string empty = dir.File("no_models");
+    fs::create_directories(empty);
+    const char* saved = std::getenv("GLVL_MODEL_DIR");
+    const std::string previous = saved ? saved : "";
+    setenv("GLVL_MODEL_DIR", empty.c_str(), 1);
+    const auto create = [] { return CreateRetriever("model: glvl_separate\n"); };
+    GLVL_CHECK_THROWS(create(), std::invalid_argument, "glvl_separate.yaml (models in " + empty);
+    GLVL_CHECK_THROWS(create(), std::invalid_argument, "the GLVL models are made by `make train`");
+    if (saved) {
+      setenv("GLVL_MODEL_DIR", previous.c_str(), 1);
+    } else {
+      unsetenv("GLVL_MODEL_DIR");
     }
   }
   SECTION("a missing sidecar path") {
