@@ -114,7 +114,8 @@ class DnnModel {
   const std::string& fingerprint() const;
 
   // Runs the graph on `image` (CV_8UC1, not empty). The outputs of the last image are kept: the
-  // same pixels again (compared exactly, after a hash) return them without a forward pass.
+  // same pixels again (compared exactly, after a hash) return them without a forward pass. The
+  // returned maps share the cache's buffers: read them, or clone before writing.
   DnnOutputs Run(const cv::Mat& image) const;
 
   // Forward passes run so far (cache hits excluded); for tests and timing.
