@@ -261,10 +261,13 @@ FrameSetup Localizer::Impl::Setup(const cv::Mat& image, const FrameInput& frame)
   setup.rotations = {first};
   if (!invariant && options.rotation_step_deg > 0) {
     const int steps = static_cast<int>(std::lround(360 / options.rotation_step_deg));
+    // With a heading only its opposite is a fallback: a compass is not 45 degrees off, but a
+    // DJI gimbal yaw can read the reverse of the image's up. Without one, every step.
     std::vector<int> order;
-    if (frame.meta.yaw_deg && steps % 2 == 0) order.push_back(steps / 2);
-    for (int i = 1; i < steps; ++i) {
-      if (std::find(order.begin(), order.end(), i) == order.end()) order.push_back(i);
+    if (frame.meta.yaw_deg) {
+      if (steps % 2 == 0) order.push_back(steps / 2);
+    } else {
+      for (int i = 1; i < steps; ++i) order.push_back(i);
     }
     for (int i : order) {
       setup.rotations.push_back(std::fmod(first + i * options.rotation_step_deg, 360.0));

@@ -52,9 +52,9 @@ struct LocalizerOptions {
   // Detectors and retrievers that are not rotation invariant (RotationInvariant(), the dnn
   // plugin) see the frame turned towards the map's up: by its known heading (FrameMeta::yaw_deg)
   // first, then, when that gives no fix at a scale, by the heading plus 180 degrees (a DJI gimbal
-  // yaw can be off by that; when the step divides 180) and every other multiple of this step;
-  // without a heading, every multiple of the step from 0. In degrees, dividing 360; 0 tries only
-  // the heading (or the frame as it is). Unused when both are rotation invariant (SIFT, ORB, VLAD).
+  // yaw can read the reverse; when the step divides 180); without a heading, by every multiple of
+  // the step from 0 until one gives a fix. In degrees, dividing 360; 0 tries only the heading (or
+  // the frame as it is). Unused when both are rotation invariant (SIFT, ORB, VLAD).
   double rotation_step_deg = 45;
   // With a known heading (FrameMeta::yaw_deg), reject a homography whose heading differs by more
   // than this. 0 (the default) disables the check: the detectors are rotation invariant, and a
