@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
+#include <optional>
 
 #include "libglvl/georef/geodesy.h"
 #include "libglvl/util/check.h"
@@ -146,7 +147,11 @@ struct Localizer::Impl {
   }
 
   FrameSetup Setup(const cv::Mat& image, const FrameInput& frame) const;
-  PreparedFrame Prepare(const FrameSetup& setup, double resize, double rotation_deg) const;
+  // The frame at `resize`, turned by `rotation_deg` for what is not rotation invariant. With
+  // `same_scale`, a frame prepared at the same resize, a rotation-invariant detector's features
+  // are taken from it rather than detected again.
+  PreparedFrame Prepare(const FrameSetup& setup, double resize, double rotation_deg,
+                        const PreparedFrame* same_scale = nullptr) const;
   Attempt Match(const FrameSetup& setup, const PreparedFrame& prepared,
                 const FrameMeta& meta) const;
 };
@@ -276,8 +281,8 @@ FrameSetup Localizer::Impl::Setup(const cv::Mat& image, const FrameInput& frame)
   return setup;
 }
 
-PreparedFrame Localizer::Impl::Prepare(const FrameSetup& setup, double resize,
-                                       double rotation_deg) const {
+PreparedFrame Localizer::Impl::Prepare(const FrameSetup& setup, double resize, double rotation_deg,
+                                       const PreparedFrame* same_scale) const {
   PreparedFrame prepared;
   const cv::Mat& gray = setup.gray;
   cv::Mat scaled = gray;
@@ -306,23 +311,28 @@ PreparedFrame Localizer::Impl::Prepare(const FrameSetup& setup, double resize,
     scaled_from_turned = cv::Matx23d(inverse);
   }
   const bool turn_detector = !detector->RotationInvariant();
-  prepared.features = turn_detector ? detector->Detect(turned, mask) : detector->Detect(scaled);
-  const cv::Matx23d scaled_from_detected =
-      turn_detector ? scaled_from_turned : cv::Matx23d(1, 0, 0, 0, 1, 0);
-  // Keypoints in frame pixels, undistorted when the camera has distortion.
-  const double sx = static_cast<double>(gray.cols) / scaled.cols;
-  const double sy = static_cast<double>(gray.rows) / scaled.rows;
-  for (const cv::KeyPoint& keypoint : prepared.features.keypoints) {
-    const cv::Vec2d p = scaled_from_detected * cv::Vec3d(keypoint.pt.x, keypoint.pt.y, 1);
-    prepared.points.push_back({(p[0] + 0.5) * sx - 0.5, (p[1] + 0.5) * sy - 0.5});
-  }
-  const std::optional<Camera>& camera = setup.camera;
-  if (camera && camera->HasDistortion() && !prepared.points.empty()) {
-    const cv::Mat K(camera->K());
-    std::vector<cv::Point2d> undistorted;
-    cv::undistortPoints(prepared.points, undistorted, K, camera->DistortionCoefficients(),
-                        cv::noArray(), K);
-    prepared.points = undistorted;
+  if (!turn_detector && same_scale != nullptr) {
+    prepared.features = same_scale->features;
+    prepared.points = same_scale->points;
+  } else {
+    prepared.features = turn_detector ? detector->Detect(turned, mask) : detector->Detect(scaled);
+    const cv::Matx23d scaled_from_detected =
+        turn_detector ? scaled_from_turned : cv::Matx23d(1, 0, 0, 0, 1, 0);
+    // Keypoints in frame pixels, undistorted when the camera has distortion.
+    const double sx = static_cast<double>(gray.cols) / scaled.cols;
+    const double sy = static_cast<double>(gray.rows) / scaled.rows;
+    for (const cv::KeyPoint& keypoint : prepared.features.keypoints) {
+      const cv::Vec2d p = scaled_from_detected * cv::Vec3d(keypoint.pt.x, keypoint.pt.y, 1);
+      prepared.points.push_back({(p[0] + 0.5) * sx - 0.5, (p[1] + 0.5) * sy - 0.5});
+    }
+    const std::optional<Camera>& camera = setup.camera;
+    if (camera && camera->HasDistortion() && !prepared.points.empty()) {
+      const cv::Mat K(camera->K());
+      std::vector<cv::Point2d> undistorted;
+      cv::undistortPoints(prepared.points, undistorted, K, camera->DistortionCoefficients(),
+                          cv::noArray(), K);
+      prepared.points = undistorted;
+    }
   }
   // VLAD pools the features; a learned retriever describes the pixels, turned when it must be.
   prepared.descriptor =
@@ -423,11 +433,14 @@ Fix Localizer::Localize(const cv::Mat& image, const FrameInput& frame) const {
   std::string first_reason;
   bool done = false;
   for (std::size_t r = 0; r < setup.resizes.size() && !done; ++r) {
+    std::optional<PreparedFrame> first_turn;  // this scale's features, for the further turns
     for (double rotation : setup.rotations) {
       // Further turns are fallbacks: the first that gives a fix at this scale is kept.
       if (best.success && rotation != setup.rotations.front()) break;
-      Attempt attempt =
-          impl.Match(setup, impl.Prepare(setup, setup.resizes[r], rotation), frame.meta);
+      PreparedFrame prepared =
+          impl.Prepare(setup, setup.resizes[r], rotation, first_turn ? &*first_turn : nullptr);
+      Attempt attempt = impl.Match(setup, prepared, frame.meta);
+      if (!first_turn) first_turn = std::move(prepared);
       fix.candidates_tried += attempt.candidates_tried;
       if (!attempt.success && first_reason.empty()) first_reason = attempt.reason;
       if (attempt.success &&
