@@ -1,6 +1,7 @@
 #include "plugins/dnn/dnn_model.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
@@ -166,6 +167,20 @@ struct DnnModel::Impl {
 
 namespace {
 
+// The four outputs a sidecar can name: its key, the graph's output name (empty: none) and where
+// DnnOutputs keeps it, in the order the graph is asked for them.
+struct OutputSlot {
+  const char* key;
+  const std::string* name;
+  cv::Mat DnnOutputs::*map;
+};
+std::array<OutputSlot, 4> OutputSlots(const DnnModelSpec& s) {
+  return {{{"semi", &s.semi, &DnnOutputs::semi},
+           {"desc", &s.desc, &DnnOutputs::desc},
+           {"heatmap", &s.heatmap, &DnnOutputs::heatmap},
+           {"global", &s.global, &DnnOutputs::global}}};
+}
+
 // FNV-1a.
 struct Fnv1a {
   std::uint64_t hash = 1469598103934665603ull;
@@ -244,15 +259,14 @@ DnnOutputs DnnModel::Impl::Forward(const cv::Mat& image) const {
   DnnOutputs outputs;
   outputs.image_size = image.size();
   outputs.padded_size = padded.size();
-  cv::Mat* targets[4] = {&outputs.semi, &outputs.desc, &outputs.heatmap, &outputs.global};
-  const std::string* names[4] = {&spec.semi, &spec.desc, &spec.heatmap, &spec.global};
-  for (int i = 0, next = 0; i < 4; ++i) {
-    if (names[i]->empty()) continue;
+  std::size_t next = 0;
+  for (const OutputSlot& slot : OutputSlots(spec)) {
+    if (slot.name->empty()) continue;
     const cv::Mat& out = blobs[next++];
     GLVL_CHECK_ARG(out.dims == 4 && out.size[0] == 1,
-                   spec.path << ": output '" << *names[i] << "' has " << out.dims
+                   spec.path << ": output '" << *slot.name << "' has " << out.dims
                              << " dimensions, expected 1 x C x H x W");
-    *targets[i] = CropBlob(out, image.size(), padded.size());
+    outputs.*slot.map = CropBlob(out, image.size(), padded.size());
   }
   ++forward_passes;
   return outputs;
@@ -276,14 +290,13 @@ DnnModel::DnnModel(DnnModelSpec spec) : impl_(std::make_unique<Impl>()) {
   impl.net.setPreferableTarget(cv::dnn::DNN_TARGET_CPU);
   // Every output the sidecar names must be a layer of the graph.
   const std::vector<std::string> layers = impl.net.getLayerNames();
-  const std::pair<const char*, const std::string*> named[4] = {
-      {"semi", &s.semi}, {"desc", &s.desc}, {"heatmap", &s.heatmap}, {"global", &s.global}};
-  for (const auto& [key, name] : named) {
-    if (name->empty()) continue;
-    GLVL_CHECK_ARG(std::find(layers.begin(), layers.end(), *name) != layers.end(),
-                   s.path << ": " << key << " = '" << *name << "' is not an output of " << s.onnx
+  for (const OutputSlot& slot : OutputSlots(s)) {
+    if (slot.name->empty()) continue;
+    GLVL_CHECK_ARG(std::find(layers.begin(), layers.end(), *slot.name) != layers.end(),
+                   s.path << ": " << slot.key << " = '" << *slot.name << "' is not an output of "
+                          << s.onnx
                           << "; its outputs: " << Join(impl.net.getUnconnectedOutLayersNames()));
-    impl.output_names.push_back(*name);
+    impl.output_names.push_back(*slot.name);
   }
   // A probe pass checks the channel counts.
   const cv::Mat probe(s.input_multiple, s.input_multiple, CV_8UC1, cv::Scalar(128));
