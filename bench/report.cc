@@ -375,15 +375,12 @@ std::vector<Target> Targets(const std::vector<RowResult>& rows) {
     t.what = "turku-1m: GLVL retrieval (dnn-glvl) recall@1 above the classical retriever's (sift)";
     const RowResult* glvl = FindRow(rows, "turku-1m", "dnn-glvl");
     const RowResult* classical = FindRow(rows, "turku-1m", "sift");
+    const RowResult* separate = FindRow(rows, "turku-1m", "dnn-glvl-separate");
     if (glvl && classical && !glvl->recall.empty() && !classical->recall.empty()) {
       t.evaluated = true;
       t.measured = "R@1 " + Pct(glvl->recall[0]) + " vs " + Pct(classical->recall[0]) +
                    " (dnn-glvl-separate " +
-                   (FindRow(rows, "turku-1m", "dnn-glvl-separate") &&
-                            !FindRow(rows, "turku-1m", "dnn-glvl-separate")->recall.empty()
-                        ? Pct(FindRow(rows, "turku-1m", "dnn-glvl-separate")->recall[0])
-                        : std::string("-")) +
-                   ")";
+                   (separate && !separate->recall.empty() ? Pct(separate->recall[0]) : "-") + ")";
       t.met = glvl->recall[0] > classical->recall[0];
       if (!t.met)
         t.note = "missed by " + Fmt(classical->recall[0] - glvl->recall[0], 1) + " points";
