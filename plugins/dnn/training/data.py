@@ -8,7 +8,7 @@ Maps (read through glvl.GeoMap, so resampling and the no-data mask are glvl's ow
 A sample is a P x P map patch read at a random resolution r (0.25-0.8 m/px, the index resolutions
 glvl uses for maps of 0.13-1.6 m/px), optionally made coarser (down- and up-sampled: a worse map),
 and a P x P "view" of the same ground: a known homography of the surrounding map region (rotation
-0-360 deg, scale 0.75-1.33, perspective of a few degrees of tilt, offset up to 15% of P) followed by
+within +-MAX_ROTATION_DEG, scale 0.75-1.33, perspective of a few degrees of tilt, offset up to 15% of P) followed by
 the image effects of glvl's simulator (exposure, gamma, white balance, saturation, soft shadows,
 vignetting, defocus or motion blur, sensor noise, JPEG). The glvl Python module exposes the
 simulator only as whole flights (frames + poses), without the per-frame map homography a
@@ -31,6 +31,12 @@ BRIGHTON_MAP = os.path.join(os.path.dirname(__file__), "..", "..", "..", "data",
                             "map", "odm_orthophoto.tif")
 
 PATCH = 192  # training crop side (pixels)
+# Views are turned at most this far from the map's up. The models are not rotation invariant, so
+# the localizer turns every frame to the map's up before they see it: by its heading (a compass
+# error of a few degrees) or, without one, in 45 degree steps (at most 22.5 degrees off). Training
+# on every heading instead spends the small heads on an invariance they never need (the first
+# models were trained so: about one correct match per pair).
+MAX_ROTATION_DEG = 25.0
 MARGIN = 32  # context read around the patch so that views show ground beyond its border
 CELL = 8
 
@@ -71,10 +77,11 @@ def centred(c):
     return np.array([[1, 0, c], [0, 1, c], [0, 0, 1]], np.float64)
 
 
-def random_view_homography(rng, side, max_offset=0.15, scale=(0.75, 1.33), persp=0.0012):
+def random_view_homography(rng, side, max_offset=0.15, scale=(0.75, 1.33), persp=0.0012,
+                           max_rotation_deg=MAX_ROTATION_DEG):
     """H_region_from_view for a side x side view of a region of side + 2 * MARGIN pixels."""
     c = (side - 1) / 2.0
-    theta = rng.uniform(0, 2 * np.pi)
+    theta = np.radians(rng.uniform(-max_rotation_deg, max_rotation_deg))
     s = np.exp(rng.uniform(np.log(scale[0]), np.log(scale[1])))
     rot = np.array([[np.cos(theta), -np.sin(theta), 0], [np.sin(theta), np.cos(theta), 0],
                     [0, 0, 1]]) @ np.diag([s, s, 1.0])
@@ -219,7 +226,7 @@ def make_sample(rng, maps, map_weights):
 
 def generate(cache_dir, n, seed, log=print):
     """Generates n samples once (deterministic from seed) into cache_dir/pairs_<n>_<seed>.npz."""
-    path = os.path.join(cache_dir, f"pairs_{n}_{seed}.npz")
+    path = os.path.join(cache_dir, f"pairs_{n}_{seed}_rot{MAX_ROTATION_DEG:g}.npz")
     if os.path.exists(path):
         return path
     maps = open_maps(cache_dir)

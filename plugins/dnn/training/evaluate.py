@@ -4,11 +4,11 @@ Database: the whole turku mosaic (all 15 tiles, as glvl-bench gives the localize
 and up-sampled x2 to the index resolution 0.5 m/px (glvl's index.upsample = 2), cut into
 304 x 304 px patches (152 m) every 150 px (75 m). Queries: simulated views whose centre lies in
 the test tiles 00-05 (never trained on), read from the native 0.134 m/px map at 0.5 m/px, 320 x 256,
-random heading, scale 0.8-1.25, a few degrees of tilt and the frame image effects of data.py.
+heading within +-data.MAX_ROTATION_DEG of the map's up (as the localizer turns frames), scale 0.8-1.25, a few degrees of tilt and the frame image effects of data.py.
 A query is retrieved at k when one of its top-k patches (cosine similarity of the GeM-pooled,
 L2-normalised global descriptors) contains the query centre.
 
-Local matching: (map patch, view) pairs of data.py (192 px, 0.25-0.8 m/px, any heading) drawn
+Local matching: (map patch, view) pairs of data.py (192 px, 0.25-0.8 m/px, the same headings) drawn
 from the test tiles only; 500 features each, mutual nearest neighbours, a match is correct within
 3 px of the known warp, homography_ok = RANSAC (3 px) homography with mean corner error < 5 px.
 SIFT (RootSIFT, 500) is the classical reference.
@@ -38,7 +38,7 @@ PATCH, STRIDE = 304, 150
 
 def view_homography(rng, w, h, region):
     """H_region_from_view: a w x h view about the centre of a region x region image."""
-    theta = rng.uniform(0, 2 * np.pi)
+    theta = np.radians(rng.uniform(-data.MAX_ROTATION_DEG, data.MAX_ROTATION_DEG))
     s = np.exp(rng.uniform(np.log(0.8), np.log(1.25)))
     rot = np.array([[np.cos(theta), -np.sin(theta), 0], [np.sin(theta), np.cos(theta), 0],
                     [0, 0, 1]]) @ np.diag([s, s, 1.0])
