@@ -13,7 +13,7 @@ semi: semi
 desc: desc
 heatmap: ""
 global: global
-gem_p: 2.983478
+gem_p: 2.969140
 descriptor_dim: 64
 global_dim: 256
 detection_threshold: 0.002
