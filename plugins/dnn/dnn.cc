@@ -29,7 +29,6 @@ DnnDetectorOptions DnnDetectorOptions::FromConfig(Config& block) {
   block.Read("max_features", &options.max_features);
   block.Read("detection_threshold", &options.detection_threshold);
   block.Read("nms_radius", &options.nms_radius);
-  block.Read("subpixel", &options.subpixel);
   block.Accept("name");
   block.CheckNoUnknownKeys();
   ThrowIfInvalid(options, block.Where());
@@ -76,7 +75,6 @@ class DnnDetector : public Detector {
     detection_.threshold =
         options.detection_threshold >= 0 ? options.detection_threshold : spec.detection_threshold;
     detection_.nms_radius = options.nms_radius >= 0 ? options.nms_radius : spec.nms_radius;
-    detection_.subpixel = options.subpixel;
   }
 
   Features Detect(const cv::Mat& image, const cv::Mat& mask) const override {

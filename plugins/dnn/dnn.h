@@ -35,10 +35,6 @@ struct DnnDetectorOptions {
   // Non-maximum suppression radius in pixels ((2 r + 1)^2 window), >= 0 (0: none); negative: the
   // model's sidecar value (XFeat's 2, the GLVL encoder's 4).
   int nms_radius = -1;
-  // Refine every keypoint to sub-pixel by a parabola through the log-probabilities around its
-  // peak (RefinePeak in plugins/dnn/dnn_postprocess.h); false: the peak's pixel, as XFeat's own
-  // detectAndCompute(). On the benchmark's turku-1m scene it lowers dnn-xfeat's median error.
-  bool subpixel = true;
 
   // False, with a message such as "DnnDetectorOptions.max_features = 0, must be > 0".
   bool IsValid(std::string* error) const;

@@ -22,31 +22,7 @@ void CubicWeights(float t, float weights[4]) {
   weights[3] = 1 - weights[0] - weights[1] - weights[2];
 }
 
-// The vertex offset of the parabola through (-1, a), (0, b), (1, c) when b is the strict maximum
-// (then |a - c| < 2 b - a - c, so the offset lies within half a pixel), else 0.
-float ParabolaVertex(float a, float b, float c) {
-  if (!(b > a && b > c)) return 0;
-  return 0.5f * (a - c) / (a - 2 * b + c);
-}
-
 }  // namespace
-
-cv::Point2f RefinePeak(const cv::Mat& probability, int x, int y) {
-  GLVL_CHECK(probability.type() == CV_32F && x >= 0 && y >= 0 && x < probability.cols &&
-             y < probability.rows);
-  const auto log_at = [&](int px, int py) {
-    return std::log(std::max(probability.at<float>(py, px), 1e-30f));
-  };
-  const float centre = log_at(x, y);
-  cv::Point2f refined(static_cast<float>(x), static_cast<float>(y));
-  if (x > 0 && x + 1 < probability.cols) {
-    refined.x += ParabolaVertex(log_at(x - 1, y), centre, log_at(x + 1, y));
-  }
-  if (y > 0 && y + 1 < probability.rows) {
-    refined.y += ParabolaVertex(log_at(x, y - 1), centre, log_at(x, y + 1));
-  }
-  return refined;
-}
 
 cv::Mat KeypointProbability(const cv::Mat& semi, int cell, cv::Size image_size) {
   GLVL_CHECK(semi.dims == 3 && semi.type() == CV_32F && semi.size[0] == cell * cell + 1);
@@ -142,12 +118,6 @@ Features DetectDnnFeatures(const DnnOutputs& outputs, const DnnModelSpec& spec,
     const cv::Mat reliability =
         SampleMap(outputs.heatmap, points, spec.cell, DnnSampling::kBilinear);
     for (std::size_t i = 0; i < points.size(); ++i) scores[i] *= reliability.at<float>(i);
-  }
-  // Scores come from the peak pixels (as XFeat's own code), so refining changes no ranking.
-  if (detection.subpixel) {
-    for (cv::Point2f& point : points) {
-      point = RefinePeak(probability, static_cast<int>(point.x), static_cast<int>(point.y));
-    }
   }
   // FinishDetection() selects and orders; each candidate carries its index in place of a
   // descriptor, so that descriptors are sampled only for the keypoints it keeps.

@@ -27,24 +27,15 @@ cv::Mat KeypointProbability(const cv::Mat& semi, int cell, cv::Size image_size);
 cv::Mat SampleMap(const cv::Mat& map, const std::vector<cv::Point2f>& points, int stride,
                   DnnSampling sampling);
 
-// The sub-pixel position of the peak at pixel (x, y) of a probability map: per axis, the vertex
-// of the parabola through the logarithms of the three values around it (exact for a sampled
-// Gaussian peak; SIFT fits its DoG extrema the same way), within half a pixel of it. An axis
-// whose three values are not a strict maximum, or that touches the map's border, stays at the
-// pixel.
-cv::Point2f RefinePeak(const cv::Mat& probability, int x, int y);
-
 // The post-processing parameters of detection.
 struct DnnDetection {
   double threshold = 0.015;  // keypoint probability to exceed
   int nms_radius = 4;        // (2 r + 1)^2 max filter; 0: none
   int max_features = 0;      // 0 keeps all
-  bool subpixel = true;      // RefinePeak() every kept maximum; false: pixel positions
 };
 
 // Keypoints and descriptors from `outputs`: probability map (KeypointProbability), NMS (a pixel
-// is kept when it equals the maximum of its window and exceeds the threshold), the position
-// refined to sub-pixel (RefinePeak) when detection.subpixel, score =
+// is kept when it equals the maximum of its window and exceeds the threshold), score =
 // probability, times the bilinearly sampled heatmap when the model has one (XFeat's score), the
 // mask and the max_features strongest via FinishDetection(), then descriptors sampled from desc
 // (spec.descriptor_sampling, after per-cell L2 normalisation when spec.normalize_dense) and

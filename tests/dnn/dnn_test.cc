@@ -131,11 +131,8 @@ TEST_CASE("Dnn: C++ outputs equal the PyTorch reference for every committed mode
   REQUIRE(keypoints.cols == 3);
   REQUIRE(descriptors.rows == keypoints.rows);
   REQUIRE(descriptors.cols == spec.descriptor_dim);
-  // The references keep each peak's pixel (as XFeat's own detectAndCompute); the sub-pixel
-  // refinement has its own known-answer test.
   const std::unique_ptr<Detector> detector =
-      CreateDetector("model: " + model + "\nmax_features: " + std::to_string(max_features) +
-                     "\nsubpixel: false\n");
+      CreateDetector("model: " + model + "\nmax_features: " + std::to_string(max_features) + "\n");
   const Features features = detector->Detect(image);
   CHECK(features.size() == static_cast<std::size_t>(keypoints.rows));
   int near = 0, similar = 0;
@@ -194,8 +191,7 @@ TEST_CASE("Dnn: options tune the detection", "[dnn]") {
   const cv::Mat image = TestImage();
   const Features base = CreateDetector("model: xfeat\n")->Detect(image);
   const Features strict = CreateDetector("model: xfeat\ndetection_threshold: 0.3\n")->Detect(image);
-  const Features wide =
-      CreateDetector("model: xfeat\nnms_radius: 6\nsubpixel: false\n")->Detect(image);
+  const Features wide = CreateDetector("model: xfeat\nnms_radius: 6\n")->Detect(image);
   const Features few = CreateDetector("model: xfeat\nmax_features: 40\n")->Detect(image);
   REQUIRE(base.size() > 100);
   CHECK(strict.size() < base.size());
@@ -205,18 +201,6 @@ TEST_CASE("Dnn: options tune the detection", "[dnn]") {
   for (int row = 0; row < base.descriptors.rows; ++row) {
     CHECK(cv::norm(base.descriptors.row(row)) == Approx(1).epsilon(1e-5));
   }
-  // Sub-pixel refinement moves each keypoint by at most half a pixel per axis and keeps the
-  // order; without it the keypoints are pixel positions.
-  const Features pixels = CreateDetector("model: xfeat\nsubpixel: false\n")->Detect(image);
-  REQUIRE(pixels.size() == base.size());
-  int moved = 0;
-  for (std::size_t i = 0; i < base.size(); ++i) {
-    const cv::Point2f p = pixels.keypoints[i].pt, q = base.keypoints[i].pt;
-    CHECK((p.x == std::round(p.x) && p.y == std::round(p.y)));
-    CHECK((std::abs(q.x - p.x) <= 0.5f && std::abs(q.y - p.y) <= 0.5f));
-    if (q != p) ++moved;
-  }
-  CHECK(moved > 0.5 * base.size());
   // NMS: no two keypoints closer than the radius in both axes.
   for (std::size_t i = 0; i < wide.size(); ++i) {
     for (std::size_t j = i + 1; j < wide.size(); ++j) {
@@ -290,7 +274,6 @@ TEST_CASE("Dnn: registered by RegisterBuiltinPlugins with options written back",
   CHECK(block.Require<int>("max_features") == 2000);
   CHECK(block.Require<double>("detection_threshold") == -1);
   CHECK(block.Require<int>("nms_radius") == -1);
-  CHECK(block.Require<bool>("subpixel"));
   Config retriever = Config::Parse("name: dnn\nmodel: glvl_joint\n", "run.yaml");
   CHECK(DnnRetrieverOptions::FromConfig(retriever).model == "glvl_joint");  // not loaded here
   CHECK(retriever.Require<double>("gem_p") == 0);

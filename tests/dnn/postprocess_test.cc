@@ -76,36 +76,5 @@ TEST_CASE("Dnn post-processing: GeM is the mean at p = 1 and tends to the max", 
         Approx(1.5 / 4).epsilon(1e-4));
 }
 
-TEST_CASE("Dnn post-processing: a peak is refined to the centre of a sampled Gaussian", "[dnn]") {
-  // exp(-((x - cx)^2 / (2 sx^2) + (y - cy)^2 / (2 sy^2))) sampled on 9 x 9 pixels: its logarithm
-  // is a parabola on each axis, so the three-point fit recovers the centre exactly.
-  const auto gaussian = [](double cx, double cy, double sx, double sy) {
-    cv::Mat probability(9, 9, CV_32F);
-    for (int y = 0; y < 9; ++y) {
-      for (int x = 0; x < 9; ++x) {
-        probability.at<float>(y, x) = static_cast<float>(
-            0.9 *
-            std::exp(-((x - cx) * (x - cx) / (2 * sx * sx) + (y - cy) * (y - cy) / (2 * sy * sy))));
-      }
-    }
-    return probability;
-  };
-  const cv::Point2f refined = RefinePeak(gaussian(4.3, 3.8, 0.8, 1.3), 4, 4);
-  CHECK(refined.x == Approx(4.3).margin(1e-4));
-  CHECK(refined.y == Approx(3.8).margin(1e-4));
-  // A peak centred on its pixel stays there.
-  const cv::Point2f centred = RefinePeak(gaussian(4, 4, 1, 1), 4, 4);
-  CHECK(centred.x == Approx(4).margin(1e-6));
-  CHECK(centred.y == Approx(4).margin(1e-6));
-  // A pixel beside the peak is no maximum: it stays where it is.
-  CHECK(RefinePeak(gaussian(4.3, 4, 0.8, 0.8), 5, 4).x == 5);
-  // On the border, and where the pixel is no strict maximum, the axis keeps the pixel.
-  const cv::Point2f border = RefinePeak(gaussian(0.3, 4.2, 1, 1), 0, 4);
-  CHECK(border.x == 0);
-  CHECK(border.y == Approx(4.2).margin(1e-4));
-  const cv::Mat flat(9, 9, CV_32F, cv::Scalar(0.5));
-  CHECK(RefinePeak(flat, 4, 4) == cv::Point2f(4, 4));
-}
-
 }  // namespace
 }  // namespace glvl
