@@ -1,4 +1,5 @@
 glvl_add_library(feature
   SOURCES detector.cc features.cc matcher.cc
   HEADERS detector.h features.h matcher.h
-  PUBLIC_DEPS glvl_util opencv_core opencv_features2d opencv_flann)
+  PUBLIC_DEPS glvl_util opencv_core opencv_features2d opencv_flann
+  PRIVATE_DEPS Eigen3::Eigen)

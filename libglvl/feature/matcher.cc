@@ -1,7 +1,11 @@
 #include "libglvl/feature/matcher.h"
 
+#include <Eigen/Core>
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
+#include <limits>
+#include <opencv2/core/utility.hpp>
 #include <opencv2/features2d.hpp>
 #include <opencv2/flann.hpp>
 #include <tuple>
@@ -71,20 +75,10 @@ class KnnMatcher : public Matcher {
                        << train.descriptors.cols);
 
     const int k = std::min(2, train.descriptors.rows);
-    const Neighbours forward = Knn(query.descriptors, train.descriptors, query.norm, k);
+    Neighbours forward;
     std::vector<int> nearest_query;  // of each train feature, -1 when none was found
-    if (options_.mutual) {
-      nearest_query.assign(train.size(), -1);
-      const Neighbours backward = Knn(train.descriptors, query.descriptors, query.norm, 1);
-      for (int t = 0; t < static_cast<int>(backward.size()); ++t) {
-        for (const cv::DMatch& match : backward[t]) {
-          if (match.trainIdx >= 0) {
-            nearest_query[t] = match.trainIdx;
-            break;
-          }
-        }
-      }
-    }
+    Knn(query.descriptors, train.descriptors, query.norm, k, &forward,
+        options_.mutual ? &nearest_query : nullptr);
 
     std::vector<cv::DMatch> matches;
     for (int q = 0; q < static_cast<int>(forward.size()); ++q) {
@@ -120,26 +114,133 @@ class KnnMatcher : public Matcher {
   std::string Name() const override { return name_; }
 
  protected:
-  // The `k` nearest rows of `train` for each row of `query` (1 <= k <= train.rows).
-  virtual Neighbours Knn(const cv::Mat& query, const cv::Mat& train, DescriptorNorm norm,
-                         int k) const = 0;
+  // The `k` nearest rows of `train` for each row of `query` (1 <= k <= train.rows) into
+  // `forward`; when `nearest_query` is not null, the nearest row of `query` for each row of
+  // `train` into it (-1 where none was found).
+  virtual void Knn(const cv::Mat& query, const cv::Mat& train, DescriptorNorm norm, int k,
+                   Neighbours* forward, std::vector<int>* nearest_query) const = 0;
+
+  // Knn() with a cv::DescriptorMatcher, which searches each direction separately.
+  static void KnnWith(cv::DescriptorMatcher& matcher, const cv::Mat& query, const cv::Mat& train,
+                      int k, Neighbours* forward, std::vector<int>* nearest_query) {
+    matcher.knnMatch(query, train, *forward, k);
+    if (nearest_query == nullptr) return;
+    Neighbours backward;
+    matcher.knnMatch(train, query, backward, 1);
+    nearest_query->assign(train.rows, -1);
+    for (int t = 0; t < static_cast<int>(backward.size()); ++t) {
+      for (const cv::DMatch& match : backward[t]) {
+        if (match.trainIdx >= 0) {
+          (*nearest_query)[t] = match.trainIdx;
+          break;
+        }
+      }
+    }
+  }
 
  private:
   std::string name_;
   MatcherOptions options_;
 };
 
+// Exact L2 nearest neighbours of float descriptors from their dot products:
+// |q - t|^2 = |q|^2 + |t|^2 - 2 q.t, with every q.t of a block of query rows from one matrix
+// product (Eigen's cache-blocked, vectorised GEMM), blocks in parallel (cv::parallel_for_).
+// cv::BFMatcher computes each distance on its own and the mutual check runs it a second time the
+// other way; here one product serves both directions. Measured on 2 cores (2000 x 1500 64-D,
+// 1000 x 1000 and 2500 x 2500 128-D unit descriptors): 1.6-1.9x faster than cv::BFMatcher one
+// way, 2.6-3.5x with the mutual check. Ties go to the lower index, as cv::BFMatcher's;
+// candidates closer than the expansion's rounding (about 1e-7 of the squared norms) may rank
+// either way.
+void KnnL2ByProduct(const cv::Mat& query_rows, const cv::Mat& train_rows, int k,
+                    Neighbours* forward, std::vector<int>* nearest_query) {
+  using RowMajor = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  GLVL_CHECK(query_rows.type() == CV_32F && train_rows.type() == CV_32F && k >= 1 && k <= 2);
+  const cv::Mat query = query_rows.isContinuous() ? query_rows : query_rows.clone();
+  const cv::Mat train = train_rows.isContinuous() ? train_rows : train_rows.clone();
+  const Eigen::Map<const RowMajor> q(query.ptr<float>(), query.rows, query.cols);
+  const Eigen::Map<const RowMajor> t(train.ptr<float>(), train.rows, train.cols);
+  const Eigen::VectorXf q_norms = q.rowwise().squaredNorm();
+  const Eigen::RowVectorXf t_norms = t.rowwise().squaredNorm().transpose();
+  constexpr int kBlock = 256;  // query rows per product: 256 x train.rows floats stay in cache
+  const int blocks = (query.rows + kBlock - 1) / kBlock;
+  const float infinity = std::numeric_limits<float>::infinity();
+  // Each block's nearest query per train row, merged in block order below (so ties go to the
+  // lower query index whatever the threads did).
+  std::vector<std::vector<float>> column_best(nearest_query ? blocks : 0);
+  std::vector<std::vector<int>> column_index(nearest_query ? blocks : 0);
+  forward->assign(query.rows, {});
+  cv::parallel_for_(cv::Range(0, blocks), [&](const cv::Range& range) {
+    RowMajor dots(kBlock, train.rows);
+    for (int block = range.start; block < range.end; ++block) {
+      const int first = block * kBlock, rows = std::min(kBlock, query.rows - first);
+      dots.topRows(rows).noalias() = q.middleRows(first, rows) * t.transpose();
+      float* best_of_column = nullptr;
+      int* index_of_column = nullptr;
+      if (nearest_query != nullptr) {
+        column_best[block].assign(train.rows, infinity);
+        column_index[block].assign(train.rows, -1);
+        best_of_column = column_best[block].data();
+        index_of_column = column_index[block].data();
+      }
+      for (int r = 0; r < rows; ++r) {
+        const int i = first + r;
+        const float* dot = dots.row(r).data();
+        float best[2] = {infinity, infinity};
+        int index[2] = {-1, -1};
+        for (int j = 0; j < train.rows; ++j) {
+          const float d2 = std::max(q_norms[i] + t_norms[j] - 2 * dot[j], 0.f);
+          if (d2 < best[1]) {
+            if (d2 < best[0]) {
+              best[1] = best[0], index[1] = index[0];
+              best[0] = d2, index[0] = j;
+            } else {
+              best[1] = d2, index[1] = j;
+            }
+          }
+          if (best_of_column != nullptr && d2 < best_of_column[j]) {
+            best_of_column[j] = d2;
+            index_of_column[j] = i;
+          }
+        }
+        std::vector<cv::DMatch>& neighbours = (*forward)[i];
+        for (int n = 0; n < k && index[n] >= 0; ++n) {
+          // The expansion loses digits when the distance is small against the norms: the two
+          // distances reported (for the ratio test and the ranking) are computed directly.
+          neighbours.emplace_back(i, index[n], (q.row(i) - t.row(index[n])).norm());
+        }
+        if (neighbours.size() == 2 && neighbours[1].distance < neighbours[0].distance) {
+          std::swap(neighbours[0], neighbours[1]);
+        }
+      }
+    }
+  });
+  if (nearest_query == nullptr) return;
+  nearest_query->assign(train.rows, -1);
+  for (int j = 0; j < train.rows; ++j) {
+    float best = infinity;
+    for (int block = 0; block < blocks; ++block) {
+      if (column_best[block][j] < best) {
+        best = column_best[block][j];
+        (*nearest_query)[j] = column_index[block][j];
+      }
+    }
+  }
+}
+
 class BruteForceMatcher : public KnnMatcher {
  public:
   explicit BruteForceMatcher(MatcherOptions options) : KnnMatcher("bruteforce", options) {}
 
  protected:
-  Neighbours Knn(const cv::Mat& query, const cv::Mat& train, DescriptorNorm norm,
-                 int k) const override {
-    cv::BFMatcher matcher(norm == DescriptorNorm::kHamming ? cv::NORM_HAMMING : cv::NORM_L2);
-    Neighbours neighbours;
-    matcher.knnMatch(query, train, neighbours, k);
-    return neighbours;
+  void Knn(const cv::Mat& query, const cv::Mat& train, DescriptorNorm norm, int k,
+           Neighbours* forward, std::vector<int>* nearest_query) const override {
+    if (norm == DescriptorNorm::kL2) {
+      KnnL2ByProduct(query, train, k, forward, nearest_query);
+      return;
+    }
+    cv::BFMatcher matcher(cv::NORM_HAMMING);
+    KnnWith(matcher, query, train, k, forward, nearest_query);
   }
 };
 
@@ -163,8 +264,8 @@ class FlannMatcher : public KnnMatcher {
   explicit FlannMatcher(MatcherOptions options) : KnnMatcher("flann", options) {}
 
  protected:
-  Neighbours Knn(const cv::Mat& query, const cv::Mat& train, DescriptorNorm norm,
-                 int k) const override {
+  void Knn(const cv::Mat& query, const cv::Mat& train, DescriptorNorm norm, int k,
+           Neighbours* forward, std::vector<int>* nearest_query) const override {
     // 4 KD-trees searched with 64 checks find the true nearest SIFT neighbour nearly always; LSH
     // with 6 tables of 12-bit keys probing neighbours 1 bit away is OpenCV's setting for ORB.
     cv::Ptr<cv::flann::IndexParams> index;
@@ -174,10 +275,8 @@ class FlannMatcher : public KnnMatcher {
       index = cv::makePtr<cv::flann::KDTreeIndexParams>(4);
     }
     cv::FlannBasedMatcher matcher(index, cv::makePtr<cv::flann::SearchParams>(64));
-    Neighbours neighbours;
     ScopedTheRngSeed seed(kSeed);
-    matcher.knnMatch(query, train, neighbours, k);
-    return neighbours;
+    KnnWith(matcher, query, train, k, forward, nearest_query);
   }
 
  private:
@@ -194,8 +293,8 @@ Registry<Matcher>& MatcherRegistry() {
 void RegisterBuiltinMatchers(Registry<Matcher>* registry) {
   registry->Register(
       "bruteforce",
-      "exact nearest neighbours (cv::BFMatcher, L2 or Hamming), ratio test and "
-      "mutual check",
+      "exact nearest neighbours (L2: from matrix products of the descriptors; Hamming: "
+      "cv::BFMatcher), ratio test and mutual check",
       [](Config& block) -> std::unique_ptr<Matcher> {
         return std::make_unique<BruteForceMatcher>(MatcherOptions::FromConfig(block));
       });

@@ -1,5 +1,7 @@
 #include "libglvl/feature/matcher.h"
 
+#include <map>
+#include <opencv2/features2d.hpp>
 #include <set>
 #include <stdexcept>
 #include <utility>
@@ -94,6 +96,48 @@ TEST_CASE("Matcher: finds the nearest neighbours of perturbed copies", "[feature
   if (name == "bruteforce") CHECK(matches.size() == 150);
   for (std::size_t i = 1; i < matches.size(); ++i) {
     CHECK(matches[i - 1].distance <= matches[i].distance);
+  }
+}
+
+TEST_CASE("Matcher: bruteforce L2 gives cv::BFMatcher's matches", "[feature]") {
+  // The L2 search works from matrix products (blocks of 256 query rows); the answer must be
+  // cv::BFMatcher's on sizes across block edges, with and without the mutual check and ratio.
+  const auto [queries, trains, width] =
+      GENERATE(table<int, int, int>({{700, 600, 64}, {256, 1, 128}, {1, 300, 128}, {513, 2, 8}}));
+  const std::string options = GENERATE("ratio: 1\nmutual: false\n", "ratio: 0.9\nmutual: true\n",
+                                       "ratio: 0.8\nmutual: false\n");
+  CAPTURE(queries, trains, width, options);
+  // Half the queries are near copies of train rows (clear matches), the rest random (ambiguous).
+  const Features train = RandomFeatures(DescriptorNorm::kL2, trains, width, 8);
+  Features query = RandomFeatures(DescriptorNorm::kL2, queries, width, 7);
+  std::vector<int> copied;
+  for (int i = 0; i < (queries + 1) / 2; ++i) copied.push_back(i % trains);
+  PerturbedCopy(train, copied, 9).descriptors.copyTo(query.descriptors.rowRange(0, copied.size()));
+  const std::vector<cv::DMatch> got = CreateMatcher("bruteforce", options)->Match(query, train);
+
+  // The expected matches, from cv::BFMatcher and the same ratio and mutual rules.
+  Config block = Config::Parse(options, "test.yaml");
+  const MatcherOptions rules = MatcherOptions::FromConfig(block);
+  cv::BFMatcher bf(cv::NORM_L2);
+  std::vector<std::vector<cv::DMatch>> forward, backward;
+  bf.knnMatch(query.descriptors, train.descriptors, forward, std::min(2, trains));
+  bf.knnMatch(train.descriptors, query.descriptors, backward, 1);
+  std::map<std::pair<int, int>, float> expected;
+  for (const std::vector<cv::DMatch>& neighbours : forward) {
+    const cv::DMatch& best = neighbours[0];
+    if (rules.ratio < 1 && neighbours.size() == 2 &&
+        !(best.distance < rules.ratio * neighbours[1].distance)) {
+      continue;
+    }
+    if (rules.mutual && backward[best.trainIdx][0].trainIdx != best.queryIdx) continue;
+    expected[{best.queryIdx, best.trainIdx}] = best.distance;
+  }
+  REQUIRE(!expected.empty());
+  REQUIRE(got.size() == expected.size());
+  for (const cv::DMatch& match : got) {
+    const auto it = expected.find({match.queryIdx, match.trainIdx});
+    REQUIRE(it != expected.end());
+    CHECK(match.distance == Approx(it->second).margin(1e-4));
   }
 }
 
