@@ -186,6 +186,33 @@ def corner_labels(patch_gray, view_clean_gray, H_view_from_patch, view_valid, to
     return lab_p, lab_v, n
 
 
+def map_look(rng, bgr):
+    """How a map patch is shown in training: half of them coarser, a light colour change."""
+    if rng.random() < 0.5:
+        bgr = coarser_map(rng, bgr)
+    return photometric(rng, bgr, 0.3)
+
+
+def neighbour_patch(rng, m, cx, cy, side, mpp, tries=8):
+    """A hard negative for the triplet loss: the map patch of the same size 0.8-1.1 patch sides
+    away from (cx, cy) in a random direction (the next-but-one patch of glvl's index, which
+    overlaps by half: it shows the same kind of ground but not the view's centre), fully on valid
+    map; after `tries` failed directions, anywhere on the map. Returns (BGR patch, centre px)."""
+    w = side * mpp / m.resolution
+    for i in range(tries + 50):
+        if i < tries:
+            angle, dist = rng.uniform(0, 2 * np.pi), rng.uniform(0.8, 1.1) * w
+            nx, ny = cx + dist * np.cos(angle), cy + dist * np.sin(angle)
+        else:
+            nx, ny = rng.uniform(w / 2, m.width - w / 2), rng.uniform(w / 2, m.height - w / 2)
+        if not (w / 2 <= nx <= m.width - w / 2 and w / 2 <= ny <= m.height - w / 2):
+            continue
+        img, mask = read_region(m, nx, ny, side, mpp)
+        if (mask > 0).all():
+            return map_look(rng, img), (nx, ny)
+    raise RuntimeError("no valid neighbour patch")
+
+
 def make_sample(rng, maps, map_weights):
     side, region = PATCH, PATCH + 2 * MARGIN
     while True:
@@ -208,10 +235,8 @@ def make_sample(rng, maps, map_weights):
         if vvalid.mean() < 0.85:
             continue
         H = np.linalg.inv(H_region_from_view) @ np.array([[1, 0, MARGIN], [0, 1, MARGIN], [0, 0, 1.0]])
-        patch = img[MARGIN:MARGIN + side, MARGIN:MARGIN + side]
-        if rng.random() < 0.5:
-            patch = coarser_map(rng, patch)
-        patch = photometric(rng, patch, 0.3)
+        patch = map_look(rng, img[MARGIN:MARGIN + side, MARGIN:MARGIN + side])
+        nbr, nbr_centre = neighbour_patch(rng, m, cx, cy, side, mpp)
         view_clean = cv2.cvtColor(view, cv2.COLOR_BGR2GRAY)
         view = photometric(rng, view, 1.0)
         view[~vvalid] = 0
@@ -221,12 +246,15 @@ def make_sample(rng, maps, map_weights):
         size_m = side * mpp
         return dict(patch=pg, view=vg, vvalid=vvalid.astype(np.uint8), H=H.astype(np.float32),
                     lab_p=lab_p, lab_v=lab_v,
-                    meta=np.array([mi, cx * m.resolution, cy * m.resolution, size_m], np.float32))
+                    meta=np.array([mi, cx * m.resolution, cy * m.resolution, size_m], np.float32),
+                    nbr=cv2.cvtColor(nbr, cv2.COLOR_BGR2GRAY),
+                    meta_nbr=np.array([mi, nbr_centre[0] * m.resolution,
+                                       nbr_centre[1] * m.resolution, size_m], np.float32))
 
 
 def generate(cache_dir, n, seed, log=print):
     """Generates n samples once (deterministic from seed) into cache_dir/pairs_<n>_<seed>.npz."""
-    path = os.path.join(cache_dir, f"pairs_{n}_{seed}_rot{MAX_ROTATION_DEG:g}.npz")
+    path = os.path.join(cache_dir, f"pairs_{n}_{seed}_rot{MAX_ROTATION_DEG:g}_nbr.npz")
     if os.path.exists(path):
         return path
     maps = open_maps(cache_dir)
@@ -234,7 +262,7 @@ def generate(cache_dir, n, seed, log=print):
     weights = np.array([0.88, 0.12]) if len(maps) == 2 else np.ones(1)
     log(f"data: maps {[m.path for m in maps]} areas {np.round(area).tolist()} m2, weights {weights}")
     rng = np.random.default_rng(seed)
-    keys = ["patch", "view", "vvalid", "H", "lab_p", "lab_v", "meta"]
+    keys = ["patch", "view", "vvalid", "H", "lab_p", "lab_v", "meta", "nbr", "meta_nbr"]
     out = {k: [] for k in keys}
     for i in range(n):
         s = make_sample(rng, maps, weights)

@@ -57,7 +57,8 @@ def tensors(d, ids):
     return dict(patch=f("patch").float().unsqueeze(1) / 255.0,
                 view=f("view").float().unsqueeze(1) / 255.0,
                 vvalid=f("vvalid"), H=f("H").float(), lab_p=f("lab_p").long(),
-                lab_v=f("lab_v").long(), meta=f("meta").float())
+                lab_v=f("lab_v").long(), meta=f("meta").float(),
+                nbr=f("nbr").float().unsqueeze(1) / 255.0, meta_nbr=f("meta_nbr").float())
 
 
 def local_losses(net, b):
@@ -72,8 +73,9 @@ def local_losses(net, b):
 
 def retrieval_losses(net, b):
     n = b["patch"].shape[0]
-    g = net.forward_global(torch.cat([b["patch"], b["view"]]))
-    loss, acc = losses.triplet_loss(g[:n], g[n:], b["meta"])
+    g = net.forward_global(torch.cat([b["patch"], b["view"], b["nbr"]]))
+    loss, acc = losses.triplet_loss(g[:n], g[n:2 * n], b["meta"], g_nbr=g[2 * n:],
+                                    meta_nbr=b["meta_nbr"])
     return loss, dict(triplet=loss.item(), batch_acc=acc.item(), gem_p=net.gem.p.item())
 
 
@@ -293,7 +295,7 @@ def main():
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--samples", type=int, default=2400, help="pairs generated into the cache")
     ap.add_argument("--val", type=int, default=64, help="of which held out for validation losses")
-    ap.add_argument("--epochs", type=int, default=10, help="alternating: even retrieval, odd local")
+    ap.add_argument("--epochs", type=int, default=12, help="alternating: even retrieval, odd local")
     ap.add_argument("--pairs-per-epoch", type=int, default=1536)
     ap.add_argument("--batch-local", type=int, default=16)
     ap.add_argument("--batch-retrieval", type=int, default=24)
