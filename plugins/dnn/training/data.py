@@ -8,13 +8,14 @@ Maps (read through glvl.GeoMap, so resampling and the no-data mask are glvl's ow
 A sample is a P x P map patch read at a random resolution r (0.25-0.8 m/px, the index resolutions
 glvl uses for maps of 0.13-1.6 m/px), optionally made coarser (down- and up-sampled: a worse map),
 and a P x P "view" of the same ground: a known homography of the surrounding map region (rotation
-within +-MAX_ROTATION_DEG, scale 0.75-1.33, perspective of a few degrees of tilt, offset up to 15% of P) followed by
-the image effects of glvl's simulator (exposure, gamma, white balance, saturation, soft shadows,
-vignetting, defocus or motion blur, sensor noise, JPEG). The glvl Python module exposes the
+within +-MAX_ROTATION_DEG, scale 0.75-1.33, perspective of a few degrees of tilt, offset up to 15%
+of P) followed by the image effects of glvl's simulator (exposure, gamma, white balance,
+saturation, soft shadows, vignetting, defocus or motion blur, sensor noise, JPEG). The glvl Python module exposes the
 simulator only as whole flights (frames + poses), without the per-frame map homography a
 SuperPoint-style loss needs, so the geometry is drawn here directly and is exact by construction.
 
-Keypoint labels are distilled from Shi-Tomasi corners (see `corner_labels`).
+Keypoint labels are distilled from Shi-Tomasi corners (see `corner_labels`). Each sample also
+carries a neighbour patch, a hard negative for the triplet loss (see `neighbour_patch`).
 Everything is drawn from one seeded numpy Generator; the cache is a single .npz.
 """
 
@@ -253,7 +254,8 @@ def make_sample(rng, maps, map_weights):
 
 
 def generate(cache_dir, n, seed, log=print):
-    """Generates n samples once (deterministic from seed) into cache_dir/pairs_<n>_<seed>.npz."""
+    """Generates n samples once (deterministic from seed) into
+    cache_dir/pairs_<n>_<seed>_rot<MAX_ROTATION_DEG>_nbr.npz."""
     path = os.path.join(cache_dir, f"pairs_{n}_{seed}_rot{MAX_ROTATION_DEG:g}_nbr.npz")
     if os.path.exists(path):
         return path

@@ -4,7 +4,8 @@ Database: the whole turku mosaic (all 15 tiles, as glvl-bench gives the localize
 and up-sampled x2 to the index resolution 0.5 m/px (glvl's index.upsample = 2), cut into
 304 x 304 px patches (152 m) every 150 px (75 m). Queries: simulated views whose centre lies in
 the test tiles 00-05 (never trained on), read from the native 0.134 m/px map at 0.5 m/px, 320 x 256,
-heading within +-data.MAX_ROTATION_DEG of the map's up (as the localizer turns frames), scale 0.8-1.25, a few degrees of tilt and the frame image effects of data.py.
+heading within +-data.MAX_ROTATION_DEG of the map's up (as the localizer turns frames), scale
+0.8-1.25, a few degrees of tilt and the frame image effects of data.py.
 A query is retrieved at k when one of its top-k patches (cosine similarity of the GeM-pooled,
 L2-normalised global descriptors) contains the query centre.
 
