@@ -145,11 +145,12 @@ class KnnMatcher : public Matcher {
 
 // Exact L2 nearest neighbours of float descriptors from their dot products:
 // |q - t|^2 = |q|^2 + |t|^2 - 2 q.t, with every q.t of a block of query rows from one matrix
-// product (Eigen's cache-blocked, vectorised GEMM), blocks in parallel (cv::parallel_for_).
+// product (Eigen's cache-blocked, vectorised GEMM), runs of blocks in parallel
+// (cv::parallel_for_).
 // cv::BFMatcher computes each distance on its own and the mutual check runs it a second time the
 // other way; here one product serves both directions. Measured on 2 cores (2000 x 1500 64-D,
-// 1000 x 1000 and 2500 x 2500 128-D unit descriptors): 1.6-1.9x faster than cv::BFMatcher one
-// way, 2.6-3.5x with the mutual check. Ties go to the lower index, as cv::BFMatcher's;
+// 1000 x 1000 and 2500 x 2500 128-D unit descriptors): 1.5-1.7x faster than cv::BFMatcher one
+// way, 2.6-3.1x with the mutual check. Ties go to the lower index, as cv::BFMatcher's;
 // candidates closer than the expansion's rounding (about 1e-7 of the squared norms) may rank
 // either way.
 void KnnL2ByProduct(const cv::Mat& query_rows, const cv::Mat& train_rows, int k,
@@ -162,55 +163,62 @@ void KnnL2ByProduct(const cv::Mat& query_rows, const cv::Mat& train_rows, int k,
   const Eigen::Map<const RowMajor> t(train.ptr<float>(), train.rows, train.cols);
   const Eigen::VectorXf q_norms = q.rowwise().squaredNorm();
   const Eigen::RowVectorXf t_norms = t.rowwise().squaredNorm().transpose();
-  constexpr int kBlock = 256;  // query rows per product: 256 x train.rows floats stay in cache
-  const int blocks = (query.rows + kBlock - 1) / kBlock;
+  // Query rows per product: up to 256, fewer against a large train set, so that the block of
+  // dot products (rows x train.rows floats) stays within 4 MB per thread.
+  const int block_rows = std::clamp((1 << 20) / std::max(1, train.rows), 8, 256);
+  const int blocks = (query.rows + block_rows - 1) / block_rows;
+  // Contiguous runs of blocks, four per thread (a busy core then holds up a quarter of its share).
+  // Each keeps the nearest query of every train row; the runs are merged in order, so ties go to
+  // the lower query index however many threads ran.
+  const int stripes = std::clamp(4 * cv::getNumThreads(), 1, blocks);
   const float infinity = std::numeric_limits<float>::infinity();
-  // Each block's nearest query per train row, merged in block order below (so ties go to the
-  // lower query index whatever the threads did).
-  std::vector<std::vector<float>> column_best(nearest_query ? blocks : 0);
-  std::vector<std::vector<int>> column_index(nearest_query ? blocks : 0);
+  std::vector<std::vector<float>> column_best(nearest_query ? stripes : 0);
+  std::vector<std::vector<int>> column_index(nearest_query ? stripes : 0);
   forward->assign(query.rows, {});
-  cv::parallel_for_(cv::Range(0, blocks), [&](const cv::Range& range) {
-    RowMajor dots(kBlock, train.rows);
-    for (int block = range.start; block < range.end; ++block) {
-      const int first = block * kBlock, rows = std::min(kBlock, query.rows - first);
-      dots.topRows(rows).noalias() = q.middleRows(first, rows) * t.transpose();
+  cv::parallel_for_(cv::Range(0, stripes), [&](const cv::Range& range) {
+    RowMajor dots(block_rows, train.rows);
+    for (int stripe = range.start; stripe < range.end; ++stripe) {
       float* best_of_column = nullptr;
       int* index_of_column = nullptr;
       if (nearest_query != nullptr) {
-        column_best[block].assign(train.rows, infinity);
-        column_index[block].assign(train.rows, -1);
-        best_of_column = column_best[block].data();
-        index_of_column = column_index[block].data();
+        column_best[stripe].assign(train.rows, infinity);
+        column_index[stripe].assign(train.rows, -1);
+        best_of_column = column_best[stripe].data();
+        index_of_column = column_index[stripe].data();
       }
-      for (int r = 0; r < rows; ++r) {
-        const int i = first + r;
-        const float* dot = dots.row(r).data();
-        float best[2] = {infinity, infinity};
-        int index[2] = {-1, -1};
-        for (int j = 0; j < train.rows; ++j) {
-          const float d2 = std::max(q_norms[i] + t_norms[j] - 2 * dot[j], 0.f);
-          if (d2 < best[1]) {
-            if (d2 < best[0]) {
-              best[1] = best[0], index[1] = index[0];
-              best[0] = d2, index[0] = j;
-            } else {
-              best[1] = d2, index[1] = j;
+      const int end_block = (stripe + 1) * blocks / stripes;
+      for (int block = stripe * blocks / stripes; block < end_block; ++block) {
+        const int first = block * block_rows, rows = std::min(block_rows, query.rows - first);
+        dots.topRows(rows).noalias() = q.middleRows(first, rows) * t.transpose();
+        for (int r = 0; r < rows; ++r) {
+          const int i = first + r;
+          const float* dot = dots.row(r).data();
+          float best[2] = {infinity, infinity};
+          int index[2] = {-1, -1};
+          for (int j = 0; j < train.rows; ++j) {
+            const float d2 = std::max(q_norms[i] + t_norms[j] - 2 * dot[j], 0.f);
+            if (d2 < best[1]) {
+              if (d2 < best[0]) {
+                best[1] = best[0], index[1] = index[0];
+                best[0] = d2, index[0] = j;
+              } else {
+                best[1] = d2, index[1] = j;
+              }
+            }
+            if (best_of_column != nullptr && d2 < best_of_column[j]) {
+              best_of_column[j] = d2;
+              index_of_column[j] = i;
             }
           }
-          if (best_of_column != nullptr && d2 < best_of_column[j]) {
-            best_of_column[j] = d2;
-            index_of_column[j] = i;
+          std::vector<cv::DMatch>& neighbours = (*forward)[i];
+          for (int n = 0; n < k && index[n] >= 0; ++n) {
+            // The expansion loses digits when the distance is small against the norms: the two
+            // distances reported (for the ratio test and the ranking) are computed directly.
+            neighbours.emplace_back(i, index[n], (q.row(i) - t.row(index[n])).norm());
           }
-        }
-        std::vector<cv::DMatch>& neighbours = (*forward)[i];
-        for (int n = 0; n < k && index[n] >= 0; ++n) {
-          // The expansion loses digits when the distance is small against the norms: the two
-          // distances reported (for the ratio test and the ranking) are computed directly.
-          neighbours.emplace_back(i, index[n], (q.row(i) - t.row(index[n])).norm());
-        }
-        if (neighbours.size() == 2 && neighbours[1].distance < neighbours[0].distance) {
-          std::swap(neighbours[0], neighbours[1]);
+          if (neighbours.size() == 2 && neighbours[1].distance < neighbours[0].distance) {
+            std::swap(neighbours[0], neighbours[1]);
+          }
         }
       }
     }
@@ -219,10 +227,10 @@ void KnnL2ByProduct(const cv::Mat& query_rows, const cv::Mat& train_rows, int k,
   nearest_query->assign(train.rows, -1);
   for (int j = 0; j < train.rows; ++j) {
     float best = infinity;
-    for (int block = 0; block < blocks; ++block) {
-      if (column_best[block][j] < best) {
-        best = column_best[block][j];
-        (*nearest_query)[j] = column_index[block][j];
+    for (int stripe = 0; stripe < stripes; ++stripe) {
+      if (column_best[stripe][j] < best) {
+        best = column_best[stripe][j];
+        (*nearest_query)[j] = column_index[stripe][j];
       }
     }
   }

@@ -3,8 +3,8 @@
 // Two matchers are built in, registered by RegisterBuiltinMatchers() under the names
 //  - "bruteforce": exact nearest neighbours; L2 from blocked matrix products of the descriptors
 //    (the distances of a block of query rows from one GEMM, blocks in parallel, both directions of
-//    the mutual check from the same product), which gives cv::BFMatcher's matches 1.6-1.9x
-//    faster one way and 2.6-3.5x with the mutual check; Hamming by cv::BFMatcher;
+//    the mutual check from the same product), which gives cv::BFMatcher's matches 1.5-1.7x
+//    faster one way and 2.6-3.1x with the mutual check; Hamming by cv::BFMatcher;
 //  - "flann": approximate nearest neighbours (cv::FlannBasedMatcher), faster on large sets:
 //    randomised KD-trees for L2 descriptors, multi-probe LSH for Hamming ones; seeded, so the same
 //    input always gives the same matches.

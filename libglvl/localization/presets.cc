@@ -19,7 +19,7 @@ struct PresetEntry {
 // matched one way with the ratio test (no mutual check) take a turku frame in 0.14 s; 4000 with
 // the mutual check took 0.4-0.6 s, 80% of it brute-force matching 4000 x 4000 descriptors twice,
 // for the same share of frames within 5 m and median error (timed with cv::BFMatcher; the
-// bruteforce matcher now computes L2 distances from matrix products, 1.6-3.5x faster). ORB,
+// bruteforce matcher now computes L2 distances from matrix products, 1.5-3.1x faster). ORB,
 // cheap to detect and to match, keeps 2000 features and the mutual check (binary descriptors give
 // more ambiguous nearest neighbours). The index stays at 0.25 m/px: coarser ones are faster still, but lose brighton
 // frames, and the scale search (no altitude) then misses the half-map-pixel accuracy of

@@ -100,10 +100,11 @@ TEST_CASE("Matcher: finds the nearest neighbours of perturbed copies", "[feature
 }
 
 TEST_CASE("Matcher: bruteforce L2 gives cv::BFMatcher's matches", "[feature]") {
-  // The L2 search works from matrix products (blocks of 256 query rows); the answer must be
-  // cv::BFMatcher's on sizes across block edges, with and without the mutual check and ratio.
-  const auto [queries, trains, width] =
-      GENERATE(table<int, int, int>({{700, 600, 64}, {256, 1, 128}, {1, 300, 128}, {513, 2, 8}}));
+  // The L2 search works from matrix products (blocks of up to 256 query rows, fewer against a
+  // large train set, run in parallel); the answer must be cv::BFMatcher's on sizes across block
+  // edges, with and without the mutual check and ratio.
+  const auto [queries, trains, width] = GENERATE(table<int, int, int>(
+      {{700, 600, 64}, {256, 1, 128}, {1, 300, 128}, {513, 2, 8}, {300, 150000, 8}}));
   const std::string options = GENERATE("ratio: 1\nmutual: false\n", "ratio: 0.9\nmutual: true\n",
                                        "ratio: 0.8\nmutual: false\n");
   CAPTURE(queries, trains, width, options);
