@@ -651,13 +651,20 @@ struct CalibrationError {
 struct CalibrationRow {
   std::string scene, method;
   std::vector<CalibrationError> errors;
+  double scale = 1, floor = 0;  // the model the row was made with (floor in index pixels)
+  bool own_model = false;       // its preset sets its own scale or floor: not fitted
 };
 
 struct Calibration {
-  double scale = 1, floor = 0;  // what the results were made with (floor in index pixels)
+  double scale = 1, floor = 0;  // the default model, LocalizerOptions' (floor in index pixels)
   double fit_scale = 1, fit_floor = 0;
   std::vector<CalibrationRow> rows;
 };
+
+double WithinPct(const std::vector<CalibrationError>& errors, double scale, double floor_px);
+
+// The share within sigma_m of `row` as it ran; of the fit, "-" for a row with its own model.
+double AsRun(const CalibrationRow& row) { return WithinPct(row.errors, row.scale, row.floor); }
 
 double WithinPct(const std::vector<CalibrationError>& errors, double scale, double floor_px) {
   if (errors.empty()) return 0;
@@ -670,7 +677,9 @@ double WithinPct(const std::vector<CalibrationError>& errors, double scale, doub
 
 Calibration Calibrate(const std::vector<Scene>& scenes, const std::vector<RowResult>& rows) {
   Calibration calibration;
-  bool first = true;
+  const LocalizerOptions defaults;
+  calibration.scale = defaults.uncertainty_scale;
+  calibration.floor = defaults.uncertainty_floor_px;
   for (const RowResult& row : rows) {
     const auto scene = std::find_if(scenes.begin(), scenes.end(),
                                     [&](const Scene& s) { return s.name == row.scene; });
@@ -678,12 +687,13 @@ Calibration Calibrate(const std::vector<Scene>& scenes, const std::vector<RowRes
         row.method == "sift-no-altitude" || row.uncertainty_scale <= 0) {
       continue;
     }
-    if (first) {
-      calibration.scale = row.uncertainty_scale;
-      calibration.floor = row.uncertainty_floor_px;
-      first = false;
-    }
-    CalibrationRow entry{row.scene, row.method, {}};
+    CalibrationRow entry{row.scene,
+                         row.method,
+                         {},
+                         row.uncertainty_scale,
+                         row.uncertainty_floor_px,
+                         row.uncertainty_scale != calibration.scale ||
+                             row.uncertainty_floor_px != calibration.floor};
     for (const FrameRecord& r : row.records) {
       if (!r.success || r.error_m < 0) continue;
       // The covariance part of sigma_m, from the model the row was made with.
@@ -694,12 +704,12 @@ Calibration Calibrate(const std::vector<Scene>& scenes, const std::vector<RowRes
     }
     if (!entry.errors.empty()) calibration.rows.push_back(entry);
   }
-  // The fit uses the rows with at least kMinFitFixes fixes: a share over a handful of fixes says
-  // little (the learned rows that rarely localize).
+  // The fit of the default model uses the rows made with it that have at least kMinFitFixes
+  // fixes: a share over a handful of fixes says little (the learned rows that rarely localize).
   constexpr std::size_t kMinFitFixes = 20;
   std::vector<CalibrationRow> fitted;
   for (const CalibrationRow& row : calibration.rows) {
-    if (row.errors.size() >= kMinFitFixes) fitted.push_back(row);
+    if (row.errors.size() >= kMinFitFixes && !row.own_model) fitted.push_back(row);
   }
   std::vector<CalibrationError> all;
   for (const CalibrationRow& row : fitted)
@@ -725,26 +735,38 @@ Calibration Calibrate(const std::vector<Scene>& scenes, const std::vector<RowRes
 
 std::string CalibrationSection(const Calibration& c) {
   if (c.rows.empty()) return "";
-  std::vector<CalibrationError> all;
-  for (const CalibrationRow& row : c.rows)
-    all.insert(all.end(), row.errors.begin(), row.errors.end());
+  std::vector<CalibrationError> default_model;
+  std::size_t fixes = 0;
+  double within = 0;  // fixes within sigma_m as the rows ran
+  for (const CalibrationRow& row : c.rows) {
+    fixes += row.errors.size();
+    within += AsRun(row) / 100 * row.errors.size();
+    if (!row.own_model) {
+      default_model.insert(default_model.end(), row.errors.begin(), row.errors.end());
+    }
+  }
   std::ostringstream md;
   md << "\n## Uncertainty calibration\n\n"
      << "`sigma_m = hypot(uncertainty_scale * s_cov, uncertainty_floor_px * r)`, s_cov the 68% "
         "radius of the refined homography's covariance at the frame centre, r the index "
-        "resolution. Share of fixes within sigma_m on the simulated scenes (exact truth), with "
-        "the values these results were made with (scale "
-     << Fmt(c.scale, 2) << ", floor " << Fmt(c.floor, 2) << " px), and with the values that fit "
-     << "68% best over the rows with at least 20 fixes (scale " << Fmt(c.fit_scale, 2) << ", floor "
-     << Fmt(c.fit_floor, 2) << " px):\n\n"
+        "resolution. Share of fixes within sigma_m on the simulated scenes (exact truth), as "
+        "each row ran (the default model: scale "
+     << Fmt(c.scale, 2) << ", floor " << Fmt(c.floor, 2)
+     << " px; a preset may set its own, shown in brackets), and with the default-model values "
+        "that fit 68% best over the default-model rows with at least 20 fixes (scale "
+     << Fmt(c.fit_scale, 2) << ", floor " << Fmt(c.fit_floor, 2)
+     << " px; rows with their own model are not fitted):\n\n"
      << "| scene | method | fixes | within sigma | within sigma (fit) |\n|---|---|--:|--:|--:|\n";
   for (const CalibrationRow& row : c.rows) {
-    md << "| " << row.scene << " | " << row.method << " | " << row.errors.size() << " | "
-       << Pct(WithinPct(row.errors, c.scale, c.floor)) << " | "
-       << Pct(WithinPct(row.errors, c.fit_scale, c.fit_floor)) << " |\n";
+    md << "| " << row.scene << " | " << row.method
+       << (row.own_model ? " (scale " + Fmt(row.scale, 2) + ", floor " + Fmt(row.floor, 2) + " px)"
+                         : std::string())
+       << " | " << row.errors.size() << " | " << Pct(AsRun(row)) << " | "
+       << (row.own_model ? std::string("-") : Pct(WithinPct(row.errors, c.fit_scale, c.fit_floor)))
+       << " |\n";
   }
-  md << "| all | | " << all.size() << " | " << Pct(WithinPct(all, c.scale, c.floor)) << " | "
-     << Pct(WithinPct(all, c.fit_scale, c.fit_floor)) << " |\n";
+  md << "| all | | " << fixes << " | " << Pct(100.0 * within / fixes) << " | "
+     << Pct(WithinPct(default_model, c.fit_scale, c.fit_floor)) << " (default-model rows) |\n";
   return md.str();
 }
 
@@ -857,9 +879,13 @@ std::string WriteReport(const SuiteOptions& options, const RunInfo& info,
               .Str("scene", row.scene)
               .Str("method", row.method)
               .Num("fixes", static_cast<double>(row.errors.size()))
-              .Num("within_sigma_pct", WithinPct(row.errors, calibration.scale, calibration.floor))
+              .Num("uncertainty_scale", row.scale)
+              .Num("uncertainty_floor_px", row.floor)
+              .Num("within_sigma_pct", AsRun(row))
               .Num("within_sigma_pct_fit",
-                   WithinPct(row.errors, calibration.fit_scale, calibration.fit_floor))
+                   row.own_model
+                       ? std::numeric_limits<double>::quiet_NaN()
+                       : WithinPct(row.errors, calibration.fit_scale, calibration.fit_floor))
               .ToString());
     }
     joined.clear();

@@ -59,16 +59,22 @@ const PresetEntry kPresets[] = {
      "matcher: {name: bruteforce, ratio: 0.9, mutual: true}\n"
      "retriever: {name: vlad, words: 64}\n"
      "ransac: {min_inliers: 10}\n"},
+    // The GLVL heads' keypoints are coarse and their fits have 10-25 inliers whose residuals the
+    // RANSAC threshold cuts short, so the covariance understates the error 3-5 times: the
+    // uncertainty scale 4.5 puts about two thirds of their simulated fixes within sigma_m
+    // (bench/results/2026-12-15.md; 7% with the default 1).
     {"dnn-glvl", "GLVL encoder, jointly trained: learned retrieval + learned matching",
      "detector: {name: dnn, model: glvl_joint, max_features: 2000}\n"
      "matcher: {name: bruteforce, ratio: 0.9, mutual: true}\n"
      "retriever: {name: dnn, model: glvl_joint}\n"
-     "ransac: {min_inliers: 10}\n"},
+     "ransac: {min_inliers: 10}\n"
+     "localizer: {uncertainty_scale: 4.5}\n"},
     {"dnn-glvl-separate", "GLVL encoder, non-joint ablation: one encoder per objective",
      "detector: {name: dnn, model: glvl_separate, max_features: 2000}\n"
      "matcher: {name: bruteforce, ratio: 0.9, mutual: true}\n"
      "retriever: {name: dnn, model: glvl_separate}\n"
-     "ransac: {min_inliers: 10}\n"},
+     "ransac: {min_inliers: 10}\n"
+     "localizer: {uncertainty_scale: 4.5}\n"},
     {"dnn-glvl-sift", "GLVL learned retrieval + RootSIFT matching",
      "detector: {name: sift, max_features: 2500, contrast_threshold: 0.01}\n"
      "matcher: {name: bruteforce, ratio: 0.9, mutual: false}\n"
