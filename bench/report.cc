@@ -661,11 +661,6 @@ struct Calibration {
   std::vector<CalibrationRow> rows;
 };
 
-double WithinPct(const std::vector<CalibrationError>& errors, double scale, double floor_px);
-
-// The share within sigma_m of `row` as it ran; of the fit, "-" for a row with its own model.
-double AsRun(const CalibrationRow& row) { return WithinPct(row.errors, row.scale, row.floor); }
-
 double WithinPct(const std::vector<CalibrationError>& errors, double scale, double floor_px) {
   if (errors.empty()) return 0;
   int within = 0;
@@ -674,6 +669,9 @@ double WithinPct(const std::vector<CalibrationError>& errors, double scale, doub
   }
   return 100.0 * within / errors.size();
 }
+
+// The share of `row`'s fixes within sigma_m as the row ran, with its own model.
+double AsRun(const CalibrationRow& row) { return WithinPct(row.errors, row.scale, row.floor); }
 
 Calibration Calibrate(const std::vector<Scene>& scenes, const std::vector<RowResult>& rows) {
   Calibration calibration;
@@ -752,7 +750,7 @@ std::string CalibrationSection(const Calibration& c) {
         "resolution. Share of fixes within sigma_m on the simulated scenes (exact truth), as "
         "each row ran (the default model: scale "
      << Fmt(c.scale, 2) << ", floor " << Fmt(c.floor, 2)
-     << " px; a preset may set its own, shown in brackets), and with the default-model values "
+     << " px; a preset may set its own, shown after its name), and with the default-model values "
         "that fit 68% best over the default-model rows with at least 20 fixes (scale "
      << Fmt(c.fit_scale, 2) << ", floor " << Fmt(c.fit_floor, 2)
      << " px; rows with their own model are not fitted):\n\n"
