@@ -21,10 +21,10 @@ struct PresetEntry {
 // for the same share of frames within 5 m and median error (timed with cv::BFMatcher; the
 // bruteforce matcher now computes L2 distances from matrix products, 1.5-3.1x faster). ORB,
 // cheap to detect and to match, keeps 2000 features and the mutual check (binary descriptors give
-// more ambiguous nearest neighbours). The index stays at 0.25 m/px: coarser ones are faster still, but lose brighton
-// frames, and the scale search (no altitude) then misses the half-map-pixel accuracy of
-// tests/localization. The exhaustive presets use their
-// retrieval twin's detector, matcher and index, so that the two differ only in the retrieval.
+// more ambiguous nearest neighbours). The index stays at 0.25 m/px: coarser ones are faster
+// still, but lose brighton frames, and the scale search (no altitude) then misses the
+// half-map-pixel accuracy of tests/localization. The exhaustive presets use their retrieval
+// twin's detector, matcher and index, so that the two differ only in the retrieval.
 const PresetEntry kPresets[] = {
     {"sift", "VLAD retrieval + RootSIFT matching: the accurate general-purpose default",
      "detector: {name: sift, max_features: 2500, contrast_threshold: 0.01}\n"

@@ -10,9 +10,10 @@ glvl uses for maps of 0.13-1.6 m/px), optionally made coarser (down- and up-samp
 and a P x P "view" of the same ground: a known homography of the surrounding map region (rotation
 within +-MAX_ROTATION_DEG, scale 0.75-1.33, perspective of a few degrees of tilt, offset up to 15%
 of P) followed by the image effects of glvl's simulator (exposure, gamma, white balance,
-saturation, soft shadows, vignetting, defocus or motion blur, sensor noise, JPEG). The glvl Python module exposes the
-simulator only as whole flights (frames + poses), without the per-frame map homography a
-SuperPoint-style loss needs, so the geometry is drawn here directly and is exact by construction.
+saturation, soft shadows, vignetting, defocus or motion blur, sensor noise, JPEG). The glvl
+Python module exposes the simulator only as whole flights (frames + poses), without the
+per-frame map homography a SuperPoint-style loss needs, so the geometry is drawn here directly
+and is exact by construction.
 
 Keypoint labels are distilled from Shi-Tomasi corners (see `corner_labels`). Each sample also
 carries a neighbour patch, a hard negative for the triplet loss (see `neighbour_patch`).
