@@ -42,6 +42,9 @@ bool LocalizerOptions::IsValid(std::string* error) const {
     *error = GLVL_MESSAGE("LocalizerOptions.uncertainty_scale = "
                           << uncertainty_scale << ", uncertainty_floor_px = "
                           << uncertainty_floor_px << ": need scale > 0 and floor >= 0");
+  } else if (!(frame_blur_px >= 0 && frame_blur_px <= 10)) {
+    *error = GLVL_MESSAGE("LocalizerOptions.frame_blur_px = " << frame_blur_px
+                                                              << ", must be in [0, 10]");
   } else if (max_frame_size < 64) {
     *error =
         GLVL_MESSAGE("LocalizerOptions.max_frame_size = " << max_frame_size << ", must be >= 64");
@@ -65,6 +68,7 @@ LocalizerOptions LocalizerOptions::FromConfig(Config& config) {
   block.Read("uncertainty_scale", &options.uncertainty_scale);
   block.Read("uncertainty_floor_px", &options.uncertainty_floor_px);
   block.Read("max_frame_size", &options.max_frame_size);
+  block.Read("frame_blur_px", &options.frame_blur_px);
   block.CheckNoUnknownKeys();
   ThrowIfInvalid(options, block.Where());
   Config index = config.Block("index");
@@ -287,6 +291,11 @@ PreparedFrame Localizer::Impl::Prepare(const FrameSetup& setup, double resize, d
   const cv::Mat& gray = setup.gray;
   cv::Mat scaled = gray;
   if (resize != 1.0) cv::resize(gray, scaled, cv::Size(), resize, resize, cv::INTER_AREA);
+  if (options.frame_blur_px > 0) {
+    cv::Mat blurred;
+    cv::GaussianBlur(scaled, blurred, cv::Size(), options.frame_blur_px);
+    scaled = blurred;
+  }
   // `turned`: `scaled` turned clockwise on a canvas that holds all of it, the corners filled with
   // the frame's mean (a learned model normalises over the whole input), and a mask that keeps
   // keypoints two cells off the corners' edges. Only a detector or retriever that is not rotation

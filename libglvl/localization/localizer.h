@@ -73,6 +73,11 @@ struct LocalizerOptions {
   double uncertainty_floor_px = 0.22;
   // Frames larger than this (pixels, longest side) after scale normalisation are shrunk first.
   int max_frame_size = 1600;
+  // Gaussian blur (sigma, in index pixels) of the frame after scaling to the index resolution,
+  // before detection and description; 0 (the default) leaves it sharp. A map coarser than the
+  // index (enlarged by index.upsample) is smoother than a frame scaled to the same resolution,
+  // and a detector without a scale space (XFeat) then finds more of the same points on both.
+  double frame_blur_px = 0;
 
   IndexOptions index;
   RansacOptions ransac;

@@ -69,6 +69,24 @@ TEST_CASE("Localizer: a synthetic perspective view is localized within half a ma
   CHECK(fix.time_s > 0);
 }
 
+TEST_CASE("Localizer: frame_blur_px smooths the scaled frame before detection", "[localization]") {
+  Scene scene;
+  const cv::Point2d centre(510.25, 420.75);
+  const cv::Matx33d map_from_frame = NadirMapFromFrame({640, 480}, centre, 0.2 / 0.5, 20.0);
+  const cv::Mat frame = RenderView(scene.map, map_from_frame, {640, 480});
+  Config config = Scene::SceneConfig();
+  config.Block("localizer").Set("frame_blur_px", 1.5);
+  const Localizer blurred(scene.map, config);
+  CHECK(blurred.options().frame_blur_px == 1.5);
+  const Fix sharp_fix = scene.localizer.Localize(frame, Scene::Frame(0.2));
+  const Fix blurred_fix = blurred.Localize(frame, Scene::Frame(0.2));
+  REQUIRE(sharp_fix.success);
+  REQUIRE(blurred_fix.success);
+  // Other keypoints on the smoothed frame, the same place.
+  CHECK(blurred_fix.matches != sharp_fix.matches);
+  CHECK(cv::norm(scene.map.Wgs84ToPixel({blurred_fix.lat, blurred_fix.lon}) - centre) < 0.5);
+}
+
 TEST_CASE("Localizer: frames are turned north up for a detector that is not rotation invariant",
           "[localization]") {
   // XFeat (plugins/dnn) is learned upright. The frame below is turned 120 degrees.
@@ -192,6 +210,9 @@ TEST_CASE("Localizer: bad configs name the key and list what is accepted", "[loc
   GLVL_CHECK_THROWS(
       Localizer(map, ResolveConfig(Config::Parse("localizer: {top_k: -1}\n", "run.yaml"))),
       std::invalid_argument, "LocalizerOptions.top_k = -1");
+  GLVL_CHECK_THROWS(
+      Localizer(map, ResolveConfig(Config::Parse("localizer: {frame_blur_px: -1}\n", "run.yaml"))),
+      std::invalid_argument, "LocalizerOptions.frame_blur_px = -1, must be in [0, 10]");
   GLVL_CHECK_THROWS(
       Localizer(map, ResolveConfig(Config::Parse("matcher: {ratio: 2}\n", "run.yaml"))),
       std::invalid_argument, "ratio");
