@@ -13,7 +13,7 @@ semi: semi
 desc: desc
 heatmap: ""
 global: global
-gem_p: 2.968622
+gem_p: 2.978401
 descriptor_dim: 64
 global_dim: 256
 detection_threshold: 0.002

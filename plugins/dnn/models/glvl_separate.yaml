@@ -13,7 +13,7 @@ semi: semi
 desc: desc
 heatmap: ""
 global: global
-gem_p: 2.973998
+gem_p: 2.976343
 descriptor_dim: 64
 global_dim: 256
 detection_threshold: 0.002

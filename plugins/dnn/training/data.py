@@ -8,8 +8,8 @@ Maps (read through glvl.GeoMap, so resampling and the no-data mask are glvl's ow
 A sample is a P x P map patch read at a random resolution r (0.25-0.8 m/px, the index resolutions
 glvl uses for maps of 0.13-1.6 m/px), optionally made coarser (down- and up-sampled: a worse map),
 and a P x P "view" of the same ground: a known homography of the surrounding map region (rotation
-within +-MAX_ROTATION_DEG, scale 0.75-1.33, perspective of a few degrees of tilt, offset up to 15%
-of P) followed by the image effects of glvl's simulator (exposure, gamma, white balance,
+within +-MAX_ROTATION_DEG, scale 0.75-1.33, perspective of a few degrees of tilt, centre offset
+up to MAX_VIEW_OFFSET of P) followed by the image effects of glvl's simulator (exposure, gamma, white balance,
 saturation, soft shadows, vignetting, defocus or motion blur, sensor noise, JPEG). The glvl
 Python module exposes the simulator only as whole flights (frames + poses), without the
 per-frame map homography a SuperPoint-style loss needs, so the geometry is drawn here directly
@@ -39,8 +39,14 @@ PATCH = 192  # training crop side (pixels)
 # on every heading instead spends the small heads on an invariance they never need (the first
 # models were trained so: about one correct match per pair).
 MAX_ROTATION_DEG = 25.0
-MARGIN = 32  # context read around the patch so that views show ground beyond its border
+# Context read around the patch so that views show ground beyond its border (a view offset by a
+# quarter side, turned and enlarged, reaches about this far).
+MARGIN = 64
 CELL = 8
+# A view's centre lies up to this fraction of the patch side from the patch centre, per axis. A glvl
+# index's patches overlap by half, so every frame centre lies within a quarter side of the nearest
+# patch centre, and recall@1 is decided among patches that hold it and neighbours that do not.
+MAX_VIEW_OFFSET = 0.25
 
 
 def write_tile_csv(tiles, path):
@@ -79,7 +85,7 @@ def centred(c):
     return np.array([[1, 0, c], [0, 1, c], [0, 0, 1]], np.float64)
 
 
-def random_view_homography(rng, side, max_offset=0.15, scale=(0.75, 1.33), persp=0.0012,
+def random_view_homography(rng, side, max_offset=MAX_VIEW_OFFSET, scale=(0.75, 1.33), persp=0.0012,
                            max_rotation_deg=MAX_ROTATION_DEG):
     """H_region_from_view for a side x side view of a region of side + 2 * MARGIN pixels."""
     c = (side - 1) / 2.0
@@ -196,14 +202,15 @@ def map_look(rng, bgr):
 
 
 def neighbour_patch(rng, m, cx, cy, side, mpp, tries=8):
-    """A hard negative for the triplet loss: the map patch of the same size 0.8-1.1 patch sides
-    away from (cx, cy) in a random direction (the next-but-one patch of glvl's index, which
-    overlaps by half: it shows the same kind of ground but not the view's centre), fully on valid
-    map; after `tries` failed directions, anywhere on the map. Returns (BGR patch, centre px)."""
+    """A hard negative for the triplet loss: the map patch of the same size 0.6-1.0 patch sides
+    away from (cx, cy) in a random direction (a next or next-but-one patch of glvl's index, which
+    overlaps by half: the same kind of ground, often part of the view, but mostly not the view's
+    centre; the loss drops it when it holds the centre), fully on valid map; after `tries`
+    failed directions, anywhere on the map. Returns (BGR patch, centre px)."""
     w = side * mpp / m.resolution
     for i in range(tries + 50):
         if i < tries:
-            angle, dist = rng.uniform(0, 2 * np.pi), rng.uniform(0.8, 1.1) * w
+            angle, dist = rng.uniform(0, 2 * np.pi), rng.uniform(0.6, 1.0) * w
             nx, ny = cx + dist * np.cos(angle), cy + dist * np.sin(angle)
         else:
             nx, ny = rng.uniform(w / 2, m.width - w / 2), rng.uniform(w / 2, m.height - w / 2)
@@ -215,7 +222,7 @@ def neighbour_patch(rng, m, cx, cy, side, mpp, tries=8):
     raise RuntimeError("no valid neighbour patch")
 
 
-def make_sample(rng, maps, map_weights):
+def make_sample(rng, maps, map_weights, max_offset=MAX_VIEW_OFFSET):
     side, region = PATCH, PATCH + 2 * MARGIN
     while True:
         mi = int(rng.choice(len(maps), p=map_weights))
@@ -229,7 +236,7 @@ def make_sample(rng, maps, map_weights):
         img, mask = read_region(m, cx, cy, region, mpp)
         if (mask[MARGIN:MARGIN + side, MARGIN:MARGIN + side] == 0).any():
             continue  # the patch itself must lie fully on valid map
-        H_region_from_view = random_view_homography(rng, side)
+        H_region_from_view = random_view_homography(rng, side, max_offset)
         flags = cv2.WARP_INVERSE_MAP
         view = cv2.warpPerspective(img, H_region_from_view, (side, side), flags=cv2.INTER_LINEAR | flags)
         vvalid = cv2.warpPerspective(mask, H_region_from_view, (side, side),
@@ -237,6 +244,11 @@ def make_sample(rng, maps, map_weights):
         if vvalid.mean() < 0.85:
             continue
         H = np.linalg.inv(H_region_from_view) @ np.array([[1, 0, MARGIN], [0, 1, MARGIN], [0, 0, 1.0]])
+        # The view's centre on the map: the region is read centred on (cx, cy).
+        vc = H_region_from_view @ np.array([(side - 1) / 2.0, (side - 1) / 2.0, 1.0])
+        scale = mpp / m.resolution
+        vx = cx + (vc[0] / vc[2] - (region - 1) / 2.0) * scale
+        vy = cy + (vc[1] / vc[2] - (region - 1) / 2.0) * scale
         patch = map_look(rng, img[MARGIN:MARGIN + side, MARGIN:MARGIN + side])
         nbr, nbr_centre = neighbour_patch(rng, m, cx, cy, side, mpp)
         view_clean = cv2.cvtColor(view, cv2.COLOR_BGR2GRAY)
@@ -249,6 +261,8 @@ def make_sample(rng, maps, map_weights):
         return dict(patch=pg, view=vg, vvalid=vvalid.astype(np.uint8), H=H.astype(np.float32),
                     lab_p=lab_p, lab_v=lab_v,
                     meta=np.array([mi, cx * m.resolution, cy * m.resolution, size_m], np.float32),
+                    meta_view=np.array([mi, vx * m.resolution, vy * m.resolution, size_m],
+                                       np.float32),
                     nbr=cv2.cvtColor(nbr, cv2.COLOR_BGR2GRAY),
                     meta_nbr=np.array([mi, nbr_centre[0] * m.resolution,
                                        nbr_centre[1] * m.resolution, size_m], np.float32))
@@ -256,8 +270,9 @@ def make_sample(rng, maps, map_weights):
 
 def generate(cache_dir, n, seed, log=print):
     """Generates n samples once (deterministic from seed) into
-    cache_dir/pairs_<n>_<seed>_rot<MAX_ROTATION_DEG>_nbr.npz."""
-    path = os.path.join(cache_dir, f"pairs_{n}_{seed}_rot{MAX_ROTATION_DEG:g}_nbr.npz")
+    cache_dir/pairs_<n>_<seed>_rot<MAX_ROTATION_DEG>_off<MAX_VIEW_OFFSET>_nbr.npz."""
+    path = os.path.join(cache_dir, f"pairs_{n}_{seed}_rot{MAX_ROTATION_DEG:g}"
+                                   f"_off{MAX_VIEW_OFFSET:g}_nbr.npz")
     if os.path.exists(path):
         return path
     maps = open_maps(cache_dir)
@@ -265,7 +280,8 @@ def generate(cache_dir, n, seed, log=print):
     weights = np.array([0.88, 0.12]) if len(maps) == 2 else np.ones(1)
     log(f"data: maps {[m.path for m in maps]} areas {np.round(area).tolist()} m2, weights {weights}")
     rng = np.random.default_rng(seed)
-    keys = ["patch", "view", "vvalid", "H", "lab_p", "lab_v", "meta", "nbr", "meta_nbr"]
+    keys = ["patch", "view", "vvalid", "H", "lab_p", "lab_v", "meta", "meta_view", "nbr",
+            "meta_nbr"]
     out = {k: [] for k in keys}
     for i in range(n):
         s = make_sample(rng, maps, weights)

@@ -166,7 +166,8 @@ def local_eval(n, seed):
     test = glvl.GeoMap.from_tiles(data.write_tile_csv(
         data.TEST_TILES, os.path.join(ROOT, "build", "train_cache", "test_tiles.csv")))
     rng = np.random.default_rng(seed)
-    return [data.make_sample(rng, [test], np.ones(1)) for _ in range(n)]
+    # Offsets up to 15% as before training views moved up to 25%: the same kind of test pairs.
+    return [data.make_sample(rng, [test], np.ones(1), max_offset=0.15) for _ in range(n)]
 
 
 def local_scores(pairs, features):

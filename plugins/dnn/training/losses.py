@@ -6,36 +6,36 @@ import torch.nn.functional as F
 CELL = 8
 
 
-def overlapping(meta_a, meta_b):
-    """len(a) x len(b) bool: samples show overlapping ground (same map, centres < 0.75 patch apart).
+def holds_centre(meta_view, meta_patch):
+    """len(views) x len(patches) bool: patch j's square window holds view i's centre (same map,
+    |dx| and |dy| below half the side), glvl-bench's test of a correct patch (`Patch::Contains`).
 
-    meta rows: (map id, centre x m, centre y m, patch side m). Such pairs are not negatives.
+    meta rows: (map id, centre x m, centre y m, patch side m). Such a patch is not a negative.
     """
-    same = meta_a[:, None, 0] == meta_b[None, :, 0]
-    dist = torch.cdist(meta_a[:, 1:3], meta_b[:, 1:3])
-    size = torch.maximum(meta_a[:, None, 3], meta_b[None, :, 3])
-    return same & (dist < 0.75 * size)
+    same = meta_view[:, None, 0] == meta_patch[None, :, 0]
+    d = (meta_view[:, None, 1:3] - meta_patch[None, :, 1:3]).abs().amax(dim=2)
+    return same & (d < 0.5 * meta_patch[None, :, 3])
 
 
-def triplet_loss(g_patch, g_view, meta, margin=0.2, g_nbr=None, meta_nbr=None):
+def triplet_loss(g_patch, g_view, meta, meta_view, margin=0.2, g_nbr=None, meta_nbr=None):
     """Triplet loss with margin on L2-normalised global descriptors, hardest negative in batch.
 
     Anchor: a view (the query); positive: the patch it shows; negatives: every patch of the
-    batch that does not overlap it, and every neighbour patch (`g_nbr`: for each sample the patch
-    0.8-1.1 sides away, data.neighbour_patch) that does not: the hard negatives that decide
-    recall@1 among the overlapping patches of an index. Symmetric term with the patch as anchor
-    and views as negatives. Returns (loss, fraction of anchors whose positive is nearer than all
-    negatives).
+    batch that does not hold the view's centre, and every neighbour patch (`g_nbr`: for each
+    sample the patch 0.6-1.0 sides away, data.neighbour_patch) that does not: the hard negatives
+    that decide recall@1 among the overlapping patches of an index. Symmetric term with the patch
+    as anchor and the views whose centre it does not hold as negatives. Returns (loss, fraction
+    of anchors whose positive is nearer than all negatives).
     """
     d = torch.cdist(g_view, g_patch)  # d[i, j] = |view_i - patch_j|
     pos = d.diagonal()
     big = torch.full_like(d, 10.0)
-    invalid = overlapping(meta, meta)
+    invalid = holds_centre(meta_view, meta)
     neg_v = torch.where(invalid, big, d).min(dim=1).values  # view anchor, patch negatives
     neg_p = torch.where(invalid, big, d).min(dim=0).values  # patch anchor, view negatives
     if g_nbr is not None:
         dn = torch.cdist(g_view, g_nbr)
-        neg_n = torch.where(overlapping(meta, meta_nbr), torch.full_like(dn, 10.0), dn)
+        neg_n = torch.where(holds_centre(meta_view, meta_nbr), torch.full_like(dn, 10.0), dn)
         neg_v = torch.minimum(neg_v, neg_n.min(dim=1).values)
     loss = 0.5 * (F.relu(pos - neg_v + margin).mean() + F.relu(pos - neg_p + margin).mean())
     return loss, (pos < neg_v).float().mean()

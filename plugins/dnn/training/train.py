@@ -58,6 +58,7 @@ def tensors(d, ids):
                 view=f("view").float().unsqueeze(1) / 255.0,
                 vvalid=f("vvalid"), H=f("H").float(), lab_p=f("lab_p").long(),
                 lab_v=f("lab_v").long(), meta=f("meta").float(),
+                meta_view=f("meta_view").float(),
                 nbr=f("nbr").float().unsqueeze(1) / 255.0, meta_nbr=f("meta_nbr").float())
 
 
@@ -74,8 +75,8 @@ def local_losses(net, b):
 def retrieval_losses(net, b):
     n = b["patch"].shape[0]
     g = net.forward_global(torch.cat([b["patch"], b["view"], b["nbr"]]))
-    loss, acc = losses.triplet_loss(g[:n], g[n:2 * n], b["meta"], g_nbr=g[2 * n:],
-                                    meta_nbr=b["meta_nbr"])
+    loss, acc = losses.triplet_loss(g[:n], g[n:2 * n], b["meta"], b["meta_view"],
+                                    g_nbr=g[2 * n:], meta_nbr=b["meta_nbr"])
     return loss, dict(triplet=loss.item(), batch_acc=acc.item(), gem_p=net.gem.p.item())
 
 
