@@ -391,7 +391,7 @@ std::vector<Target> Targets(const std::vector<RowResult>& rows) {
     // The best learned preset: the most frames within 5 m, then the lowest median error.
     const RowResult* best = nullptr;
     for (const char* method : {"dnn-glvl", "dnn-glvl-separate", "dnn-glvl-sift", "dnn-xfeat",
-                               "vlad-glvl", "glvl-xfeat"}) {
+                               "vlad-glvl", "glvl-xfeat", "xfeat-fine"}) {
       const RowResult* row = FindRow(rows, "turku-1m", method);
       if (!row) continue;
       if (!best || row->summary.within_5m_pct > best->summary.within_5m_pct ||
@@ -410,16 +410,22 @@ std::vector<Target> Targets(const std::vector<RowResult>& rows) {
                    Pct(sift->summary.within_5m_pct) + ", median " + Metres(best->summary.median_m) +
                    " m vs " + Metres(sift->summary.median_m) + " m, " +
                    Seconds(best->summary.median_time_s) + " s vs " +
-                   Seconds(sift->summary.median_time_s) + " s per frame";
+                   Seconds(sift->summary.median_time_s) + " s per frame (mean " +
+                   Seconds(best->summary.mean_time_s) + " s vs " +
+                   Seconds(sift->summary.mean_time_s) + " s)";
       // Equal at the table's precision (1 cm) counts as "as accurate".
       const bool accurate = best->summary.within_5m_pct >= sift->summary.within_5m_pct &&
                             best->summary.median_m <= sift->summary.median_m + 0.005;
-      const bool faster = best->summary.median_time_s < sift->summary.median_time_s;
+      // Faster by the median and by the mean: a lower median alone was a 1% tie (2026-12-15).
+      const bool faster = best->summary.median_time_s < sift->summary.median_time_s &&
+                          best->summary.mean_time_s < sift->summary.mean_time_s;
       t.met = accurate && faster;
       if (!accurate) t.note = "less accurate";
       if (!faster) {
-        t.note += (t.note.empty() ? "" : "; ") + std::string("slower by ") +
-                  Fmt(best->summary.median_time_s / sift->summary.median_time_s, 1) + "x";
+        t.note += (t.note.empty() ? "" : "; ") + std::string("time ") +
+                  Fmt(best->summary.median_time_s / sift->summary.median_time_s, 2) +
+                  "x sift's by the median, " +
+                  Fmt(best->summary.mean_time_s / sift->summary.mean_time_s, 2) + "x by the mean";
       }
     }
     targets.push_back(t);

@@ -352,6 +352,12 @@ std::vector<Method> Methods() {
   method.preset = "dnn-xfeat";
   method.overrides = "retriever: {name: dnn, model: glvl_joint}\n";
   methods.push_back(method);
+  // XFeat on a finer index (a coarse map enlarged 3x rather than 2x) with the frame smoothed to
+  // match (localizer.frame_blur_px): more accurate, slower; not a preset.
+  method.name = "xfeat-fine";
+  method.preset = "dnn-xfeat";
+  method.overrides = "index: {upsample: 3}\nlocalizer: {frame_blur_px: 1}\n";
+  methods.push_back(method);
   return methods;
 }
 
