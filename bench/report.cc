@@ -444,7 +444,14 @@ cv::Scalar MethodColour(const std::string& method) {
                                                             {"orb-exhaustive", {160, 60, 150}},
                                                             {"naive-sift", {40, 40, 220}},
                                                             {"naive-sift-flann", {130, 130, 250}},
-                                                            {"sift-no-altitude", {90, 90, 90}}};
+                                                            {"sift-no-altitude", {90, 90, 90}},
+                                                            {"dnn-glvl", {0, 150, 210}},
+                                                            {"dnn-glvl-separate", {110, 200, 240}},
+                                                            {"dnn-glvl-sift", {140, 40, 40}},
+                                                            {"dnn-xfeat", {170, 170, 0}},
+                                                            {"vlad-glvl", {0, 190, 110}},
+                                                            {"glvl-xfeat", {200, 0, 200}},
+                                                            {"xfeat-fine", {90, 50, 0}}};
   const auto it = colours.find(method);
   return it == colours.end() ? kBlack : it->second;
 }
@@ -542,7 +549,10 @@ void WriteErrorPlot(const std::string& path, const std::vector<Scene>& scenes,
         cv::circle(image, at, full ? 3 : 4, colour, full ? cv::FILLED : 2, cv::LINE_AA);
         previous = at;
       }
-      const cv::Point key(width - 215, axes.area.y + 10 + 18 * static_cast<int>(m));
+      // The key runs down the panel's right from the top of the "no fix" band, so that a dozen
+      // methods fit.
+      const int spacing = std::min(18, (panel_height - 50) / static_cast<int>(scene_rows.size()));
+      const cv::Point key(width - 215, panel_top + 40 + spacing * static_cast<int>(m));
       cv::circle(image, key, 4, colour, full ? cv::FILLED : 2, cv::LINE_AA);
       Text(image, row.method + (full ? "" : " (" + std::to_string(row.frames) + " frames)"),
            {key.x + 10, key.y + 5}, 0.42);
