@@ -9,9 +9,9 @@ A sample is a P x P map patch read at a random resolution r (0.25-0.8 m/px, the 
 glvl uses for maps of 0.13-1.6 m/px), optionally made coarser (down- and up-sampled: a worse map),
 and a P x P "view" of the same ground: a known homography of the surrounding map region (rotation
 within +-MAX_ROTATION_DEG, scale 0.75-1.33, perspective of a few degrees of tilt, centre offset
-up to MAX_VIEW_OFFSET of P) followed by the image effects of glvl's simulator (exposure, gamma, white balance,
-saturation, soft shadows, vignetting, defocus or motion blur, sensor noise, JPEG). The glvl
-Python module exposes the simulator only as whole flights (frames + poses), without the
+up to MAX_VIEW_OFFSET of P) followed by the image effects of glvl's simulator (exposure, gamma,
+white balance, saturation, soft shadows, vignetting, defocus or motion blur, sensor noise, JPEG).
+The glvl Python module exposes the simulator only as whole flights (frames + poses), without the
 per-frame map homography a SuperPoint-style loss needs, so the geometry is drawn here directly
 and is exact by construction.
 
