@@ -206,6 +206,7 @@ def main():
         if os.path.exists(path):
             models.append((name, path, name.endswith("separate")))
     for label, path, separate in models:
+        torch.manual_seed(args.seed)  # the untrained model's new heads: the same every run
         net = build_model(separate=separate, pretrained=path is None).eval()
         if path:
             net.load_state_dict(torch.load(path, map_location="cpu"))
