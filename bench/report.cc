@@ -388,11 +388,12 @@ std::vector<Target> Targets(const std::vector<RowResult>& rows) {
     targets.push_back(t);
   }
   {
-    // The best learned preset: the most frames within 5 m, then the lowest median error.
+    // The best learned method (Method::learned): the most frames within 5 m, then the lowest
+    // median error.
     const RowResult* best = nullptr;
-    for (const char* method : {"dnn-glvl", "dnn-glvl-separate", "dnn-glvl-sift", "dnn-xfeat",
-                               "vlad-glvl", "glvl-xfeat", "xfeat-fine"}) {
-      const RowResult* row = FindRow(rows, "turku-1m", method);
+    for (const Method& method : Methods()) {
+      if (!method.learned) continue;
+      const RowResult* row = FindRow(rows, "turku-1m", method.name);
       if (!row) continue;
       if (!best || row->summary.within_5m_pct > best->summary.within_5m_pct ||
           (row->summary.within_5m_pct == best->summary.within_5m_pct &&
