@@ -310,8 +310,12 @@ PreparedFrame Localizer::Impl::Prepare(const FrameSetup& setup, double resize, d
     const cv::Size canvas(cvCeil(bounds.width), cvCeil(bounds.height));
     turn.at<double>(0, 2) += (canvas.width - 1) / 2.0 - middle.x;
     turn.at<double>(1, 2) += (canvas.height - 1) / 2.0 - middle.y;
-    cv::warpAffine(scaled, turned, turn, canvas, cv::INTER_LINEAR, cv::BORDER_CONSTANT,
+    // Into a buffer of its own: `turned` shares `scaled`'s pixels (the frame's own at resize 1),
+    // which a warp onto a canvas of the same size (a half turn) would overwrite.
+    cv::Mat warped;
+    cv::warpAffine(scaled, warped, turn, canvas, cv::INTER_LINEAR, cv::BORDER_CONSTANT,
                    cv::mean(scaled));
+    turned = warped;
     cv::warpAffine(cv::Mat(scaled.size(), CV_8U, cv::Scalar(255)), mask, turn, canvas,
                    cv::INTER_NEAREST, cv::BORDER_CONSTANT);
     cv::erode(mask, mask, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(33, 33)));
