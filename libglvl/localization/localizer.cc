@@ -106,6 +106,7 @@ struct FrameSetup {
 // The frame's features at one scale: keypoints in (undistorted) frame pixels and its global
 // descriptor.
 struct PreparedFrame {
+  cv::Mat scaled;  // the gray frame at this scale (resized, blurred), for the scale's other turns
   Features features;
   std::vector<cv::Point2d> points;
   cv::Mat descriptor;
@@ -152,8 +153,8 @@ struct Localizer::Impl {
 
   FrameSetup Setup(const cv::Mat& image, const FrameInput& frame) const;
   // The frame at `resize`, turned by `rotation_deg` for what is not rotation invariant. With
-  // `same_scale`, a frame prepared at the same resize, a rotation-invariant detector's features
-  // are taken from it rather than detected again.
+  // `same_scale`, a frame prepared at the same resize, its scaled image (and a rotation-invariant
+  // detector's features) are taken from it rather than computed again.
   PreparedFrame Prepare(const FrameSetup& setup, double resize, double rotation_deg,
                         const PreparedFrame* same_scale = nullptr) const;
   Attempt Match(const FrameSetup& setup, const PreparedFrame& prepared,
@@ -290,12 +291,17 @@ PreparedFrame Localizer::Impl::Prepare(const FrameSetup& setup, double resize, d
   PreparedFrame prepared;
   const cv::Mat& gray = setup.gray;
   cv::Mat scaled = gray;
-  if (resize != 1.0) cv::resize(gray, scaled, cv::Size(), resize, resize, cv::INTER_AREA);
-  if (options.frame_blur_px > 0) {
-    cv::Mat blurred;
-    cv::GaussianBlur(scaled, blurred, cv::Size(), options.frame_blur_px);
-    scaled = blurred;
+  if (same_scale != nullptr) {
+    scaled = same_scale->scaled;
+  } else {
+    if (resize != 1.0) cv::resize(gray, scaled, cv::Size(), resize, resize, cv::INTER_AREA);
+    if (options.frame_blur_px > 0) {
+      cv::Mat blurred;
+      cv::GaussianBlur(scaled, blurred, cv::Size(), options.frame_blur_px);
+      scaled = blurred;
+    }
   }
+  prepared.scaled = scaled;
   // `turned`: `scaled` turned clockwise on a canvas that holds all of it, the corners filled with
   // the frame's mean (a learned model normalises over the whole input), and a mask that keeps
   // keypoints two cells off the corners' edges. Only a detector or retriever that is not rotation
@@ -310,8 +316,9 @@ PreparedFrame Localizer::Impl::Prepare(const FrameSetup& setup, double resize, d
     const cv::Size canvas(cvCeil(bounds.width), cvCeil(bounds.height));
     turn.at<double>(0, 2) += (canvas.width - 1) / 2.0 - middle.x;
     turn.at<double>(1, 2) += (canvas.height - 1) / 2.0 - middle.y;
-    // Into a buffer of its own: `turned` shares `scaled`'s pixels (the frame's own at resize 1),
-    // which a warp onto a canvas of the same size (a half turn) would overwrite.
+    // Into a buffer of its own: `turned` shares `scaled`'s pixels (the frame's own at resize 1,
+    // and the scale's other turns reuse them), which a warp onto a canvas of the same size (a
+    // half turn) would overwrite.
     cv::Mat warped;
     cv::warpAffine(scaled, warped, turn, canvas, cv::INTER_LINEAR, cv::BORDER_CONSTANT,
                    cv::mean(scaled));
