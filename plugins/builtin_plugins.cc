@@ -12,7 +12,7 @@ namespace glvl {
 void RegisterBuiltinPlugins() {
   RegisterSiftPlugin(&DetectorRegistry());
   RegisterOrbPlugin(&DetectorRegistry());
-  RegisterDnnPlugin(&DetectorRegistry(), &GlobalDescriptorRegistry());
+  RegisterDnnPlugin(&DetectorRegistry(), &GlobalDescriptorRegistry(), &MatcherRegistry());
   RegisterBuiltinMatchers(&MatcherRegistry());
   RegisterBuiltinRetrievers(&GlobalDescriptorRegistry());
 }

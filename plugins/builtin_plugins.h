@@ -5,8 +5,8 @@
 
 namespace glvl {
 
-// Detectors "sift", "orb" and "dnn"; matchers "bruteforce" and "flann"; retrievers "exhaustive",
-// "vlad" and "dnn" (plugins/dnn: learned models through OpenCV DNN).
+// Detectors "sift", "orb" and "dnn"; matchers "bruteforce", "flann" and "lightglue"; retrievers
+// "exhaustive", "vlad" and "dnn" (plugins/dnn: learned models through OpenCV DNN).
 void RegisterBuiltinPlugins();
 
 }  // namespace glvl

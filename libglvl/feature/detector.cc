@@ -84,6 +84,7 @@ Features FinishDetection(const std::vector<cv::KeyPoint>& keypoints, const cv::M
 
   Features features;
   features.norm = norm;
+  features.extent = cv::Rect2d(-0.5, -0.5, image_size.width, image_size.height);
   features.keypoints.reserve(kept.size());
   features.descriptors.create(static_cast<int>(kept.size()), descriptors.cols, type);
   for (int row = 0; row < static_cast<int>(kept.size()); ++row) {

@@ -73,7 +73,8 @@ bool StrongerKeypoint(const cv::KeyPoint& a, const cv::KeyPoint& b);
 // keypoint, of type DescriptorType(norm)), drops keypoints whose pixel is outside `image_size` or
 // where `mask` (empty: keep all) is 0, keeps the `max_features` strongest (0 keeps all), sorts them
 // with StrongerKeypoint() and reorders the descriptor rows to match. The result always has
-// descriptors of the right type, with zero rows when nothing is kept.
+// descriptors of the right type, with zero rows when nothing is kept, and the extent of an image
+// of `image_size`.
 Features FinishDetection(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors,
                          DescriptorNorm norm, cv::Size image_size, const cv::Mat& mask,
                          int max_features);

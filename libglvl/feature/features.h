@@ -29,6 +29,11 @@ struct Features {
   // keypoints it has zero rows.
   cv::Mat descriptors;
   DescriptorNorm norm = DescriptorNorm::kL2;
+  // The part of the keypoints' coordinate plane that the image covers, in the same pixels: an
+  // image's own features cover (-0.5, -0.5, cols, rows) (FinishDetection() sets it), a map
+  // patch's features its window in map pixels (PatchIndex). A learned matcher normalises
+  // keypoint positions by it (LightGlue); empty (the default) when unknown.
+  cv::Rect2d extent;
 
   std::size_t size() const { return keypoints.size(); }
   bool empty() const { return keypoints.empty(); }

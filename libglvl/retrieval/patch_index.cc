@@ -32,8 +32,15 @@ PatchRead ReadGeometry(const Patch& patch, double scale) {
   return read;
 }
 
+// What a patch's features cover, in map pixels: its window (glvl convention, see Features).
+cv::Rect2d WindowExtent(const Patch& patch) {
+  return {patch.window.x - 0.5, patch.window.y - 0.5, static_cast<double>(patch.window.width),
+          static_cast<double>(patch.window.height)};
+}
+
 // Keypoints of a read patch, moved into map pixel coordinates (see GeoMap::Read()).
 void ToMapPixels(const Patch& patch, const PatchRead& read, Features* features) {
+  features->extent = WindowExtent(patch);
   for (cv::KeyPoint& keypoint : features->keypoints) {
     keypoint.pt.x = static_cast<float>(patch.window.x + (keypoint.pt.x + 0.5) * read.scale.x - 0.5);
     keypoint.pt.y = static_cast<float>(patch.window.y + (keypoint.pt.y + 0.5) * read.scale.y - 0.5);
@@ -236,6 +243,7 @@ PatchIndex PatchIndex::Load(const std::string& path, const GeoMap& map, const In
     entry.features.norm = in.ReadI32() != 0 ? DescriptorNorm::kHamming : DescriptorNorm::kL2;
     entry.features.keypoints = MatToKeypoints(in.ReadMat());
     entry.features.descriptors = in.ReadMat();
+    entry.features.extent = WindowExtent(entry.patch);
     entry.descriptor = in.ReadMat();
     GLVL_CHECK_IO(entry.features.descriptors.rows == static_cast<int>(entry.features.size()),
                   "index '" << path << "' is corrupt (patch " << i << ")");

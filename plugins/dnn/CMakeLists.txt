@@ -1,7 +1,8 @@
-# The "dnn" detector and retriever: learned models (ONNX + sidecar .yaml) run through OpenCV DNN.
+# The "dnn" detector and retriever and the "lightglue" matcher: learned models (ONNX + sidecar
+# .yaml) run through OpenCV DNN.
 glvl_add_library(dnn
-  SOURCES dnn.cc dnn_model.cc dnn_postprocess.cc
-  HEADERS dnn.h dnn_model.h dnn_postprocess.h
+  SOURCES dnn.cc dnn_model.cc dnn_postprocess.cc lightglue.cc
+  HEADERS dnn.h dnn_model.h dnn_postprocess.h lightglue.h
   PUBLIC_DEPS glvl_feature glvl_retrieval glvl_util opencv_core
   PRIVATE_DEPS opencv_dnn opencv_imgproc)
 

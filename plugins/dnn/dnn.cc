@@ -6,6 +6,7 @@
 #include "libglvl/util/check.h"
 #include "plugins/dnn/dnn_model.h"
 #include "plugins/dnn/dnn_postprocess.h"
+#include "plugins/dnn/lightglue.h"
 
 namespace glvl {
 
@@ -126,7 +127,9 @@ class DnnRetriever : public GlobalDescriptor {
 
 }  // namespace
 
-void RegisterDnnPlugin(Registry<Detector>* detectors, Registry<GlobalDescriptor>* retrievers) {
+void RegisterDnnPlugin(Registry<Detector>* detectors, Registry<GlobalDescriptor>* retrievers,
+                       Registry<Matcher>* matchers) {
+  if (matchers != nullptr) RegisterLightGlueMatcher(matchers);
   if (detectors != nullptr) {
     detectors->Register(
         "dnn", "learned keypoints and descriptors (XFeat, GLVL encoder) via OpenCV DNN, L2 norm",

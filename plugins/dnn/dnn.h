@@ -1,7 +1,8 @@
-// The "dnn" plugins: learned local features (detector "dnn") and a learned global descriptor
-// (retriever "dnn"), run through OpenCV DNN on the CPU from an ONNX graph and its sidecar file.
+// The "dnn" plugins: learned local features (detector "dnn"), a learned global descriptor
+// (retriever "dnn") and learned matching (matcher "lightglue", plugins/dnn/lightglue.h), run
+// through OpenCV DNN on the CPU from an ONNX graph and its sidecar file.
 //
-//   RegisterDnnPlugin(&DetectorRegistry(), &GlobalDescriptorRegistry());
+//   RegisterDnnPlugin(&DetectorRegistry(), &GlobalDescriptorRegistry(), &MatcherRegistry());
 //   Config block = Config::Parse("name: dnn\nmodel: xfeat\nmax_features: 2000\n");
 //   std::unique_ptr<Detector> xfeat = DetectorRegistry().Create(block);
 //
@@ -18,6 +19,7 @@
 #include <string>
 
 #include "libglvl/feature/detector.h"
+#include "libglvl/feature/matcher.h"
 #include "libglvl/retrieval/global_descriptor.h"
 #include "libglvl/util/config.h"
 #include "libglvl/util/registry.h"
@@ -55,10 +57,12 @@ struct DnnRetrieverOptions {
   static DnnRetrieverOptions FromConfig(Config& block);
 };
 
-// Registers the "dnn" detector (DnnDetectorOptions) in `detectors` and the "dnn" retriever
-// (DnnRetrieverOptions) in `retrievers`; either may be null. Idempotent. Creating one loads its
-// model: an unknown or missing model, a sidecar with an unknown key or an output name that is not
-// in the graph throw then, naming the file and key.
-void RegisterDnnPlugin(Registry<Detector>* detectors, Registry<GlobalDescriptor>* retrievers);
+// Registers the "dnn" detector (DnnDetectorOptions) in `detectors`, the "dnn" retriever
+// (DnnRetrieverOptions) in `retrievers` and the "lightglue" matcher (LightGlueOptions) in
+// `matchers`; any may be null. Idempotent. Creating one loads its model: an unknown or missing
+// model, a sidecar with an unknown key or an output name that is not in the graph throw then,
+// naming the file and key.
+void RegisterDnnPlugin(Registry<Detector>* detectors, Registry<GlobalDescriptor>* retrievers,
+                       Registry<Matcher>* matchers = nullptr);
 
 }  // namespace glvl

@@ -61,6 +61,12 @@ DnnModelSpec DnnModelSpec::Load(const std::string& path) {
   Config file = Config::Load(path);
   DnnModelSpec spec;
   spec.path = path;
+  std::string kind = "features";
+  file.Read("kind", &kind);
+  GLVL_CHECK_ARG(kind == "features", file.Where("kind")
+                                         << " = '" << kind << "': not a feature model (kind: "
+                                         << "features); a matcher model is used as matcher {name: "
+                                         << "lightglue, model: ...}");
   spec.model = file.Require<std::string>("model");
   const std::string onnx = file.Require<std::string>("onnx");
   file.Read("input_scale", &spec.input_scale);

@@ -178,4 +178,70 @@ cv::Mat GemDescriptor(const cv::Mat& map, double p) {
   return descriptor;
 }
 
+std::vector<cv::DMatch> LightGlueAssign(const cv::Mat& sim, const cv::Mat& z0, const cv::Mat& z1,
+                                        double min_confidence) {
+  GLVL_CHECK_ARG(sim.type() == CV_32F && sim.dims == 2 && z0.type() == CV_32F &&
+                     z1.type() == CV_32F && z0.total() == static_cast<std::size_t>(sim.rows) &&
+                     z1.total() == static_cast<std::size_t>(sim.cols),
+                 "LightGlueAssign: expected sim N0 x N1, z0 N0 x 1 and z1 N1 x 1, all CV_32F; got "
+                     << sim.rows << " x " << sim.cols << ", " << z0.total() << ", "
+                     << z1.total());
+  const int rows = sim.rows, cols = sim.cols;
+  if (rows == 0 || cols == 0) return {};
+  const auto log_sigmoid = [](double x) {
+    return x >= 0 ? -std::log1p(std::exp(-x)) : x - std::log1p(std::exp(x));
+  };
+  // Log-sum-exp of every row and every column of sim.
+  std::vector<double> row_max(rows, -std::numeric_limits<double>::infinity());
+  std::vector<double> col_max(cols, -std::numeric_limits<double>::infinity());
+  for (int i = 0; i < rows; ++i) {
+    const float* s = sim.ptr<float>(i);
+    for (int j = 0; j < cols; ++j) {
+      row_max[i] = std::max(row_max[i], static_cast<double>(s[j]));
+      col_max[j] = std::max(col_max[j], static_cast<double>(s[j]));
+    }
+  }
+  std::vector<double> row_sum(rows, 0.0), col_sum(cols, 0.0);
+  for (int i = 0; i < rows; ++i) {
+    const float* s = sim.ptr<float>(i);
+    for (int j = 0; j < cols; ++j) {
+      row_sum[i] += std::exp(s[j] - row_max[i]);
+      col_sum[j] += std::exp(s[j] - col_max[j]);
+    }
+  }
+  std::vector<double> row_term(rows), col_term(cols);
+  for (int i = 0; i < rows; ++i) {
+    row_term[i] = log_sigmoid(z0.at<float>(i)) - row_max[i] - std::log(row_sum[i]);
+  }
+  for (int j = 0; j < cols; ++j) {
+    col_term[j] = log_sigmoid(z1.at<float>(j)) - col_max[j] - std::log(col_sum[j]);
+  }
+  // s_ij = 2 sim_ij + row_term_i + col_term_j; the best j of each row and i of each column.
+  std::vector<int> best_col(rows, 0), best_row(cols, 0);
+  std::vector<double> best_col_score(rows, -std::numeric_limits<double>::infinity());
+  std::vector<double> best_row_score(cols, -std::numeric_limits<double>::infinity());
+  for (int i = 0; i < rows; ++i) {
+    const float* s = sim.ptr<float>(i);
+    for (int j = 0; j < cols; ++j) {
+      const double score = 2.0 * s[j] + row_term[i] + col_term[j];
+      if (score > best_col_score[i]) best_col_score[i] = score, best_col[i] = j;
+      if (score > best_row_score[j]) best_row_score[j] = score, best_row[j] = i;
+    }
+  }
+  std::vector<cv::DMatch> matches;
+  for (int i = 0; i < rows; ++i) {
+    const int j = best_col[i];
+    const double probability = std::exp(best_col_score[i]);
+    if (best_row[j] == i && probability > min_confidence) {
+      matches.emplace_back(i, j, static_cast<float>(1.0 - probability));
+    }
+  }
+  std::sort(matches.begin(), matches.end(), [](const cv::DMatch& a, const cv::DMatch& b) {
+    if (a.distance != b.distance) return a.distance < b.distance;
+    if (a.queryIdx != b.queryIdx) return a.queryIdx < b.queryIdx;
+    return a.trainIdx < b.trainIdx;
+  });
+  return matches;
+}
+
 }  // namespace glvl

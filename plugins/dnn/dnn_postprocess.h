@@ -1,5 +1,5 @@
 // The post-processing of the "dnn" plugin: from a model's raw maps (DnnOutputs) to keypoints,
-// descriptors and a global descriptor. The graph contract (plugins/dnn/README.md) puts all of it
+// descriptors and a global descriptor, and from a LightGlue graph's raw scores to matches. The graph contract (plugins/dnn/README.md) puts all of it
 // in C++, so that one implementation serves every model and the ONNX graphs stay loadable by
 // OpenCV 4.6 (no TopK, GridSample or reshapes).
 //
@@ -46,5 +46,16 @@ Features DetectDnnFeatures(const DnnOutputs& outputs, const DnnModelSpec& spec,
 // Generalised-mean (GeM) pooling of `map` (C x rows x cols; values clamped to >= 1e-6), then L2
 // normalisation: a 1 x C CV_32F row of (mean of x^p)^(1/p) per channel. `map` must not be empty.
 cv::Mat GemDescriptor(const cv::Mat& map, double p);
+
+// LightGlue's match assignment (kornia's sigmoid_log_double_softmax and filter_matches) from one
+// layer's similarity `sim` (N0 x N1) and matchability logits `z0` (N0 x 1) and `z1` (N1 x 1), all
+// CV_32F: the log assignment
+//   s_ij = log_softmax over j of sim_ij + log_softmax over i of sim_ij
+//          + log sigmoid(z0_i) + log sigmoid(z1_j),
+// and the pairs (i, j) that are each other's best (the first on ties) with a probability
+// exp(s_ij) above `min_confidence`, as DMatch(i, j, distance = 1 - probability) sorted by
+// distance, then i, then j.
+std::vector<cv::DMatch> LightGlueAssign(const cv::Mat& sim, const cv::Mat& z0, const cv::Mat& z1,
+                                        double min_confidence);
 
 }  // namespace glvl
