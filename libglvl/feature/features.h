@@ -42,4 +42,8 @@ struct Features {
 // The descriptor element type that `norm` implies: CV_32F for kL2, CV_8U for kHamming.
 int DescriptorType(DescriptorNorm norm);
 
+// The first `count` features of `features` (all when it has fewer): the strongest, as detectors
+// return them strongest first. The descriptors are a view of the same rows.
+Features FirstFeatures(const Features& features, std::size_t count);
+
 }  // namespace glvl

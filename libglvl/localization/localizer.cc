@@ -45,6 +45,15 @@ bool LocalizerOptions::IsValid(std::string* error) const {
   } else if (!(frame_blur_px >= 0 && frame_blur_px <= 10)) {
     *error = GLVL_MESSAGE("LocalizerOptions.frame_blur_px = " << frame_blur_px
                                                               << ", must be in [0, 10]");
+  } else if (screen_keep < 0) {
+    *error = GLVL_MESSAGE("LocalizerOptions.screen_keep = " << screen_keep
+                                                            << ", must be >= 0 (0: no screening)");
+  } else if (screen_max_features < 0) {
+    *error = GLVL_MESSAGE("LocalizerOptions.screen_max_features = " << screen_max_features
+                                                                    << ", must be >= 0 (0: all)");
+  } else if (!(screen_refine_turn_deg >= 0 && screen_refine_turn_deg <= 180)) {
+    *error = GLVL_MESSAGE("LocalizerOptions.screen_refine_turn_deg = "
+                          << screen_refine_turn_deg << ", must be in [0, 180] (0: never)");
   } else if (max_frame_size < 64) {
     *error =
         GLVL_MESSAGE("LocalizerOptions.max_frame_size = " << max_frame_size << ", must be >= 64");
@@ -77,6 +86,13 @@ LocalizerOptions LocalizerOptions::FromConfig(Config& config) {
   options.ransac = RansacOptions::FromConfig(ransac);
   Config refinement = config.Block("refinement");
   options.refinement = RefinementOptions::FromConfig(refinement);
+  Config screen = config.Block("screen");
+  screen.Read("keep", &options.screen_keep);
+  screen.Read("max_features", &options.screen_max_features);
+  screen.Read("refine_turn_deg", &options.screen_refine_turn_deg);
+  screen.Accept("matcher");
+  screen.CheckNoUnknownKeys();
+  ThrowIfInvalid(options, screen.Where());
   return options;
 }
 
@@ -101,6 +117,10 @@ struct FrameSetup {
   // Clockwise turns of the frame content, degrees, in the order tried: {0} when the detector and
   // the retriever are rotation invariant. Only the one that is not sees the turned frame.
   std::vector<double> rotations;
+  // With screening, the first `searched` turns are screened together (all of them without a
+  // heading: the rotation search); each further one is a fallback, screened only when those
+  // before it gave no fix (the heading's reverse).
+  std::size_t searched = 1;
 };
 
 // The frame's features at one scale: keypoints in (undistorted) frame pixels and its global
@@ -112,10 +132,11 @@ struct PreparedFrame {
   cv::Mat descriptor;
 };
 
-// The outcome of matching the frame at one scale against its candidate patches.
+// The outcome of matching the frame at one scale and turn against one or more candidate patches.
 struct Attempt {
   bool success = false;
   std::string reason;
+  bool implausible = false;  // a homography was found, but its scale or heading was rejected
   int candidate_patch = -1;
   double retrieval_score = 0;
   int matches = 0;
@@ -132,6 +153,7 @@ struct Localizer::Impl {
   LocalizerOptions options;
   std::unique_ptr<Detector> detector;
   std::unique_ptr<Matcher> matcher;
+  std::unique_ptr<Matcher> screen_matcher;  // when options.screen_keep > 0
   std::unique_ptr<GlobalDescriptor> retriever;
   PatchIndex index;
   bool index_loaded = false;
@@ -157,8 +179,21 @@ struct Localizer::Impl {
   // detector's features) are taken from it rather than computed again.
   PreparedFrame Prepare(const FrameSetup& setup, double resize, double rotation_deg,
                         const PreparedFrame* same_scale = nullptr) const;
+  // The frame against one candidate patch with `with`: matches, robust homography and the
+  // plausibility checks (scale against altitude, heading against the prior). With
+  // `max_features` > 0, only that many of each side's strongest features.
+  Attempt TryCandidate(const Matcher& with, const FrameSetup& setup, const PreparedFrame& prepared,
+                       const Candidate& candidate, const FrameMeta& meta,
+                       int max_features = 0) const;
+  // The frame at one scale and turn against its top-K candidates with the matcher, the best by
+  // inliers; stops early on a strong one.
   Attempt Match(const FrameSetup& setup, const PreparedFrame& prepared,
                 const FrameMeta& meta) const;
+  // The best attempt at one scale: with screening (options.screen_keep > 0), every turn's
+  // candidates screened, the best kept for the matcher; otherwise the turns in order, each a
+  // fallback of the one before. Counts the patches matched in *candidates_tried.
+  Attempt MatchScale(const FrameSetup& setup, double resize, const FrameMeta& meta,
+                     int* candidates_tried) const;
 };
 
 Localizer::Localizer(const GeoMap& map, Config config, const std::string& index_path,
@@ -172,6 +207,16 @@ Localizer::Localizer(const GeoMap& map, Config config, const std::string& index_
   Config retriever_block = config.Block("retriever");
   impl.retriever = GlobalDescriptorRegistry().Create(retriever_block);
   impl.options = LocalizerOptions::FromConfig(config);
+  if (impl.options.screen_keep > 0) {
+    // Mutual nearest neighbours without a ratio test unless the config names another matcher.
+    Config block = config.Block("screen").Block("matcher");
+    if (!block.Has("name")) {
+      block.Set("name", std::string("bruteforce"));
+      if (!block.Has("ratio")) block.Set("ratio", 1.0);
+      if (!block.Has("mutual")) block.Set("mutual", true);
+    }
+    impl.screen_matcher = MatcherRegistry().Create(block);
+  }
   const cv::Point2d map_centre((map.width() - 1) / 2.0, (map.height() - 1) / 2.0);
   impl.map_up_deg = GeodesicAzimuth(map.PixelToWgs84(map_centre),
                                     map.PixelToWgs84(map_centre + cv::Point2d(0, -10)));
@@ -282,6 +327,7 @@ FrameSetup Localizer::Impl::Setup(const cv::Mat& image, const FrameInput& frame)
     for (int i : order) {
       setup.rotations.push_back(std::fmod(first + i * options.rotation_step_deg, 360.0));
     }
+    if (!frame.meta.yaw_deg) setup.searched = setup.rotations.size();
   }
   return setup;
 }
@@ -360,80 +406,213 @@ PreparedFrame Localizer::Impl::Prepare(const FrameSetup& setup, double resize, d
   return prepared;
 }
 
+Attempt Localizer::Impl::TryCandidate(const Matcher& with, const FrameSetup& setup,
+                                       const PreparedFrame& prepared, const Candidate& candidate,
+                                       const FrameMeta& meta, int max_features) const {
+  Attempt attempt;
+  attempt.candidate_patch = candidate.patch;
+  attempt.retrieval_score = candidate.score;
+  attempt.candidates_tried = 1;
+  const PatchIndex::Entry& entry = index.entries()[candidate.patch];
+  const int min_inliers = options.ransac.min_inliers;
+  if (entry.features.empty()) {
+    attempt.reason = "the patch has no features";
+    attempt.homography.num_inliers = -1;  // never the best failure to report
+    return attempt;
+  }
+  const auto first = [max_features](const Features& features) {
+    return max_features > 0 ? FirstFeatures(features, max_features) : features;
+  };
+  const std::vector<cv::DMatch> matches = max_features > 0
+                                              ? with.Match(first(prepared.features),
+                                                           first(entry.features))
+                                              : with.Match(prepared.features, entry.features);
+  for (const cv::DMatch& match : matches) {
+    attempt.source.push_back(prepared.points[match.queryIdx]);
+    attempt.target.push_back(IndexFromMap(entry.features.keypoints[match.trainIdx].pt));
+  }
+  attempt.matches = static_cast<int>(matches.size());
+  HomographyReport& report = attempt.homography;
+  if (attempt.matches < min_inliers) {
+    report.reason = GLVL_MESSAGE("only " << matches.size() << " matches, need " << min_inliers);
+  } else {
+    report = EstimateHomography(attempt.source, attempt.target, options.ransac);
+  }
+  if (report.success) {
+    // Plausibility: the ground scale and heading the homography implies.
+    const cv::Matx22d J = HomographyJacobian(report.target_from_source, setup.centre);
+    const double mpp = std::sqrt(std::abs(cv::determinant(J))) * index.resolution_m();
+    if (setup.expected_mpp && options.scale_tolerance > 0) {
+      const double ratio = mpp / *setup.expected_mpp;
+      if (ratio > options.scale_tolerance || ratio < 1 / options.scale_tolerance) {
+        report.success = false;
+        attempt.implausible = true;
+        report.reason = GLVL_MESSAGE("scale " << mpp << " m/px, expected " << *setup.expected_mpp
+                                              << " from altitude and focal length");
+      }
+    }
+    if (report.success && meta.yaw_deg && options.heading_tolerance_deg > 0) {
+      const double heading = ImageRotationDeg(report.target_from_source, setup.centre);
+      if (std::abs(AngleDifference(heading, *meta.yaw_deg)) > options.heading_tolerance_deg) {
+        report.success = false;
+        attempt.implausible = true;
+        report.reason =
+            GLVL_MESSAGE("heading " << heading << " deg, the prior is " << *meta.yaw_deg);
+      }
+    }
+  }
+  attempt.success = report.success;
+  attempt.reason = report.reason;
+  return attempt;
+}
+
+namespace {
+
+// Keeps the better of `best` and `attempt` (a success with more inliers) in `best`; a failure
+// with more inliers than the failures so far gives `best` its reason.
+void KeepBetter(Attempt attempt, Attempt* best, int* best_failed_inliers) {
+  best->candidates_tried += attempt.candidates_tried;
+  const int tried = best->candidates_tried;
+  if (attempt.success &&
+      (!best->success || attempt.homography.num_inliers > best->homography.num_inliers)) {
+    *best = std::move(attempt);
+    best->candidates_tried = tried;
+  } else if (!best->success && !attempt.success &&
+             attempt.homography.num_inliers > *best_failed_inliers) {
+    *best_failed_inliers = attempt.homography.num_inliers;
+    best->reason = GLVL_MESSAGE("no candidate patch gave an acceptable homography (best: patch "
+                                << attempt.candidate_patch << ", " << attempt.reason << ")");
+  }
+}
+
+}  // namespace
+
 Attempt Localizer::Impl::Match(const FrameSetup& setup, const PreparedFrame& prepared,
                                const FrameMeta& meta) const {
-  Attempt attempt;
-  const Features& features = prepared.features;
-  const std::vector<cv::Point2d>& frame_points = prepared.points;
-  const cv::Point2d& centre = setup.centre;
-  const std::optional<double>& expected_mpp = setup.expected_mpp;
+  Attempt best;
   const int min_inliers = options.ransac.min_inliers;
-  if (static_cast<int>(features.size()) < min_inliers) {
-    attempt.reason =
-        GLVL_MESSAGE("only " << features.size() << " features in the frame, need " << min_inliers);
-    return attempt;
+  if (static_cast<int>(prepared.features.size()) < min_inliers) {
+    best.reason = GLVL_MESSAGE("only " << prepared.features.size()
+                                       << " features in the frame, need " << min_inliers);
+    return best;
   }
   const std::vector<Candidate> candidates = index.TopK(prepared.descriptor, options.top_k);
   if (candidates.empty()) {
-    attempt.reason = "the map has no patch with data";
-    return attempt;
+    best.reason = "the map has no patch with data";
+    return best;
   }
   int best_failed_inliers = -1;
   for (const Candidate& candidate : candidates) {
-    const PatchIndex::Entry& entry = index.entries()[candidate.patch];
-    ++attempt.candidates_tried;
-    if (entry.features.empty()) continue;
-    const std::vector<cv::DMatch> matches = matcher->Match(features, entry.features);
-    std::vector<cv::Point2d> source, target;
-    for (const cv::DMatch& match : matches) {
-      source.push_back(frame_points[match.queryIdx]);
-      target.push_back(IndexFromMap(entry.features.keypoints[match.trainIdx].pt));
-    }
-    HomographyReport report;
-    if (static_cast<int>(matches.size()) < min_inliers) {
-      report.reason = GLVL_MESSAGE("only " << matches.size() << " matches, need " << min_inliers);
-    } else {
-      report = EstimateHomography(source, target, options.ransac);
-    }
-    if (report.success) {
-      // Plausibility: the ground scale and heading the homography implies.
-      const cv::Matx22d J = HomographyJacobian(report.target_from_source, centre);
-      const double mpp = std::sqrt(std::abs(cv::determinant(J))) * index.resolution_m();
-      if (expected_mpp && options.scale_tolerance > 0) {
-        const double ratio = mpp / *expected_mpp;
-        if (ratio > options.scale_tolerance || ratio < 1 / options.scale_tolerance) {
-          report.success = false;
-          report.reason = GLVL_MESSAGE("scale " << mpp << " m/px, expected " << *expected_mpp
-                                                << " from altitude and focal length");
-        }
-      }
-      if (report.success && meta.yaw_deg && options.heading_tolerance_deg > 0) {
-        const double heading = ImageRotationDeg(report.target_from_source, centre);
-        if (std::abs(AngleDifference(heading, *meta.yaw_deg)) > options.heading_tolerance_deg) {
-          report.success = false;
-          report.reason =
-              GLVL_MESSAGE("heading " << heading << " deg, the prior is " << *meta.yaw_deg);
-        }
-      }
-    }
-    const bool better =
-        report.success && (!attempt.success || report.num_inliers > attempt.homography.num_inliers);
-    if (better) {
-      attempt.success = true;
-      attempt.candidate_patch = candidate.patch;
-      attempt.retrieval_score = candidate.score;
-      attempt.matches = static_cast<int>(matches.size());
-      attempt.homography = report;
-      attempt.source = std::move(source);
-      attempt.target = std::move(target);
-      if (options.early_exit_inliers > 0 && report.num_inliers >= options.early_exit_inliers) break;
-    } else if (!attempt.success && report.num_inliers > best_failed_inliers) {
-      best_failed_inliers = report.num_inliers;
-      attempt.reason = GLVL_MESSAGE("no candidate patch gave an acceptable homography (best: patch "
-                                    << candidate.patch << ", " << report.reason << ")");
+    KeepBetter(TryCandidate(*matcher, setup, prepared, candidate, meta), &best,
+               &best_failed_inliers);
+    if (best.success && options.early_exit_inliers > 0 &&
+        best.homography.num_inliers >= options.early_exit_inliers) {
+      break;
     }
   }
-  return attempt;
+  return best;
+}
+
+Attempt Localizer::Impl::MatchScale(const FrameSetup& setup, double resize, const FrameMeta& meta,
+                                    int* candidates_tried) const {
+  std::vector<PreparedFrame> turns;  // the first turn's scaled image serves the others
+  turns.reserve(setup.rotations.size());
+  const auto prepare = [&](double rotation) -> const PreparedFrame& {
+    turns.push_back(Prepare(setup, resize, rotation, turns.empty() ? nullptr : &turns.front()));
+    return turns.back();
+  };
+  if (options.screen_keep == 0) {
+    // The turns in order: a further turn only when the ones before gave no fix.
+    Attempt first;
+    for (double rotation : setup.rotations) {
+      Attempt attempt = Match(setup, prepare(rotation), meta);
+      *candidates_tried += attempt.candidates_tried;
+      if (attempt.success) return attempt;
+      if (turns.size() == 1) first = std::move(attempt);
+    }
+    return first;
+  }
+  // Screening, a group of turns at a time (the searched turns, then each fallback): every
+  // (turn, candidate) pair with the cheap matcher, ranked by its inliers (an implausible
+  // homography last, ties in retrieval order). The best go to the matcher, unless the best
+  // screen is strong already (early_exit_inliers): then it is the attempt.
+  struct Hypothesis {
+    std::size_t turn;
+    Candidate candidate;
+    int score;
+    Attempt screened;
+  };
+  Attempt best;
+  const int min_inliers = options.ransac.min_inliers;
+  for (std::size_t begin = 0; begin < setup.rotations.size() && !best.success;) {
+    const std::size_t end = begin == 0 ? setup.searched : begin + 1;
+    std::vector<Hypothesis> hypotheses;
+    for (std::size_t turn = begin; turn < end; ++turn) {
+      const PreparedFrame& prepared = prepare(setup.rotations[turn]);
+      if (static_cast<int>(prepared.features.size()) < min_inliers) {
+        if (best.reason.empty()) {
+          best.reason = GLVL_MESSAGE("only " << prepared.features.size()
+                                             << " features in the frame, need " << min_inliers);
+        }
+        continue;
+      }
+      for (const Candidate& candidate : index.TopK(prepared.descriptor, options.top_k)) {
+        Attempt screened = TryCandidate(*screen_matcher, setup, prepared, candidate, meta,
+                                        options.screen_max_features);
+        ++*candidates_tried;
+        const int score = screened.implausible ? -1 : screened.homography.num_inliers;
+        hypotheses.push_back({turn, candidate, score, std::move(screened)});
+      }
+    }
+    begin = end;
+    if (hypotheses.empty()) {
+      if (best.reason.empty()) best.reason = "the map has no patch with data";
+      continue;
+    }
+    std::stable_sort(hypotheses.begin(), hypotheses.end(),
+                     [](const Hypothesis& a, const Hypothesis& b) { return a.score > b.score; });
+    Attempt& strongest = hypotheses.front().screened;
+    if (strongest.success && options.early_exit_inliers > 0 &&
+        strongest.homography.num_inliers >= options.early_exit_inliers) {
+      strongest.candidates_tried = 0;  // counted above
+      *candidates_tried += best.candidates_tried;
+      return std::move(strongest);
+    }
+    hypotheses.resize(std::min(hypotheses.size(), static_cast<std::size_t>(options.screen_keep)));
+    Attempt group;
+    int best_failed_inliers = -1;
+    for (const Hypothesis& hypothesis : hypotheses) {
+      // Upright by the screen's homography when it turns the frame away from the screened turn.
+      const PreparedFrame* prepared = &turns[hypothesis.turn];
+      std::optional<PreparedFrame> upright;
+      const Attempt& screened = hypothesis.screened;
+      if (screened.success && options.screen_refine_turn_deg > 0 &&
+          !(detector->RotationInvariant() && retriever->RotationInvariant())) {
+        const double turn = std::fmod(
+            ImageRotationDeg(screened.homography.target_from_source, setup.centre) + 720, 360);
+        const double off = AngleDifference(turn, setup.rotations[hypothesis.turn]);
+        if (std::abs(off) > options.screen_refine_turn_deg) {
+          upright = Prepare(setup, resize, turn, &turns.front());
+          prepared = &*upright;
+        }
+      }
+      KeepBetter(TryCandidate(*matcher, setup, *prepared, hypothesis.candidate, meta), &group,
+                 &best_failed_inliers);
+      if (group.success && options.early_exit_inliers > 0 &&
+          group.homography.num_inliers >= options.early_exit_inliers) {
+        break;
+      }
+    }
+    // The first group's failure is the one reported.
+    if (group.success || best.reason.empty()) {
+      group.candidates_tried += best.candidates_tried;
+      best = std::move(group);
+    } else {
+      best.candidates_tried += group.candidates_tried;
+    }
+  }
+  *candidates_tried += best.candidates_tried;
+  return best;
 }
 
 Fix Localizer::Localize(const cv::Mat& image, const FrameInput& frame) const {
@@ -451,26 +630,17 @@ Fix Localizer::Localize(const cv::Mat& image, const FrameInput& frame) const {
   const cv::Point2d& centre = setup.centre;
   Attempt best;
   std::string first_reason;
-  bool done = false;
-  for (std::size_t r = 0; r < setup.resizes.size() && !done; ++r) {
-    std::optional<PreparedFrame> first_turn;  // this scale's features, for the further turns
-    for (double rotation : setup.rotations) {
-      // Further turns are fallbacks: the first that gives a fix at this scale is kept.
-      if (best.success && rotation != setup.rotations.front()) break;
-      PreparedFrame prepared =
-          impl.Prepare(setup, setup.resizes[r], rotation, first_turn ? &*first_turn : nullptr);
-      Attempt attempt = impl.Match(setup, prepared, frame.meta);
-      if (!first_turn) first_turn = std::move(prepared);
-      fix.candidates_tried += attempt.candidates_tried;
-      if (!attempt.success && first_reason.empty()) first_reason = attempt.reason;
-      if (attempt.success &&
-          (!best.success || attempt.homography.num_inliers > best.homography.num_inliers)) {
-        best = std::move(attempt);
-        if (impl.options.early_exit_inliers > 0 &&
-            best.homography.num_inliers >= impl.options.early_exit_inliers) {
-          done = true;
-          break;
-        }
+  for (double resize : setup.resizes) {
+    int tried = 0;
+    Attempt attempt = impl.MatchScale(setup, resize, frame.meta, &tried);
+    fix.candidates_tried += tried;
+    if (!attempt.success && first_reason.empty()) first_reason = attempt.reason;
+    if (attempt.success &&
+        (!best.success || attempt.homography.num_inliers > best.homography.num_inliers)) {
+      best = std::move(attempt);
+      if (impl.options.early_exit_inliers > 0 &&
+          best.homography.num_inliers >= impl.options.early_exit_inliers) {
+        break;
       }
     }
   }

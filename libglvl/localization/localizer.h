@@ -79,12 +79,33 @@ struct LocalizerOptions {
   // and a detector without a scale space (XFeat) then finds more of the same points on both.
   double frame_blur_px = 0;
 
+  // Screening before the matcher (config block `screen`). A learned matcher (LightGlue) costs
+  // 0.1-0.3 s a pair on 2 cores, so matching it against every candidate patch of every turn of
+  // the frame is slow. With screen_keep > 0, every (turn, candidate) pair is first matched with
+  // the screen's cheap matcher (`screen.matcher`, default mutual nearest neighbours) and a
+  // homography fitted; only the screen_keep pairs with the most inliers (ties: retrieval order)
+  // go to the matcher proper. Without a heading this is the coarse-to-fine rotation search: all
+  // rotation_step_deg turns are screened, the matcher proper sees the promising ones. 0 (the
+  // default): no screening, every candidate goes to the matcher, turns in order as fallbacks.
+  int screen_keep = 0;
+  // Features of each side that the screen matches, the strongest first (`screen.max_features`);
+  // 0 (the default): all. Mutual nearest neighbours of 2000 x 2000 XFeat features and their
+  // homography take about 35 ms a pair.
+  int screen_max_features = 0;
+  // A kept pair whose screened homography turns the frame more than this many degrees away from
+  // the turn it was screened at is matched at that homography's turn instead
+  // (`screen.refine_turn_deg`): learned features tolerate 20-30 degrees, so the search's 45-degree
+  // steps find the turn and this puts the frame upright. 0: never. Only for a detector that is
+  // not rotation invariant.
+  double screen_refine_turn_deg = 10;
+
   IndexOptions index;
   RansacOptions ransac;
   RefinementOptions refinement;
 
   bool IsValid(std::string* error) const;
-  // Reads `localizer`, `index`, `ransac` and `refinement` blocks of a full config.
+  // Reads `localizer`, `index`, `ransac`, `refinement` and `screen` (its `keep`; the Localizer
+  // reads its `matcher`) blocks of a full config.
   static LocalizerOptions FromConfig(Config& config);
 };
 

@@ -20,8 +20,6 @@ bool LightGlueOptions::IsValid(std::string* error) const {
     *error = "LightGlueOptions.model is empty, must name a bundled model or a sidecar file";
   } else if (max_keypoints <= 0) {
     *error = GLVL_MESSAGE("LightGlueOptions.max_keypoints = " << max_keypoints << ", must be > 0");
-  } else if (layers < 0) {
-    *error = GLVL_MESSAGE("LightGlueOptions.layers = " << layers << ", must be >= 0 (0: all)");
   } else if (!(min_confidence < 1) || !std::isfinite(min_confidence)) {
     *error = GLVL_MESSAGE("LightGlueOptions.min_confidence = "
                           << min_confidence << ", must be < 1 (negative: the model's)");
@@ -35,7 +33,6 @@ LightGlueOptions LightGlueOptions::FromConfig(Config& block) {
   LightGlueOptions options;
   block.Read("model", &options.model);
   block.Read("max_keypoints", &options.max_keypoints);
-  block.Read("layers", &options.layers);
   block.Read("min_confidence", &options.min_confidence);
   block.Accept("name");
   block.CheckNoUnknownKeys();
@@ -49,8 +46,6 @@ bool LightGlueModelSpec::IsValid(std::string* error) const {
     *error = GLVL_MESSAGE(where << ": model is empty, must name the model");
   } else if (descriptor_dim < 1) {
     *error = GLVL_MESSAGE(where << ": descriptor_dim = " << descriptor_dim << ", must be > 0");
-  } else if (layers < 1) {
-    *error = GLVL_MESSAGE(where << ": layers = " << layers << ", must be > 0");
   } else if (!(min_confidence >= 0 && min_confidence < 1)) {
     *error = GLVL_MESSAGE(where << ": min_confidence = " << min_confidence
                                 << ", must be in [0, 1)");
@@ -72,7 +67,6 @@ LightGlueModelSpec LightGlueModelSpec::Load(const std::string& path) {
   spec.model = file.Require<std::string>("model");
   const std::string onnx = file.Require<std::string>("onnx");
   spec.descriptor_dim = file.Require<int>("descriptor_dim");
-  spec.layers = file.Require<int>("layers");
   file.Read("min_confidence", &spec.min_confidence);
   file.CheckNoUnknownKeys();
   GLVL_CHECK_ARG(!onnx.empty(), file.Where("onnx") << " is empty, must name the ONNX file");
@@ -90,10 +84,7 @@ struct LightGlueModel::Impl {
 
 namespace {
 
-std::vector<std::string> LayerOutputs(int layer) {
-  const std::string n = std::to_string(layer);
-  return {"sim_" + n, "z0_" + n, "z1_" + n};
-}
+const std::vector<std::string> kOutputs = {"sim", "z0", "z1"};
 
 }  // namespace
 
@@ -112,13 +103,10 @@ LightGlueModel::LightGlueModel(const std::string& sidecar_path)
   impl.net.setPreferableBackend(cv::dnn::DNN_BACKEND_OPENCV);
   impl.net.setPreferableTarget(cv::dnn::DNN_TARGET_CPU);
   const std::vector<std::string> names = impl.net.getLayerNames();
-  for (int layer = 1; layer <= s.layers; ++layer) {
-    for (const std::string& output : LayerOutputs(layer)) {
-      GLVL_CHECK_ARG(std::find(names.begin(), names.end(), output) != names.end(),
-                     s.path << ": layers = " << s.layers << " but '" << output
-                            << "' is not an output of " << s.onnx << "; its outputs: "
-                            << Join(impl.net.getUnconnectedOutLayersNames()));
-    }
+  for (const std::string& output : kOutputs) {
+    GLVL_CHECK_ARG(std::find(names.begin(), names.end(), output) != names.end(),
+                   s.path << ": '" << output << "' is not an output of " << s.onnx
+                          << "; its outputs: " << Join(impl.net.getUnconnectedOutLayersNames()));
   }
 }
 
@@ -127,11 +115,8 @@ LightGlueModel::~LightGlueModel() = default;
 const LightGlueModelSpec& LightGlueModel::spec() const { return impl_->spec; }
 
 LightGlueOutputs LightGlueModel::Run(const cv::Mat& kpts0, const cv::Mat& kpts1,
-                                     const cv::Mat& desc0, const cv::Mat& desc1,
-                                     int layer) const {
+                                     const cv::Mat& desc0, const cv::Mat& desc1) const {
   const LightGlueModelSpec& s = impl_->spec;
-  GLVL_CHECK_ARG(layer >= 1 && layer <= s.layers,
-                 s.model << ": layer " << layer << ", the graph has 1 to " << s.layers);
   const auto check = [&](const cv::Mat& kpts, const cv::Mat& desc, int image) {
     GLVL_CHECK_ARG(kpts.type() == CV_32F && kpts.cols == 2 && kpts.rows >= 1 &&
                        desc.type() == CV_32F && desc.cols == s.descriptor_dim &&
@@ -152,7 +137,7 @@ LightGlueOutputs LightGlueModel::Run(const cv::Mat& kpts0, const cv::Mat& kpts1,
       net.setInput(kpts1.isContinuous() ? kpts1 : kpts1.clone(), "kpts1");
       net.setInput(desc0.isContinuous() ? desc0 : desc0.clone(), "desc0");
       net.setInput(desc1.isContinuous() ? desc1 : desc1.clone(), "desc1");
-      net.forward(outputs, LayerOutputs(layer));
+      net.forward(outputs, kOutputs);
     } catch (const cv::Exception& e) {
       GLVL_THROW_IO(s.onnx << ": OpenCV DNN failed on " << kpts0.rows << " and " << kpts1.rows
                            << " keypoints: " << e.what());
@@ -199,10 +184,6 @@ class LightGlueMatcher : public Matcher {
   LightGlueMatcher(const LightGlueOptions& options, const std::string& sidecar)
       : options_(options), model_(std::make_unique<LightGlueModel>(sidecar)) {
     const LightGlueModelSpec& spec = model_->spec();
-    GLVL_CHECK_ARG(options.layers <= spec.layers, "LightGlueOptions.layers = "
-                                                      << options.layers << ", but " << spec.model
-                                                      << " has " << spec.layers << " layers");
-    layer_ = options.layers > 0 ? options.layers : spec.layers;
     min_confidence_ = options.min_confidence >= 0 ? options.min_confidence : spec.min_confidence;
   }
 
@@ -228,7 +209,7 @@ class LightGlueMatcher : public Matcher {
     const int n1 = std::min(static_cast<int>(train.size()), options_.max_keypoints);
     const LightGlueOutputs outputs =
         model_->Run(NormalizedKeypoints(query, n0), NormalizedKeypoints(train, n1),
-                    query.descriptors.rowRange(0, n0), train.descriptors.rowRange(0, n1), layer_);
+                    query.descriptors.rowRange(0, n0), train.descriptors.rowRange(0, n1));
     return LightGlueAssign(outputs.sim, outputs.z0, outputs.z1, min_confidence_);
   }
 
@@ -237,7 +218,6 @@ class LightGlueMatcher : public Matcher {
  private:
   LightGlueOptions options_;
   std::unique_ptr<LightGlueModel> model_;
-  int layer_ = 0;
   double min_confidence_ = 0.1;
 };
 

@@ -32,13 +32,10 @@ struct LightGlueOptions {
   // Keypoints per image that enter the attention, the strongest first (detectors return them in
   // that order). The cost grows with the product of the two counts. > 0.
   int max_keypoints = 1024;
-  // Layers run, 1 to the model's (6 for LighterGlue); 0: all. Fewer layers are faster and find
-  // fewer matches: LightGlue trains a matching head at every layer.
-  int layers = 0;
   // Match probability a pair must exceed, in [0, 1); negative: the sidecar's (0.1).
   double min_confidence = -1;
 
-  // False, with a message such as "LightGlueOptions.layers = -1, must be >= 0".
+  // False, with a message such as "LightGlueOptions.max_keypoints = 0, must be > 0".
   bool IsValid(std::string* error) const;
 
   // Reads every field from `block` (absent keys keep their defaults and are written back),
@@ -53,7 +50,6 @@ struct LightGlueModelSpec {
   std::string model;  // its name ("xfeat_lighterglue")
   std::string onnx;   // the graph, resolved against the sidecar's folder
   int descriptor_dim = 0;       // the descriptors it takes; > 0
-  int layers = 0;               // layers in the graph (outputs sim_L, z0_L, z1_L for L = 1..); > 0
   double min_confidence = 0.1;  // default match probability threshold, in [0, 1)
 
   bool IsValid(std::string* error) const;
@@ -63,7 +59,7 @@ struct LightGlueModelSpec {
   static LightGlueModelSpec Load(const std::string& path);
 };
 
-// The raw outputs of one layer's matching head.
+// The raw outputs of the graph: its last layer's matching head.
 struct LightGlueOutputs {
   cv::Mat sim;  // N0 x N1 CV_32F: similarity of the projected descriptors
   cv::Mat z0;   // N0 x 1 CV_32F: matchability logits of image 0's keypoints
@@ -74,7 +70,7 @@ struct LightGlueOutputs {
 class LightGlueModel {
  public:
   // Loads the sidecar and its graph: std::runtime_error naming the file when the graph is missing
-  // or unreadable, std::invalid_argument when it lacks the outputs the sidecar promises.
+  // or unreadable, std::invalid_argument when it lacks the outputs sim, z0 and z1.
   explicit LightGlueModel(const std::string& sidecar_path);
   ~LightGlueModel();
   LightGlueModel(const LightGlueModel&) = delete;
@@ -82,10 +78,10 @@ class LightGlueModel {
 
   const LightGlueModelSpec& spec() const;
 
-  // Runs the graph up to `layer` (1..spec().layers) on normalised keypoints (N x 2 CV_32F, see
-  // NormalizedKeypoints()) and descriptors (N x descriptor_dim CV_32F) of each image; N >= 1.
+  // Runs the graph on normalised keypoints (N x 2 CV_32F, see NormalizedKeypoints()) and
+  // descriptors (N x descriptor_dim CV_32F) of each image; N >= 1, and N0 and N1 may differ.
   LightGlueOutputs Run(const cv::Mat& kpts0, const cv::Mat& kpts1, const cv::Mat& desc0,
-                       const cv::Mat& desc1, int layer) const;
+                       const cv::Mat& desc1) const;
 
  private:
   struct Impl;

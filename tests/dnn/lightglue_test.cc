@@ -56,58 +56,53 @@ TEST_CASE("LightGlue: C++ outputs and matches equal the PyTorch reference", "[dn
   REQUIRE(tolerance > 0);
   const Features f0 = ReferenceFeatures(reference, 0), f1 = ReferenceFeatures(reference, 1);
   const LightGlueModel model(Sidecar());
-  CHECK(model.spec().layers == 6);
   CHECK(model.spec().descriptor_dim == 64);
-  for (const int layer : {3, 6}) {
-    CAPTURE(layer);
-    const std::string n = std::to_string(layer);
-    const LightGlueOutputs outputs =
-        model.Run(NormalizedKeypoints(f0, static_cast<int>(f0.size())),
-                  NormalizedKeypoints(f1, static_cast<int>(f1.size())), f0.descriptors,
-                  f1.descriptors, layer);
-    cv::Mat sim, z0, z1, matches;
-    reference["sim_" + n] >> sim;
-    reference["z0_" + n] >> z0;
-    reference["z1_" + n] >> z1;
-    reference["matches_" + n] >> matches;
-    REQUIRE(outputs.sim.size() == sim.size());
-    REQUIRE(outputs.z0.size() == z0.size());
-    REQUIRE(outputs.z1.size() == z1.size());
-    CHECK(cv::norm(outputs.sim, sim, cv::NORM_INF) <= tolerance);
-    CHECK(cv::norm(outputs.z0, z0, cv::NORM_INF) <= tolerance);
-    CHECK(cv::norm(outputs.z1, z1, cv::NORM_INF) <= tolerance);
+  const LightGlueOutputs outputs =
+      model.Run(NormalizedKeypoints(f0, static_cast<int>(f0.size())),
+                NormalizedKeypoints(f1, static_cast<int>(f1.size())), f0.descriptors,
+                f1.descriptors);
+  cv::Mat sim, z0, z1, matches;
+  reference["sim"] >> sim;
+  reference["z0"] >> z0;
+  reference["z1"] >> z1;
+  reference["matches"] >> matches;
+  REQUIRE(outputs.sim.size() == sim.size());
+  REQUIRE(outputs.z0.size() == z0.size());
+  REQUIRE(outputs.z1.size() == z1.size());
+  CHECK(cv::norm(outputs.sim, sim, cv::NORM_INF) <= tolerance);
+  CHECK(cv::norm(outputs.z0, z0, cv::NORM_INF) <= tolerance);
+  CHECK(cv::norm(outputs.z1, z1, cv::NORM_INF) <= tolerance);
 
-    // The C++ assignment of PyTorch's own scores gives PyTorch's matches exactly (the same pairs,
-    // confidences to float rounding); of the C++ scores, nearly the same ones (a confidence near
-    // the threshold may cross it).
-    REQUIRE(matches.cols == 3);
-    REQUIRE(matches.rows > 50);
-    std::set<std::pair<int, int>> expected;
+  // The C++ assignment of PyTorch's own scores gives PyTorch's matches exactly (the same pairs,
+  // confidences to float rounding); of the C++ scores, nearly the same ones (a confidence near
+  // the threshold may cross it).
+  REQUIRE(matches.cols == 3);
+  REQUIRE(matches.rows > 50);
+  std::set<std::pair<int, int>> expected;
+  for (int r = 0; r < matches.rows; ++r) {
+    expected.insert({cvRound(matches.at<float>(r, 0)), cvRound(matches.at<float>(r, 1))});
+  }
+  const std::vector<cv::DMatch> same_scores = LightGlueAssign(sim, z0, z1, min_confidence);
+  CHECK(Pairs(same_scores) == expected);
+  for (const cv::DMatch& m : same_scores) {
     for (int r = 0; r < matches.rows; ++r) {
-      expected.insert({cvRound(matches.at<float>(r, 0)), cvRound(matches.at<float>(r, 1))});
-    }
-    const std::vector<cv::DMatch> same_scores = LightGlueAssign(sim, z0, z1, min_confidence);
-    CHECK(Pairs(same_scores) == expected);
-    for (const cv::DMatch& m : same_scores) {
-      for (int r = 0; r < matches.rows; ++r) {
-        if (cvRound(matches.at<float>(r, 0)) == m.queryIdx) {
-          CHECK(std::abs(1 - m.distance - matches.at<float>(r, 2)) < 1e-4);
-        }
+      if (cvRound(matches.at<float>(r, 0)) == m.queryIdx) {
+        CHECK(std::abs(1 - m.distance - matches.at<float>(r, 2)) < 1e-4);
       }
     }
-    const std::set<std::pair<int, int>> got =
-        Pairs(LightGlueAssign(outputs.sim, outputs.z0, outputs.z1, min_confidence));
-    int common = 0;
-    for (const auto& pair : got) common += static_cast<int>(expected.count(pair));
-    CAPTURE(got.size(), expected.size(), common);
-    CHECK(common >= 0.97 * expected.size());
-    CHECK(got.size() <= expected.size() + 0.03 * expected.size());
-
-    // The registered matcher runs the same steps.
-    const std::unique_ptr<Matcher> matcher = CreateMatcher("layers: " + n + "\n");
-    CHECK(matcher->Name() == "lightglue");
-    CHECK(Pairs(matcher->Match(f0, f1)) == got);
   }
+  const std::set<std::pair<int, int>> got =
+      Pairs(LightGlueAssign(outputs.sim, outputs.z0, outputs.z1, min_confidence));
+  int common = 0;
+  for (const auto& pair : got) common += static_cast<int>(expected.count(pair));
+  CAPTURE(got.size(), expected.size(), common);
+  CHECK(common >= 0.97 * expected.size());
+  CHECK(got.size() <= expected.size() + 0.03 * expected.size());
+
+  // The registered matcher runs the same steps.
+  const std::unique_ptr<Matcher> matcher = CreateMatcher("");
+  CHECK(matcher->Name() == "lightglue");
+  CHECK(Pairs(matcher->Match(f0, f1)) == got);
 }
 
 TEST_CASE("LightGlueAssign: the mutual best pairs above the threshold", "[dnn]") {
@@ -182,11 +177,11 @@ TEST_CASE("LightGlue matcher: options, pairing and empty input", "[dnn]") {
   CHECK(CreateMatcher("")->Match(none, f1).empty());
   CHECK(CreateMatcher("")->Match(f0, none).empty());
 
-  CHECK_THROWS_WITH(CreateMatcher("layers: 7\n"),
-                    Catch::Contains("LightGlueOptions.layers = 7, but xfeat_lighterglue has 6"));
   CHECK_THROWS_WITH(CreateMatcher("max_keypoints: 0\n"),
                     Catch::Contains("max_keypoints = 0, must be > 0"));
   CHECK_THROWS_WITH(CreateMatcher("ratio: 0.8\n"), Catch::Contains("unknown key 'ratio'"));
+  CHECK_THROWS_WITH(CreateMatcher("min_confidence: 1\n"),
+                    Catch::Contains("min_confidence = 1, must be < 1"));
   CHECK_THROWS_WITH(CreateMatcher("model: xfeat\n"),
                     Catch::Contains("xfeat.yaml: kind") && Catch::Contains("not a matcher model"));
   // A matcher model is not a detector model, and the descriptors must be the model's.

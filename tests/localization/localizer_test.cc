@@ -132,6 +132,59 @@ TEST_CASE("Localizer: frames are turned north up for a detector that is not rota
   }
 }
 
+TEST_CASE("Localizer: screening ranks every turn's candidates, the matcher sees the best",
+          "[localization]") {
+  // XFeat with LightGlue behind a mutual-nearest-neighbour screen; the frame is turned -112.5
+  // degrees, half-way between two 45-degree turns of the rotation search.
+  test::TempDir dir;
+  const GeoMap map = WriteSyntheticMap(dir.File("map.tif"), {600, 500}, 0.5, 21);
+  RegisterBuiltinPlugins();
+  const auto localizer_with = [&](const std::string& yaml) {
+    return std::make_unique<Localizer>(
+        map,
+        ResolveConfig(Config::Parse("preset: dnn-xfeat\n"
+                                    "matcher: {name: lightglue, max_keypoints: 512}\n"
+                                    "index: {tiling: {size: 150, stride: 75}}\n"
+                                    "localizer: {early_exit_inliers: 0}\n" +
+                                    yaml)),
+        dir.File("index.idx"));
+  };
+  const double heading = -112.5;
+  const cv::Point2d centre(310.25, 260.75);
+  const cv::Matx33d map_from_frame = NadirMapFromFrame({640, 480}, centre, 0.2 / 0.5, heading);
+  const cv::Mat frame = RenderView(map, map_from_frame, {640, 480});
+  FrameInput input = Scene::Frame(0.2);
+  const std::unique_ptr<Localizer> screened = localizer_with("screen: {keep: 1}\n");
+  const Fix fix = screened->Localize(frame, input);
+  CAPTURE(fix.reason);
+  REQUIRE(fix.success);
+  CHECK(cv::norm(map.Wgs84ToPixel({fix.lat, fix.lon}) - centre) < 1.0);
+  // The fix's heading is from true north, the map's grid north (UTM zone 35) is turned from it.
+  const double grid_north = GeodesicAzimuth(map.PixelToWgs84(centre),
+                                            map.PixelToWgs84(centre + cv::Point2d(0, -100)));
+  CHECK(std::abs(std::remainder(fix.heading_deg - grid_north - heading, 360.0)) < 1.0);
+  // Eight turns of top_k = 5 candidates screened (fewer where a patch is missing), one matched.
+  CHECK(fix.candidates_tried > 8);
+  // Put upright by the screen's homography, the frame gives more LightGlue inliers than at the
+  // nearest turn of the search.
+  const Fix at_turn =
+      localizer_with("screen: {keep: 1, refine_turn_deg: 0}\n")->Localize(frame, input);
+  REQUIRE(at_turn.success);
+  CHECK(fix.inliers > at_turn.inliers);
+  // With a heading only its turn is screened (its reverse only when that fails).
+  input.meta.yaw_deg = heading + 360 + 3;
+  const Fix with_heading = screened->Localize(frame, input);
+  REQUIRE(with_heading.success);
+  CHECK(with_heading.candidates_tried < fix.candidates_tried);
+  CHECK(cv::norm(map.Wgs84ToPixel({with_heading.lat, with_heading.lon}) - centre) < 1.0);
+
+  CHECK_THROWS_WITH(localizer_with("screen: {keep: -1}\n"),
+                    Catch::Contains("screen_keep = -1, must be >= 0"));
+  CHECK_THROWS_WITH(localizer_with("screen: {keep: 1, matcher: {name: bruteforce, ratoi: 1}}\n"),
+                    Catch::Contains("screen.matcher: unknown key 'ratoi'"));
+  CHECK_THROWS_WITH(localizer_with("screen: {kep: 1}\n"), Catch::Contains("unknown key 'kep'"));
+}
+
 TEST_CASE("Localizer: an index made with another model file is rebuilt", "[localization]") {
   // The config names the model; the index also depends on the model's bytes.
   test::TempDir dir;

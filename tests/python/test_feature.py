@@ -9,12 +9,12 @@ from conftest import FRAMES
 
 def test_registry_lists_the_builtin_plugins():
     assert glvl.registry.detectors() == ["dnn", "orb", "sift"]
-    assert glvl.registry.matchers() == ["bruteforce", "flann"]
+    assert glvl.registry.matchers() == ["bruteforce", "flann", "lightglue"]
     assert glvl.registry.retrievers() == ["dnn", "exhaustive", "vlad"]
     assert "RootSIFT" in glvl.registry.description("detector", "sift")
     described = glvl.registry.describe()
     assert set(described) == {"detector", "matcher", "retriever"}
-    assert set(described["matcher"]) == {"bruteforce", "flann"}
+    assert set(described["matcher"]) == {"bruteforce", "flann", "lightglue"}
     glvl.register_builtin_plugins()  # idempotent
     assert glvl.registry.detectors() == ["dnn", "orb", "sift"]
 

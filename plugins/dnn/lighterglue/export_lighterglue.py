@@ -25,11 +25,12 @@ same weights, rewritten only where OpenCV 4.6 DNN cannot load the original:
 The shapes are static in the file (EXPORT_KEYPOINTS per side), but no operation depends on them:
 OpenCV DNN runs the graph for any number of keypoints per side, so no padding or masks are needed.
 
-Outputs, per layer L = 1..6: sim_L (N0 x N1, the similarity of the final projections), z0_L
-(N0 x 1) and z1_L (N1 x 1, the matchability logits): the matching heads that LightGlue trains at
-every layer. OpenCV computes only the layers a requested output needs, so the matcher's `layers`
-option trades accuracy for time. Everything after (the dual softmax, the matchability, the mutual
-check and the confidence threshold) runs in C++ (LightGlueAssign in plugins/dnn/dnn_postprocess.h).
+Outputs: sim (N0 x N1, the similarity of the last layer's projected descriptors), z0 (N0 x 1) and
+z1 (N1 x 1, the matchability logits). (LightGlue trains a matching head at every layer, but OpenCV
+4.6 DNN runs the whole graph whichever output is asked for: an early output saves no time, so only
+the last layer's head is exported.) Everything after (the dual softmax, the matchability, the
+mutual check and the confidence threshold) runs in C++ (LightGlueAssign in
+plugins/dnn/dnn_postprocess.h).
 The script checks that the rewritten module equals kornia's LightGlue and that OpenCV DNN runs the
 file to the same outputs, and fails otherwise.
 """
@@ -153,36 +154,27 @@ def build_export_module(torch, net):
                 [SelfBlock(layer.self_attn, rotate_half) for layer in net.transformers])
             self.cross_blocks = nn.ModuleList(
                 [CrossBlock(layer.cross_attn) for layer in net.transformers])
-            self.final = nn.ModuleList()
-            self.matchability = nn.ModuleList()
-            for head in net.log_assignment:
-                s = head.final_proj.weight.shape[0] ** -0.25
-                self.final.append(linear(head.final_proj.weight.detach() * s,
-                                         head.final_proj.bias.detach() * s))
-                self.matchability.append(head.matchability)
+            head = net.log_assignment[-1]
+            s = head.final_proj.weight.shape[0] ** -0.25
+            self.final = linear(head.final_proj.weight.detach() * s,
+                                head.final_proj.bias.detach() * s)
+            self.matchability = head.matchability
 
         def forward(self, kpts0, kpts1, desc0, desc1):
             x0, x1 = self.input_proj(desc0), self.input_proj(desc1)
             p0, p1 = kpts0 @ self.position, kpts1 @ self.position
             c0, s0, c1, s1 = torch.cos(p0), torch.sin(p0), torch.cos(p1), torch.sin(p1)
-            outputs = []
-            for i in range(len(self.self_blocks)):
-                x0 = self.self_blocks[i](x0, c0, s0)
-                x1 = self.self_blocks[i](x1, c1, s1)
-                x0, x1 = self.cross_blocks[i](x0, x1)
-                final = self.final[i]
-                outputs += [final(x0) @ final(x1).t(), self.matchability[i](x0),
-                            self.matchability[i](x1)]
-            return tuple(outputs)
+            for self_block, cross_block in zip(self.self_blocks, self.cross_blocks):
+                x0 = self_block(x0, c0, s0)
+                x1 = self_block(x1, c1, s1)
+                x0, x1 = cross_block(x0, x1)
+            return (self.final(x0) @ self.final(x1).t(), self.matchability(x0),
+                    self.matchability(x1))
 
     return LightGlueExport().eval()
 
 
-def output_names(layers):
-    names = []
-    for layer in range(1, layers + 1):
-        names += [f"sim_{layer}", f"z0_{layer}", f"z1_{layer}"]
-    return names
+OUTPUTS = ["sim", "z0", "z1"]
 
 
 def inline_identity_initializers(path):
@@ -243,7 +235,6 @@ def main():
     net = LighterGlue(width_confidence=-1, depth_confidence=-1).net.eval()
     xfeat = XFeat(top_k=REFERENCE_KEYPOINTS, detection_threshold=0.05)
     export = build_export_module(torch, net)
-    layers = len(net.transformers)
 
     # Two views: the test image, and the same turned 12 degrees and enlarged 10% (another size).
     gray0 = cv2.imread(TEST_IMAGE, cv2.IMREAD_GRAYSCALE)
@@ -273,7 +264,7 @@ def main():
         inputs = (normalize_keypoints(torch, k0, e0), normalize_keypoints(torch, k1, e1), d0, d1)
         outputs = export(*inputs)
     F = torch.nn.functional
-    sim, z0, z1 = outputs[-3:]
+    sim, z0, z1 = outputs
     scores = (F.log_softmax(sim, 1) + F.log_softmax(sim, 0) + F.logsigmoid(z0)
               + F.logsigmoid(z1).t())
     kornia_scores = ref["log_assignment"][0, :-1, :-1]
@@ -296,7 +287,7 @@ def main():
              F.normalize(torch.randn(n, 64), dim=1))
     torch.onnx.export(export, dummy, onnx_path, opset_version=11,
                       input_names=["kpts0", "kpts1", "desc0", "desc1"],
-                      output_names=output_names(layers), do_constant_folding=True)
+                      output_names=OUTPUTS, do_constant_folding=True)
     inline_identity_initializers(onnx_path)
     print(f"wrote {onnx_path} ({os.path.getsize(onnx_path) / 1e6:.1f} MB)")
 
@@ -308,7 +299,6 @@ model: {NAME}
 kind: matcher
 onnx: {NAME}.onnx
 descriptor_dim: {net.conf.input_dim}
-layers: {layers}
 min_confidence: {MIN_CONFIDENCE}
 """)
 
@@ -318,13 +308,9 @@ min_confidence: {MIN_CONFIDENCE}
         fs.write(f"keypoints{i}", np.ascontiguousarray(k.numpy().astype(np.float32)))
         fs.write(f"descriptors{i}", np.ascontiguousarray(d.numpy().astype(np.float32)))
         fs.write(f"extent{i}", np.array(e, dtype=np.float64).reshape(1, 4))
-    for layer in (3, layers):
-        sim, z0, z1 = outputs[3 * (layer - 1):3 * layer]
-        fs.write(f"sim_{layer}", np.ascontiguousarray(sim.numpy()))
-        fs.write(f"z0_{layer}", np.ascontiguousarray(z0.numpy()))
-        fs.write(f"z1_{layer}", np.ascontiguousarray(z1.numpy()))
-        fs.write(f"matches_{layer}", np.ascontiguousarray(
-            assign(torch, sim, z0, z1, MIN_CONFIDENCE).numpy().astype(np.float32)))
+    for name, value in zip(OUTPUTS, outputs):
+        fs.write(name, np.ascontiguousarray(value.numpy()))
+    fs.write("matches", np.ascontiguousarray(matches.numpy().astype(np.float32)))
     fs.write("min_confidence", MIN_CONFIDENCE)
     fs.write("tolerance", TOLERANCE)
     fs.release()
@@ -334,8 +320,8 @@ min_confidence: {MIN_CONFIDENCE}
         dnn = cv2.dnn.readNetFromONNX(onnx_path)
         for name, value in zip(("kpts0", "kpts1", "desc0", "desc1"), inputs):
             dnn.setInput(value.numpy().astype(np.float32), name)
-        got = dnn.forward(output_names(layers))
-        for name, ref_out, out in zip(output_names(layers), outputs, got):
+        got = dnn.forward(OUTPUTS)
+        for name, ref_out, out in zip(OUTPUTS, outputs, got):
             diff = float(np.abs(ref_out.numpy() - out).max())
             print(f"OpenCV DNN vs PyTorch: {name} {tuple(out.shape)} max |diff| = {diff:.2e}")
             if diff > TOLERANCE:

@@ -5,5 +5,4 @@ model: xfeat_lighterglue
 kind: matcher
 onnx: xfeat_lighterglue.onnx
 descriptor_dim: 64
-layers: 6
 min_confidence: 0.1
