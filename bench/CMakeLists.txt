@@ -1,9 +1,13 @@
 # The benchmark suite (GitHub issue 4): accuracy, retrieval recall, scaling and speed tables.
 # Never part of the tests (no add_test here): built as glvl-bench and run with `make bench`.
 find_package(CLI11 2 REQUIRED CONFIG)
+# libmatio reads the Akagi pairs' control points (MATLAB .mat files) for the matcher table.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
 
-add_executable(glvl-bench glvl_bench.cc naive_baseline.cc report.cc rows.cc scenes.cc)
-target_link_libraries(glvl-bench PRIVATE glvl glvl_plugins CLI11::CLI11)
+add_executable(glvl-bench glvl_bench.cc matcher_table.cc naive_baseline.cc report.cc rows.cc
+                          scenes.cc)
+target_link_libraries(glvl-bench PRIVATE glvl glvl_plugins CLI11::CLI11 PkgConfig::MATIO)
 # Headers are included as "bench/..." from the repository root; the data paths default to it.
 get_filename_component(GLVL_BENCH_SOURCE_DIR "${CMAKE_CURRENT_SOURCE_DIR}/.." ABSOLUTE)
 target_include_directories(glvl-bench PRIVATE "${GLVL_BENCH_SOURCE_DIR}")

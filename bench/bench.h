@@ -25,10 +25,13 @@ struct SuiteOptions {
   std::string date;            // YYYY-MM-DD of the results files
   bool quick = false;          // fewer frames, for development
   int frames = 50;             // frames per simulated scene
+  int crossdate_tile_frames = 3;  // frames per xBD tile (cross-date scene of 36 small maps)
+  int crossdate_frames = 40;      // frames of the Joplin cross-date flight
   int exhaustive_frames = 16;  // evenly spaced subset for the exhaustive rows
   int scaling_frames = 20;     // frames of the retrieval rows of the scaling study
   int scaling_exhaustive_frames = 6;
   bool scaling = true;            // run the scaling study
+  bool crossdate = true;          // run the cross-date scenes and the matcher table
   bool reuse = false;             // keep row results of an earlier identical run (same signature)
   std::vector<std::string> only;  // run only rows whose "scene:method" contains one of these
   std::string notes;  // hand-written closing note appended to the results (may be empty)
@@ -39,7 +42,9 @@ struct SuiteOptions {
   std::string Signature() const;
 };
 
-// A map and a set of frames with ground truth.
+// A map and a set of frames with ground truth, or (parts non-empty) several such pairs whose
+// frames are scored together: the xBD tiles, each a small map of its own with the frames
+// rendered from the same ground on another date.
 struct Scene {
   std::string name;         // "turku-native"
   std::string description;  // one line, for the results
@@ -53,6 +58,11 @@ struct Scene {
   std::string camera;       // camera YAML
   bool simulated = false;
   int copies = 0;  // scaling maps: copies of the 1 m/px map (1, 4, 16, 64); else 0
+  // Frames rendered from a map of another date than the one searched (the issue-12 scenes).
+  bool cross_date = false;
+  // Targets hold for the scene (the Joplin tornado pair is reported, not targeted).
+  bool targeted = true;
+  std::vector<Scene> parts;  // a composite scene: its parts, each with its own map and frames
 };
 
 // A way of localizing frames: a glvl preset or the naive OpenCV baseline.
@@ -65,6 +75,7 @@ struct Method {
   bool naive = false;
   bool flann = false;     // naive baseline: approximate nearest neighbours
   bool altitude = true;   // give the localizer the altitude from meta.csv / EXIF
+  bool heading = true;    // give it the heading (yaw_deg) from meta.csv / EXIF
   bool retrieval = true;  // has a retrieval stage (recall@K is measured)
   bool exhaustive = false;
 };
@@ -97,8 +108,9 @@ struct RowResult {
   double index_file_mb = 0;
   int patches = 0;
   double index_resolution_m = 0;
-  int map_width = 0, map_height = 0;  // pixels
-  double map_area_km2 = 0;
+  int map_width = 0, map_height = 0;  // pixels (of the first part of a composite scene)
+  int map_parts = 1;                  // maps of a composite scene
+  double map_area_km2 = 0;            // all of them
   long map_features = 0;  // naive baseline: SIFT features on the map
   // The localizer's uncertainty model (LocalizerOptions) that made the row's sigma_m.
   double uncertainty_scale = 0;
@@ -121,7 +133,8 @@ Config MethodConfig(const Method& method);
 // Recall@K is measured at these K.
 const std::vector<int>& RecallK();
 
-// The four accuracy scenes, then (when options.scaling) the scaling maps 1x, 4x, 16x, 64x.
+// The accuracy scenes, the cross-date ones (when options.crossdate and the shared data has them),
+// then (when options.scaling) the scaling maps 1x, 4x, 16x, 64x.
 std::vector<Scene> Scenes(const SuiteOptions& options);
 // Every method; those of a scene (scaling scenes: sift and sift-exhaustive).
 std::vector<Method> Methods();

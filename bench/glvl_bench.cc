@@ -19,8 +19,10 @@
 #include <thread>
 
 #include "bench/bench.h"
+#include "bench/matcher_table.h"
 #include "bench/report.h"
 #include "libglvl/localization/presets.h"
+#include "libglvl/util/check.h"
 #include "libglvl/util/config.h"
 #include "libglvl/util/strings.h"
 #include "libglvl/util/timer.h"
@@ -145,7 +147,7 @@ int Main(int argc, char** argv) {
   options.root = GLVL_BENCH_SOURCE_DIR;
   options.date = Today();
   bool no_scaling = false;
-  std::string child_row, child_out;
+  std::string child_row, child_matcher, child_out;
   bool child_prepare = false;
   bool report_only = false;
   app.add_option("--root", options.root, "Repository root (data/brighton)")->capture_default_str();
@@ -168,6 +170,15 @@ int Main(int argc, char** argv) {
                  "Frames of the scaling study's exhaustive rows")
       ->capture_default_str();
   app.add_flag("--no-scaling", no_scaling, "Skip the scaling study (and its 16x, 64x indexes)");
+  bool no_crossdate = false;
+  app.add_flag("--no-crossdate", no_crossdate,
+               "Skip the cross-date scenes (xBD, Joplin) and the matcher table (SRIF, Akagi)");
+  app.add_option("--crossdate-tile-frames", options.crossdate_tile_frames,
+                 "Frames per xBD tile of the cross-date scene")
+      ->capture_default_str();
+  app.add_option("--crossdate-frames", options.crossdate_frames,
+                 "Frames of the Joplin cross-date flight")
+      ->capture_default_str();
   app.add_option("--only", options.only,
                  "Run only rows whose 'scene:method' contains one of these; other rows are taken "
                  "from an earlier run's cache when it matches")
@@ -181,6 +192,7 @@ int Main(int argc, char** argv) {
   app.add_option("--notes", options.notes,
                  "Markdown appended as the closing note (default ROOT/bench/closing_note.md)");
   app.add_option("--child-row", child_row)->group("");
+  app.add_option("--child-matcher", child_matcher)->group("");
   app.add_option("--child-out", child_out)->group("");
   app.add_flag("--child-prepare", child_prepare)->group("");
   app.footer(
@@ -199,7 +211,10 @@ int Main(int argc, char** argv) {
   if (options.results.empty()) options.results = options.root + "/bench/results";
   if (options.notes.empty()) options.notes = options.root + "/bench/closing_note.md";
   options.scaling = !no_scaling;
+  options.crossdate = !no_crossdate;
   if (options.quick) {
+    if (!app.count("--crossdate-tile-frames")) options.crossdate_tile_frames = 1;
+    if (!app.count("--crossdate-frames")) options.crossdate_frames = 10;
     if (!app.count("--frames")) options.frames = 12;
     if (!app.count("--exhaustive-frames")) options.exhaustive_frames = 4;
     if (!app.count("--scaling-frames")) options.scaling_frames = 6;
@@ -218,6 +233,16 @@ int Main(int argc, char** argv) {
     const Method method = FindMethod(child_row.substr(colon + 1));
     RunRow(options, scene, method).Save(child_out);
     return 0;
+  }
+  if (!child_matcher.empty()) {
+    const std::size_t colon = child_matcher.find(':');
+    for (const PairSet& set : MatcherPairSets(options)) {
+      if (set.name == child_matcher.substr(0, colon)) {
+        SaveMatcherRow(RunMatcherRow(set, FindMethod(child_matcher.substr(colon + 1))), child_out);
+        return 0;
+      }
+    }
+    GLVL_THROW_ARG("unknown pair set in '" << child_matcher << "'");
   }
 
   // The driver.
@@ -300,6 +325,47 @@ int Main(int argc, char** argv) {
                  row.peak_rss_mb, row.load_after);
     rows.push_back(row);
   }
+  // The matcher table: one child per (pair set, method), cached like the rows.
+  std::vector<PairSet> pair_sets;
+  std::vector<MatcherRow> matcher_rows;
+  if (options.crossdate) pair_sets = MatcherPairSets(options);
+  for (const PairSet& set : pair_sets) {
+    for (const Method& method : MatcherMethods()) {
+      const std::string id = "matcher-" + set.name + ":" + method.name;
+      const std::string path = RowsDir(options) + "/" + set.name + "__" + method.name + ".yaml";
+      const std::string signature_path = path + ".signature";
+      const std::string signature = RowSignature(options, method);
+      const auto cached = [&]() {
+        if (!fs::exists(path) || !fs::exists(signature_path)) return false;
+        std::ifstream in(signature_path);
+        std::stringstream text;
+        text << in.rdbuf();
+        return text.str() == signature;
+      };
+      if (!Selected(options, id) || (options.reuse && cached())) {
+        if (cached()) matcher_rows.push_back(LoadMatcherRow(path));
+        continue;
+      }
+      std::cerr << "glvl-bench: " << id << "\n";
+      fs::remove(path);
+      const int code =
+          RunChild(args, {"--child-matcher", set.name + ":" + method.name, "--child-out", path},
+                   nullptr);
+      if (code != 0 || !fs::exists(path)) {
+        std::cerr << "glvl-bench: " << id << " failed (exit code " << code << ")\n";
+        ++failures;
+        continue;
+      }
+      std::ofstream(signature_path) << signature;
+      const MatcherRow row = LoadMatcherRow(path);
+      std::fprintf(stderr,
+                   "glvl-bench: %s: %d pairs, %.1f matches (%.1f correct), corners within 5 px "
+                   "%.1f%%, within 10 px %.1f%%, %.3f s per pair\n",
+                   id.c_str(), row.pairs, row.matches_mean, row.correct_mean, row.solved_5px_pct,
+                   row.solved_10px_pct, row.time_median_s);
+      matcher_rows.push_back(row);
+    }
+  }
   info.wall_s = wall.Seconds();
   info.load_end = LoadAverage();
   if (report_only && fs::exists(run_info_path)) {
@@ -307,7 +373,7 @@ int Main(int argc, char** argv) {
   } else if (!report_only) {
     SaveRunInfo(info, run_info_path);
   }
-  const std::string report = WriteReport(options, info, scenes, rows);
+  const std::string report = WriteReport(options, info, scenes, rows, pair_sets, matcher_rows);
   std::cout << "\n"
             << HeadlineTable(scenes, rows) << "\nglvl-bench: wrote " << report
             << " (and .json, -errors.png, -scaling.png) in " << std::lround(info.wall_s) << " s\n";

@@ -15,6 +15,7 @@
 #include "libglvl/localization/presets.h"
 #include "libglvl/util/check.h"
 #include "libglvl/util/config.h"
+#include "libglvl/util/strings.h"
 
 namespace glvl::bench {
 namespace {
@@ -258,8 +259,89 @@ std::string Label(const std::string& preset, const std::vector<RowResult>& rows)
   return label;
 }
 
-std::vector<Target> Targets(const std::vector<RowResult>& rows) {
+// The method that runs `preset` without the heading in meta.csv ("<preset>-no-heading"); the
+// preset itself when there is none (a rotation-invariant one: the heading changes nothing).
+std::string NoHeadingMethod(const std::string& preset) {
+  for (const Method& method : Methods()) {
+    if (method.preset == preset && !method.heading && method.overrides.empty()) return method.name;
+  }
+  return preset;
+}
+
+// Frames of `method` over the targeted cross-date scenes: pooled within 5 m, the worst scene,
+// fixes wrong by more than 10 m and the median time per frame.
+std::vector<Target> CrossDateTargets(const std::vector<Scene>& scenes,
+                                     const std::vector<RowResult>& rows,
+                                     const std::string& method, const std::string& label) {
+  int frames = 0, within = 0, wrong = 0;
+  double worst = 101;
+  std::string worst_scene;
+  std::vector<double> times;
+  std::vector<std::string> names;
+  for (const Scene& scene : scenes) {
+    if (!scene.cross_date || !scene.targeted) continue;
+    const RowResult* row = FindRow(rows, scene.name, method);
+    if (!row) continue;
+    names.push_back(scene.name);
+    for (const FrameRecord& r : row->records) {
+      ++frames;
+      within += r.success && r.error_m >= 0 && r.error_m <= 5;
+      wrong += r.success && r.error_m > 10;
+      times.push_back(r.time_s);
+    }
+    if (row->summary.within_5m_pct < worst) {
+      worst = row->summary.within_5m_pct;
+      worst_scene = scene.name;
+    }
+  }
+  std::vector<Target> targets(3);
+  targets[0].what = "cross-date (" + label + "): within 5 m >= 70% of all frames, >= 40% in each "
+                    "scene";
+  targets[1].what = "cross-date (" + label + "): no reported fix wrong by more than 10 m";
+  targets[2].what = "cross-date (" + label + "): median time per frame <= 0.5 s";
+  if (frames == 0) return targets;
+  for (Target& t : targets) t.evaluated = true;
+  std::sort(times.begin(), times.end());
+  const double pct = 100.0 * within / frames;
+  const double median = times[times.size() / 2];
+  targets[0].measured = Pct(pct) + " of " + std::to_string(frames) + " frames (" + Join(names) +
+                        "); worst scene " + worst_scene + " " + Pct(worst);
+  targets[0].met = pct >= 70 && worst >= 40;
+  if (pct < 70) targets[0].note = "missed by " + Fmt(70 - pct, 1) + " points";
+  if (worst < 40) {
+    targets[0].note += (targets[0].note.empty() ? "" : "; ") + worst_scene + " missed by " +
+                       Fmt(40 - worst, 1) + " points";
+  }
+  targets[1].measured = std::to_string(wrong) + " fixes wrong by more than 10 m";
+  targets[1].met = wrong == 0;
+  if (wrong > 0) targets[1].note = std::to_string(wrong) + " such fixes";
+  targets[2].measured = Seconds(median) + " s median over the frames";
+  targets[2].met = median <= 0.5;
+  if (!targets[2].met) targets[2].note = Missed(median, 0.5, "s", true);
+  return targets;
+}
+
+std::vector<Target> Targets(const std::vector<Scene>& scenes, const std::vector<RowResult>& rows) {
   std::vector<Target> targets;
+  // Cross-date (issue 12), the default preset with the compass heading and without it; the
+  // same-source scenes keep every frame within 5 m with it.
+  for (const std::vector<Target>& group :
+       {CrossDateTargets(scenes, rows, DefaultPreset(), DefaultPreset() + ", default"),
+        CrossDateTargets(scenes, rows, NoHeadingMethod(DefaultPreset()),
+                         NoHeadingMethod(DefaultPreset()) + ", no heading")}) {
+    targets.insert(targets.end(), group.begin(), group.end());
+  }
+  for (const char* scene : {"turku-native", "turku-1m", "turku-hard"}) {
+    Target t;
+    t.what = std::string(scene) + " (" + DefaultPreset() + ", default): within 5 m 100%";
+    if (const RowResult* row = FindRow(rows, scene, DefaultPreset())) {
+      t.evaluated = true;
+      t.measured = "within 5 m " + Pct(row->summary.within_5m_pct);
+      t.met = row->summary.within_5m_pct >= 100;
+      if (!t.met) t.note = "missed by " + Fmt(100 - row->summary.within_5m_pct, 1) + " points";
+    }
+    targets.push_back(t);
+  }
   for (const std::string& preset : TargetPresets(rows)) {
     Target t;
     t.what = "turku-native (" + Label(preset, rows) + "): median error <= 0.5 m, within 5 m >= 99%";
@@ -814,11 +896,13 @@ std::string HeadlineTable(const std::vector<Scene>& scenes, const std::vector<Ro
 }
 
 std::string WriteReport(const SuiteOptions& options, const RunInfo& info,
-                        const std::vector<Scene>& scenes, const std::vector<RowResult>& rows) {
+                        const std::vector<Scene>& scenes, const std::vector<RowResult>& rows,
+                        const std::vector<PairSet>& pair_sets,
+                        const std::vector<MatcherRow>& matcher_rows) {
   fs::create_directories(options.results);
   const std::string stem = options.results + "/" + options.date + (options.quick ? "-quick" : "");
   const std::string stem_name = fs::path(stem).filename().string();
-  const std::vector<Target> targets = Targets(rows);
+  const std::vector<Target> targets = Targets(scenes, rows);
   const Calibration calibration = Calibrate(scenes, rows);
   double rows_wall_s = 0;
   std::string first_started = "?", last_started = "?";
@@ -887,6 +971,26 @@ std::string WriteReport(const SuiteOptions& options, const RunInfo& info,
       joined += (i ? ",\n    " : "") + target_json[i];
     }
     root.Raw("targets", "[\n    " + joined + "\n  ]");
+    std::vector<std::string> matcher_json;
+    for (const MatcherRow& row : matcher_rows) {
+      matcher_json.push_back(JsonObject(4)
+                                 .Str("set", row.set)
+                                 .Str("method", row.method)
+                                 .Num("pairs", row.pairs)
+                                 .Num("matches_mean", row.matches_mean)
+                                 .Num("correct_mean", row.correct_mean)
+                                 .Num("precision_pct", row.precision_pct)
+                                 .Num("solved_5px_pct", row.solved_5px_pct)
+                                 .Num("solved_10px_pct", row.solved_10px_pct)
+                                 .Num("corner_error_median_px", row.corner_error_median_px)
+                                 .Num("time_median_s", row.time_median_s)
+                                 .ToString());
+    }
+    joined.clear();
+    for (std::size_t i = 0; i < matcher_json.size(); ++i) {
+      joined += (i ? ",\n    " : "") + matcher_json[i];
+    }
+    root.Raw("matcher_table", "[\n    " + joined + "\n  ]");
     std::vector<std::string> calibration_rows;
     for (const CalibrationRow& row : calibration.rows) {
       calibration_rows.push_back(
@@ -940,10 +1044,13 @@ std::string WriteReport(const SuiteOptions& options, const RunInfo& info,
       if (row.scene == scene.name && !any) any = &row;
     }
     if (!any) continue;
+    const int parts = std::max(1, any->map_parts);
     const double mpp = any->map_area_km2 > 0 && any->map_width > 0
-                           ? std::sqrt(any->map_area_km2 * 1e6 / any->map_width / any->map_height)
+                           ? std::sqrt(any->map_area_km2 * 1e6 / parts / any->map_width /
+                                       any->map_height)
                            : 0;
     md << "| " << scene.name << " | " << any->scene_frames << " | " << scene.map_label << ", "
+       << (scene.parts.empty() ? std::string() : std::to_string(scene.parts.size()) + " maps of ")
        << any->map_width << " x " << any->map_height << " px, " << Fmt(mpp, mpp < 0.5 ? 3 : 2)
        << " m/px | " << scene.description << " |\n";
   }
@@ -1027,6 +1134,33 @@ std::string WriteReport(const SuiteOptions& options, const RunInfo& info,
            << Fmt(row.peak_rss_mb, 0) << " | "
            << (row.recall.size() > 1 ? Pct(row.recall[1]) : "n/a") << " |\n";
       }
+    }
+  }
+
+  if (!matcher_rows.empty()) {
+    md << "\n## Matching across dates (matcher level)\n\n"
+       << "Each method's detector, matcher and robust homography (the preset's RANSAC; the naive "
+          "baseline: OpenCV SIFT, ratio 0.8, cv::findHomography RANSAC 3 px) on image pairs of two "
+          "dates or sensors with exact truth, without retrieval. As in the localizer, the first "
+          "image is first scaled, and for a learned detector turned, by what altitude and compass "
+          "would tell it: the truth's scale and rotation at its centre. Correct: a match whose "
+          "first keypoint the truth maps within "
+       << Fmt(kCorrectPx, 0)
+       << " px of its second. Corner error: the mean distance between the first image's corners "
+          "mapped by the fitted and by the true transform (a failed fit counts as infinite).\n\n";
+    for (const PairSet& set : pair_sets) {
+      md << "- `" << set.name << "`: " << set.description << "\n";
+    }
+    md << "\n| pairs | method | matches | correct | precision | corners <= 5 px | corners <= 10 "
+          "px | median corner error (px) | time per pair (s) |\n"
+          "|---|---|--:|--:|--:|--:|--:|--:|--:|\n";
+    for (const MatcherRow& row : matcher_rows) {
+      md << "| " << row.set << " | " << row.method << " | " << Fmt(row.matches_mean, 0) << " | "
+         << Fmt(row.correct_mean, 1) << " | " << Pct(row.precision_pct) << " | "
+         << Pct(row.solved_5px_pct) << " | " << Pct(row.solved_10px_pct) << " | "
+         << (row.corner_error_median_px >= 1e9 ? std::string("failed")
+                                                : Fmt(row.corner_error_median_px, 1))
+         << " | " << Seconds(row.time_median_s) << " |\n";
     }
   }
 

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "bench/bench.h"
+#include "bench/matcher_table.h"
 
 namespace glvl::bench {
 
@@ -21,7 +22,9 @@ struct RunInfo {
 
 // Writes the markdown, JSON and plots into options.results and returns the markdown's path.
 std::string WriteReport(const SuiteOptions& options, const RunInfo& info,
-                        const std::vector<Scene>& scenes, const std::vector<RowResult>& rows);
+                        const std::vector<Scene>& scenes, const std::vector<RowResult>& rows,
+                        const std::vector<PairSet>& pair_sets,
+                        const std::vector<MatcherRow>& matcher_rows);
 
 // The headline table (best preset and the naive baseline per scene), as in the README.
 std::string HeadlineTable(const std::vector<Scene>& scenes, const std::vector<RowResult>& rows);

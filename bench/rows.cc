@@ -74,6 +74,151 @@ double LoadAverage() {
   return getloadavg(load, 1) == 1 ? load[0] : 0;
 }
 
+namespace {
+
+// A frame of a row: its scene part and name.
+struct RowFrame {
+  std::size_t part;
+  std::string name;
+};
+
+// Localizes `frames` (all of part `part`) with `method` and appends them to `row`, `results` and
+// `alt` (scored against the part's truth and second truth), and the part's map and index figures
+// to the row's. `prefix` goes before each frame's name in the records ("tile/").
+void RunPart(const SuiteOptions& options, const Scene& part, const Method& method,
+             const std::vector<std::string>& frames, const std::string& label,
+             const std::string& prefix, RowResult* row, std::vector<FrameResult>* results,
+             std::vector<FrameResult>* alt) {
+  const GeoMap map = GeoMap::Open(part.map);
+  if (row->map_width == 0) {
+    row->map_width = map.width();
+    row->map_height = map.height();
+  }
+  row->map_area_km2 += map.width() * map.height() * std::pow(map.meters_per_pixel(), 2) / 1e6;
+  const Camera camera = Camera::Load(part.camera);
+  const std::map<std::string, FrameMeta> metas =
+      part.meta.empty() ? std::map<std::string, FrameMeta>() : ReadFrameMetaCsv(part.meta);
+  const std::map<std::string, LatLon> truth = ReadTruthCsv(part.truth);
+  std::map<std::string, LatLon> truth_alt;
+  if (!part.truth_alt.empty()) truth_alt = ReadTruthCsv(part.truth_alt);
+
+  const bool interactive = ProgressBar::IsTerminal(2);
+  std::unique_ptr<Localizer> localizer;
+  std::unique_ptr<NaiveSiftBaseline> naive;
+  const std::string index_path = options.work + "/index/" + part.index_key + "-" +
+                                 (method.overrides.empty() ? method.preset : method.name) + ".idx";
+  if (method.naive) {
+    NaiveOptions naive_options;
+    naive_options.resolution_m = SiftIndexResolution(map);
+    naive_options.flann = method.flann;
+    std::cerr << label << ": SIFT over the whole map at " << naive_options.resolution_m
+              << " m/px\n";
+    naive = std::make_unique<NaiveSiftBaseline>(map, naive_options);
+    row->index_build_s += naive->build_seconds();
+    row->map_features += naive->map_features();
+    row->index_resolution_m = naive->resolution_m();
+    row->patches += 1;
+  } else {
+    ProgressBar bar(std::cerr, label + " index", interactive);
+    localizer = std::make_unique<Localizer>(
+        map, MethodConfig(method), index_path,
+        [&](std::size_t done, std::size_t total) { bar.Update(done, total); });
+    bar.Finish();
+    const PatchIndex& index = localizer->index();
+    row->index_build_s += index.build_seconds();
+    row->index_loaded = localizer->index_loaded() && (row->index_loaded || results->empty());
+    row->index_file_mb += fs::file_size(index_path) / 1e6;
+    row->index_resolution_m = index.resolution_m();
+    row->uncertainty_scale = localizer->options().uncertainty_scale;
+    row->uncertainty_floor_px = localizer->options().uncertainty_floor_px;
+    for (const PatchIndex::Entry& entry : index.entries()) row->patches += entry.empty ? 0 : 1;
+  }
+
+  const auto input_for = [&](const std::string& name) {
+    FrameInput input;
+    input.name = name;
+    input.camera = camera;
+    if (part.meta.empty()) {
+      input.meta = ReadImageMeta(part.frames + "/" + name);
+    } else {
+      const auto meta = metas.find(name);
+      if (meta != metas.end()) input.meta = meta->second;
+    }
+    if (!method.altitude) input.meta.rel_alt_m.reset();
+    if (!method.heading) input.meta.yaw_deg.reset();
+    return input;
+  };
+
+  std::vector<Fix> fixes;
+  ProgressBar bar(std::cerr, label, interactive);
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    bar.Update(i, frames.size(), frames[i]);
+    const cv::Mat image = cv::imread(part.frames + "/" + frames[i], cv::IMREAD_COLOR);
+    GLVL_CHECK_IO(!image.empty(), "cannot read frame " << frames[i]);
+    const FrameInput input = input_for(frames[i]);
+    fixes.push_back(naive ? naive->Localize(image, input) : localizer->Localize(image, input));
+  }
+  bar.Update(frames.size(), frames.size());
+  bar.Finish();
+
+  std::vector<FrameRecord> records;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    FrameRecord record;
+    const Fix& fix = fixes[i];
+    record.frame = frames[i];
+    record.success = fix.success;
+    record.sigma_m = fix.sigma_m;
+    record.time_s = fix.time_s;
+    record.inliers = fix.inliers;
+    record.candidates = fix.candidates_tried;
+    record.reason = fix.reason;
+    records.push_back(record);
+  }
+  std::vector<FrameResult> scored = ToFrameResults(records, fixes);
+  ScoreResults(truth, &scored);
+  for (std::size_t i = 0; i < scored.size(); ++i) {
+    if (scored[i].fix.success) records[i].error_m = scored[i].error_m;
+  }
+  if (!truth_alt.empty()) {
+    row->has_alt = true;
+    std::vector<FrameResult> scored_alt = ToFrameResults(records, fixes);
+    ScoreResults(truth_alt, &scored_alt);
+    for (std::size_t i = 0; i < scored_alt.size(); ++i) {
+      if (scored_alt[i].fix.success) records[i].error_alt_m = scored_alt[i].error_m;
+    }
+    alt->insert(alt->end(), scored_alt.begin(), scored_alt.end());
+  }
+  results->insert(results->end(), scored.begin(), scored.end());
+
+  // Retrieval alone: the rank of the first patch whose window holds the frame-centre truth.
+  if (localizer && method.retrieval && method.altitude) {
+    const int k = RecallK().back();
+    ProgressBar recall_bar(std::cerr, label + " recall", interactive);
+    for (std::size_t i = 0; i < frames.size(); ++i) {
+      recall_bar.Update(i, frames.size());
+      const cv::Mat image = cv::imread(part.frames + "/" + frames[i], cv::IMREAD_COLOR);
+      const std::vector<Candidate> candidates = localizer->Retrieve(image, input_for(frames[i]), k);
+      const cv::Point2d truth_pixel = map.Wgs84ToPixel(truth.at(frames[i]));
+      int rank = 0;
+      for (std::size_t c = 0; c < candidates.size(); ++c) {
+        if (localizer->index().entries()[candidates[c].patch].patch.Contains(truth_pixel)) {
+          rank = static_cast<int>(c) + 1;
+          break;
+        }
+      }
+      records[i].correct_rank = rank;
+    }
+    recall_bar.Update(frames.size(), frames.size());
+    recall_bar.Finish();
+  }
+  for (FrameRecord& record : records) {
+    record.frame = prefix + record.frame;
+    row->records.push_back(record);
+  }
+}
+
+}  // namespace
+
 RowResult RunRow(const SuiteOptions& options, const Scene& scene, const Method& method) {
   RegisterBuiltinPlugins();
   Timer wall;
@@ -88,12 +233,13 @@ RowResult RunRow(const SuiteOptions& options, const Scene& scene, const Method& 
     std::strftime(buffer, sizeof(buffer), "%Y-%m-%d %H:%M UTC", std::gmtime(&now));
     row.started = buffer;
   }
-  const GeoMap map = GeoMap::Open(scene.map);
-  row.map_width = map.width();
-  row.map_height = map.height();
-  row.map_area_km2 = map.width() * map.height() * std::pow(map.meters_per_pixel(), 2) / 1e6;
-
-  const std::vector<std::string> all = ListFrames(scene.frames);
+  // A composite scene's frames are chosen over all its parts, so that a subset (exhaustive rows)
+  // spreads over the parts; a part without chosen frames is not run at all.
+  const std::vector<Scene> parts = scene.parts.empty() ? std::vector<Scene>{scene} : scene.parts;
+  std::vector<RowFrame> all;
+  for (std::size_t p = 0; p < parts.size(); ++p) {
+    for (const std::string& name : ListFrames(parts[p].frames)) all.push_back({p, name});
+  }
   row.scene_frames = static_cast<int>(all.size());
   int count = 0;
   if (scene.copies > 0) {
@@ -101,127 +247,37 @@ RowResult RunRow(const SuiteOptions& options, const Scene& scene, const Method& 
   } else if (method.exhaustive && scene.simulated) {
     count = options.exhaustive_frames;
   }
-  const std::vector<std::string> names = EvenSubset(all, count);
-  row.frames = static_cast<int>(names.size());
-  const Camera camera = Camera::Load(scene.camera);
-  const std::map<std::string, FrameMeta> metas =
-      scene.meta.empty() ? std::map<std::string, FrameMeta>() : ReadFrameMetaCsv(scene.meta);
-  const std::map<std::string, LatLon> truth = ReadTruthCsv(scene.truth);
-  std::map<std::string, LatLon> truth_alt;
-  if (!scene.truth_alt.empty()) truth_alt = ReadTruthCsv(scene.truth_alt);
-
-  const std::string label = scene.name + " / " + method.name;
-  const bool interactive = ProgressBar::IsTerminal(2);
-  std::unique_ptr<Localizer> localizer;
-  std::unique_ptr<NaiveSiftBaseline> naive;
-  const std::string index_path = options.work + "/index/" + scene.index_key + "-" +
-                                 (method.overrides.empty() ? method.preset : method.name) + ".idx";
-  if (method.naive) {
-    NaiveOptions naive_options;
-    naive_options.resolution_m = SiftIndexResolution(map);
-    naive_options.flann = method.flann;
-    std::cerr << label << ": SIFT over the whole map at " << naive_options.resolution_m
-              << " m/px\n";
-    naive = std::make_unique<NaiveSiftBaseline>(map, naive_options);
-    row.index_build_s = naive->build_seconds();
-    row.map_features = naive->map_features();
-    row.index_resolution_m = naive->resolution_m();
-    row.patches = 1;
-  } else {
-    ProgressBar bar(std::cerr, label + " index", interactive);
-    localizer = std::make_unique<Localizer>(
-        map, MethodConfig(method), index_path,
-        [&](std::size_t done, std::size_t total) { bar.Update(done, total); });
-    bar.Finish();
-    const PatchIndex& index = localizer->index();
-    row.index_build_s = index.build_seconds();
-    row.index_loaded = localizer->index_loaded();
-    row.index_file_mb = fs::file_size(index_path) / 1e6;
-    row.index_resolution_m = index.resolution_m();
-    row.uncertainty_scale = localizer->options().uncertainty_scale;
-    row.uncertainty_floor_px = localizer->options().uncertainty_floor_px;
-    for (const PatchIndex::Entry& entry : index.entries()) row.patches += entry.empty ? 0 : 1;
-  }
-
-  const auto input_for = [&](const std::string& name) {
-    FrameInput input;
-    input.name = name;
-    input.camera = camera;
-    if (scene.meta.empty()) {
-      input.meta = ReadImageMeta(scene.frames + "/" + name);
-    } else {
-      const auto meta = metas.find(name);
-      if (meta != metas.end()) input.meta = meta->second;
+  std::vector<std::string> ids;
+  for (const RowFrame& frame : all) ids.push_back(std::to_string(frame.part) + "/" + frame.name);
+  const std::vector<std::string> chosen = EvenSubset(ids, count);
+  row.frames = static_cast<int>(chosen.size());
+  row.map_parts = 0;
+  std::vector<FrameResult> results, alt;
+  for (std::size_t p = 0; p < parts.size(); ++p) {
+    std::vector<std::string> frames;
+    for (std::size_t i = 0; i < all.size(); ++i) {
+      if (all[i].part == p && std::find(chosen.begin(), chosen.end(), ids[i]) != chosen.end()) {
+        frames.push_back(all[i].name);
+      }
     }
-    if (!method.altitude) input.meta.rel_alt_m.reset();
-    return input;
-  };
-
-  std::vector<Fix> fixes;
-  ProgressBar bar(std::cerr, label, interactive);
-  for (std::size_t i = 0; i < names.size(); ++i) {
-    bar.Update(i, names.size(), names[i]);
-    const cv::Mat image = cv::imread(scene.frames + "/" + names[i], cv::IMREAD_COLOR);
-    GLVL_CHECK_IO(!image.empty(), "cannot read frame " << names[i]);
-    const FrameInput input = input_for(names[i]);
-    fixes.push_back(naive ? naive->Localize(image, input) : localizer->Localize(image, input));
+    if (frames.empty()) continue;
+    ++row.map_parts;
+    const std::string label = scene.name + (scene.parts.empty() ? "" : " " + parts[p].name) +
+                              " / " + method.name;
+    RunPart(options, parts[p], method, frames, label,
+            scene.parts.empty() ? "" : parts[p].name + "/", &row, &results, &alt);
   }
-  bar.Update(names.size(), names.size());
-  bar.Finish();
-
-  for (std::size_t i = 0; i < names.size(); ++i) {
-    FrameRecord record;
-    const Fix& fix = fixes[i];
-    record.frame = names[i];
-    record.success = fix.success;
-    record.sigma_m = fix.sigma_m;
-    record.time_s = fix.time_s;
-    record.inliers = fix.inliers;
-    record.candidates = fix.candidates_tried;
-    record.reason = fix.reason;
-    row.records.push_back(record);
-  }
-  std::vector<FrameResult> results = ToFrameResults(row.records, fixes);
-  ScoreResults(truth, &results);
   row.summary = Summarize(results, row.index_build_s);
-  for (std::size_t i = 0; i < results.size(); ++i) {
-    if (results[i].fix.success) row.records[i].error_m = results[i].error_m;
-  }
-  if (!truth_alt.empty()) {
-    row.has_alt = true;
-    std::vector<FrameResult> alt = ToFrameResults(row.records, fixes);
-    ScoreResults(truth_alt, &alt);
-    row.summary_alt = Summarize(alt, row.index_build_s);
-    for (std::size_t i = 0; i < alt.size(); ++i) {
-      if (alt[i].fix.success) row.records[i].error_alt_m = alt[i].error_m;
-    }
-  }
-
-  // Retrieval alone: the rank of the first patch whose window holds the frame-centre truth.
-  if (localizer && method.retrieval && method.altitude) {
-    const int k = RecallK().back();
+  if (row.has_alt) row.summary_alt = Summarize(alt, row.index_build_s);
+  if (!method.naive && method.retrieval && method.altitude) {
     std::vector<int> hits(RecallK().size(), 0);
-    ProgressBar recall_bar(std::cerr, label + " recall", interactive);
-    for (std::size_t i = 0; i < names.size(); ++i) {
-      recall_bar.Update(i, names.size());
-      const cv::Mat image = cv::imread(scene.frames + "/" + names[i], cv::IMREAD_COLOR);
-      const std::vector<Candidate> candidates = localizer->Retrieve(image, input_for(names[i]), k);
-      const cv::Point2d truth_pixel = map.Wgs84ToPixel(truth.at(names[i]));
-      int rank = 0;
-      for (std::size_t c = 0; c < candidates.size(); ++c) {
-        if (localizer->index().entries()[candidates[c].patch].patch.Contains(truth_pixel)) {
-          rank = static_cast<int>(c) + 1;
-          break;
-        }
-      }
-      row.records[i].correct_rank = rank;
+    for (const FrameRecord& record : row.records) {
       for (std::size_t j = 0; j < RecallK().size(); ++j) {
-        if (rank > 0 && rank <= RecallK()[j]) ++hits[j];
+        if (record.correct_rank > 0 && record.correct_rank <= RecallK()[j]) ++hits[j];
       }
     }
-    recall_bar.Update(names.size(), names.size());
-    recall_bar.Finish();
-    for (int hit : hits) row.recall.push_back(100.0 * hit / names.size());
+    const double frames = std::max<double>(1, row.records.size());
+    for (int hit : hits) row.recall.push_back(100.0 * hit / frames);
   }
   row.load_after = LoadAverage();
   row.wall_s = wall.Seconds();
@@ -259,6 +315,7 @@ void RowResult::Save(const std::string& path) const {
   config.Set("index_resolution_m", index_resolution_m);
   config.Set("map_width", map_width);
   config.Set("map_height", map_height);
+  config.Set("map_parts", map_parts);
   config.Set("map_area_km2", map_area_km2);
   config.Set("map_features", static_cast<double>(map_features));
   config.Set("recall", recall);
@@ -329,6 +386,7 @@ RowResult RowResult::Load(const std::string& path) {
   config.Read("index_resolution_m", &row.index_resolution_m);
   config.Read("map_width", &row.map_width);
   config.Read("map_height", &row.map_height);
+  config.Read("map_parts", &row.map_parts);
   config.Read("map_area_km2", &row.map_area_km2);
   double map_features = 0;
   config.Read("map_features", &map_features);

@@ -1,5 +1,7 @@
 // The benchmark's scenes and methods, and their preparation: simulated flights over the turku
-// test region, the turku map degraded to 1 m/px, and the mosaics of the scaling study.
+// test region, the turku map degraded to 1 m/px, the mosaics of the scaling study, and the
+// cross-date flights (frames rendered from one date of the shared crossdate pairs, searched on
+// the other).
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -108,23 +110,113 @@ SimulationOptions SimulationFor(const SuiteOptions& options, const std::string& 
   return SimulationOptions::FromConfig(config);
 }
 
-void Simulate(const SuiteOptions& options, const std::string& scene) {
-  const std::string dir = options.SimDir() + "/" + scene;
-  const SimulationOptions simulation = SimulationFor(options, scene);
-  const std::string signature = simulation.ToConfig().ToYaml();
+// Renders the flight `simulation` over `map_path` into `dir` unless the frames there were made
+// with the same options.
+void SimulateFlight(const std::string& label, const std::string& map_path,
+                    const SimulationOptions& simulation, const std::string& dir) {
+  const std::string signature = "map: " + map_path + "\n" + simulation.ToConfig().ToYaml();
   const std::string marker = dir + "/bench-simulation.yaml";
   if (fs::exists(marker) && ReadText(marker) == signature) {
-    std::cerr << "glvl-bench: scene " << scene << ": simulated frames in " << dir
-              << " are current\n";
+    std::cerr << "glvl-bench: " << label << ": simulated frames in " << dir << " are current\n";
     return;
   }
-  const GeoMap map = GeoMap::Open(TurkuTiles(options));
-  ProgressBar bar(std::cerr, "simulate " + scene, ProgressBar::IsTerminal(2));
+  const GeoMap map = GeoMap::Open(map_path);
+  ProgressBar bar(std::cerr, "simulate " + label, ProgressBar::IsTerminal(2));
   const SimulationReport report = glvl::Simulate(
       map, simulation, dir, [&](std::size_t done, std::size_t total) { bar.Update(done, total); });
   bar.Finish();
   std::cerr << "glvl-bench: simulated " << dir << ": " << report.BriefReport() << "\n";
   WriteText(marker, signature);
+}
+
+void Simulate(const SuiteOptions& options, const std::string& scene) {
+  SimulateFlight("scene " + scene, TurkuTiles(options), SimulationFor(options, scene),
+                 options.SimDir() + "/" + scene);
+}
+
+// ---- cross-date scenes --------------------------------------------------------------------------
+
+std::string CrossDateDir(const SuiteOptions& options) { return options.data + "/crossdate"; }
+
+// An xBD tile: the same 460 m square before (pre, the map) and after (post, the frames) the fire.
+struct XbdTile {
+  std::string name;  // "santa-rosa-wildfire_00000012"
+  std::string pre, post;
+};
+
+std::vector<XbdTile> XbdTiles(const SuiteOptions& options) {
+  const std::string dir = CrossDateDir(options) + "/xbd_santa_rosa";
+  std::vector<XbdTile> tiles;
+  if (!fs::is_directory(dir)) return tiles;
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    const std::string file = entry.path().filename().string();
+    const std::string suffix = "_pre.tif";
+    if (file.size() <= suffix.size() ||
+        file.compare(file.size() - suffix.size(), suffix.size(), suffix) != 0) {
+      continue;
+    }
+    XbdTile tile;
+    tile.name = file.substr(0, file.size() - suffix.size());
+    tile.pre = entry.path().string();
+    tile.post = dir + "/" + tile.name + "_post.tif";
+    if (fs::exists(tile.post)) tiles.push_back(tile);
+  }
+  std::sort(tiles.begin(), tiles.end(),
+            [](const XbdTile& a, const XbdTile& b) { return a.name < b.name; });
+  return tiles;
+}
+
+// A cross-date flight: the realistic preset (mild photometric effects and change on top of the
+// real change between the dates), a random walk that steers around the map's holes, a compass
+// heading with 5 degrees of noise in meta.csv, `spacing_s` seconds between frames at 12 m/s.
+SimulationOptions CrossDateSimulation(int frames, double spacing_s, int seed) {
+  Config config = SimulationPreset("realistic");
+  Config overrides;
+  overrides.Set("seed", seed);
+  Config flight = overrides.Block("flight");
+  flight.Set("frames", frames);
+  flight.Set("path", std::string("random_walk"));
+  flight.Set("frame_interval_s", spacing_s);
+  Config meta = overrides.Block("meta");
+  meta.Set("heading", true);
+  meta.Set("heading_noise_deg", 5.0);
+  config.Merge(Config::Parse(overrides.ToYaml(), "glvl-bench"));
+  return SimulationOptions::FromConfig(config);
+}
+
+std::string XbdSimDir(const SuiteOptions& options, const XbdTile& tile) {
+  return options.SimDir() + "/xbd/" + tile.name;
+}
+
+// Frames of every xBD tile rendered from its post-fire image, 72 m apart. A tile whose post image
+// has no room for a footprint (its holes) is skipped, the reason in its folder's skipped.txt.
+void SimulateXbd(const SuiteOptions& options) {
+  const std::vector<XbdTile> tiles = XbdTiles(options);
+  for (std::size_t i = 0; i < tiles.size(); ++i) {
+    const std::string dir = XbdSimDir(options, tiles[i]);
+    const SimulationOptions simulation =
+        CrossDateSimulation(options.crossdate_tile_frames, 6.0, 100 + static_cast<int>(i));
+    const std::string skipped = dir + "/skipped.txt";
+    const std::string signature = "map: " + tiles[i].post + "\n" + simulation.ToConfig().ToYaml();
+    if (fs::exists(skipped) && ReadText(skipped).rfind(signature, 0) == 0) continue;
+    try {
+      SimulateFlight("xbd " + tiles[i].name, tiles[i].post, simulation, dir);
+      fs::remove(skipped);
+    } catch (const std::exception& e) {
+      fs::create_directories(dir);
+      WriteText(skipped, signature + "# " + e.what() + "\n");
+      std::cerr << "glvl-bench: xbd " << tiles[i].name << ": skipped: " << e.what() << "\n";
+    }
+  }
+}
+
+std::string JoplinDir(const SuiteOptions& options) { return CrossDateDir(options) + "/joplin"; }
+
+void SimulateJoplin(const SuiteOptions& options) {
+  if (!fs::exists(JoplinDir(options) + "/joplin_post.tif")) return;
+  SimulateFlight("joplin", JoplinDir(options) + "/joplin_post.tif",
+                 CrossDateSimulation(options.crossdate_frames, 4.0, 12),
+                 options.SimDir() + "/joplin");
 }
 
 void WriteDegraded(const SuiteOptions& options) {
@@ -228,7 +320,8 @@ std::string SuiteOptions::Signature() const {
   return GLVL_MESSAGE("frames " << frames << " exhaustive_frames " << exhaustive_frames
                                 << " scaling_frames " << scaling_frames
                                 << " scaling_exhaustive_frames " << scaling_exhaustive_frames
-                                << " quick " << quick);
+                                << " crossdate_tile_frames " << crossdate_tile_frames
+                                << " crossdate_frames " << crossdate_frames << " quick " << quick);
 }
 
 const std::vector<int>& RecallK() {
@@ -288,6 +381,68 @@ std::vector<Scene> Scenes(const SuiteOptions& options) {
   scene.meta = sim + "/turku-hard/meta.csv";
   scene.camera = sim + "/turku-hard/camera.yaml";
   scenes.push_back(scene);
+
+  if (options.crossdate) {
+    // xBD: each tile a map of its own (pre-fire), searched for frames rendered from its post-fire
+    // image: a frame knows its area to about 460 m, as with a coarse position prior.
+    Scene xbd;
+    xbd.name = "xbd-santa-rosa";
+    xbd.simulated = xbd.cross_date = true;
+    xbd.map_label = "xBD pre-fire tiles";
+    int tiles = 0;
+    std::vector<std::string> skipped;
+    for (const XbdTile& tile : XbdTiles(options)) {
+      ++tiles;
+      const std::string dir = XbdSimDir(options, tile);
+      if (!fs::exists(dir + "/truth.csv") || fs::exists(dir + "/skipped.txt")) {
+        skipped.push_back(tile.name.substr(tile.name.rfind('_') + 1));
+        continue;
+      }
+      Scene part;
+      part.name = tile.name.substr(tile.name.rfind('_') + 1);  // "00000012"
+      part.simulated = part.cross_date = true;
+      part.map = tile.pre;
+      part.map_label = "xBD " + part.name + " pre-fire";
+      part.index_key = "xbd-" + part.name;
+      part.frames = dir + "/frames";
+      part.truth = dir + "/truth.csv";
+      part.meta = dir + "/meta.csv";
+      part.camera = dir + "/camera.yaml";
+      xbd.parts.push_back(part);
+    }
+    if (!xbd.parts.empty()) {
+      xbd.description = GLVL_MESSAGE(
+          "cross-date: frames rendered from the post-fire (Oct 2017) satellite tiles of Santa "
+          "Rosa, searched on the pre-fire ones (May/June 2017, partly another satellite and "
+          "off-nadir angle), each tile its own 460 m map; "
+          << options.crossdate_tile_frames << " frames per tile, 72 m apart, 100-150 m, "
+          << xbd.parts.size() << " of " << tiles << " tiles"
+          << (skipped.empty() ? std::string()
+                              : " (no room for a footprint in the post image of " +
+                                    Join(skipped) + ")")
+          << "; pre/post co-registered to 1-4 m");
+      scenes.push_back(xbd);
+    }
+    if (fs::exists(options.SimDir() + "/joplin/truth.csv")) {
+      scene = Scene();
+      scene.name = "joplin";
+      scene.simulated = scene.cross_date = true;
+      scene.targeted = false;
+      scene.description = GLVL_MESSAGE(
+          "cross-date stress case: frames rendered from the aerial image of Joplin after the May "
+          "2011 tornado, searched on the one before (debris, stripped trees, tarps); "
+          << options.crossdate_frames << " frames, 48 m apart, 100-150 m; reported, not targeted");
+      scene.map = JoplinDir(options) + "/joplin_pre.tif";
+      scene.map_label = "Joplin before the tornado";
+      scene.index_key = "joplin";
+      const std::string dir = options.SimDir() + "/joplin";
+      scene.frames = dir + "/frames";
+      scene.truth = dir + "/truth.csv";
+      scene.meta = dir + "/meta.csv";
+      scene.camera = dir + "/camera.yaml";
+      scenes.push_back(scene);
+    }
+  }
 
   if (options.scaling) {
     for (int copies : {1, 4, 16, 64}) {
@@ -358,6 +513,18 @@ std::vector<Method> Methods() {
   method.preset = "dnn-xfeat";
   method.overrides = "index: {upsample: 3}\nlocalizer: {frame_blur_px: 1}\n";
   methods.push_back(method);
+  // XFeat + LightGlue behind the screen (issue 12), and the learned methods without the compass
+  // heading in meta.csv: the rotation search.
+  method = Method();
+  method.learned = true;
+  method.name = method.preset = "xfeat-lightglue";
+  methods.push_back(method);
+  method.heading = false;
+  method.name = "xfeat-lightglue-no-heading";
+  methods.push_back(method);
+  method.name = "dnn-xfeat-no-heading";
+  method.preset = "dnn-xfeat";
+  methods.push_back(method);
   return methods;
 }
 
@@ -374,6 +541,16 @@ std::vector<Method> MethodsFor(const Scene& scene) {
   for (const Method& method : Methods()) {
     if (scene.copies > 0) {
       if (method.name == "sift" || method.name == "sift-exhaustive") methods.push_back(method);
+    } else if (scene.cross_date) {
+      // Every preset, with and without a heading for the learned ones, and the naive baseline;
+      // not the non-preset variants of the learned-plugin study.
+      if (method.overrides.empty() && method.name != "sift-no-altitude") {
+        methods.push_back(method);
+      }
+    } else if (method.name == "xfeat-lightglue" || !method.heading) {
+      // The cross-date methods also where the same-source figures must hold (turku, brighton);
+      // without a heading on the 1 m/px map, where the issue measured the rotation search.
+      if (method.heading || scene.name == "turku-1m") methods.push_back(method);
     } else if (method.name == "sift-no-altitude") {
       if (scene.name == "turku-native") methods.push_back(method);
     } else if (method.learned) {
@@ -411,6 +588,10 @@ void PrepareScenes(const SuiteOptions& options) {
   fs::create_directories(options.work + "/maps");
   Simulate(options, "turku");
   Simulate(options, "turku-hard");
+  if (options.crossdate) {
+    SimulateXbd(options);
+    SimulateJoplin(options);
+  }
   WriteDegraded(options);
   if (options.scaling) {
     for (int n : {2, 4, 8}) WriteMosaic(options, n);

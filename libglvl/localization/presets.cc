@@ -75,6 +75,21 @@ const PresetEntry kPresets[] = {
      "retriever: {name: dnn, model: glvl_separate}\n"
      "ransac: {min_inliers: 10}\n"
      "localizer: {uncertainty_scale: 4.5}\n"},
+    // Cross-date matching (issue 12): XFeat's features matched by LightGlue (LighterGlue), the
+    // only method that finds most frames rendered from a map of another date (the xBD scene,
+    // bench/results/). LightGlue costs 0.3-0.4 s a pair on 2 cores, so every candidate (and every
+    // turn of the rotation search) is screened with mutual nearest neighbours first and only the
+    // best pair is matched by it (screen.keep 1; a screen with early_exit_inliers is taken as it
+    // is). The index is read at the map's own resolution (upsample 1): XFeat has no scale space,
+    // and the frames scaled down to a coarse map match it better than to its enlargement.
+    {"xfeat-lightglue",
+     "XFeat + LightGlue behind a nearest-neighbour screen: robust to a map of another date",
+     "detector: {name: dnn, model: xfeat, max_features: 2000}\n"
+     "matcher: {name: lightglue, max_keypoints: 512}\n"
+     "retriever: {name: vlad, words: 64}\n"
+     "index: {upsample: 1}\n"
+     "screen: {keep: 1}\n"
+     "ransac: {min_inliers: 10}\n"},
     {"dnn-glvl-sift", "GLVL learned retrieval + RootSIFT matching",
      "detector: {name: sift, max_features: 2500, contrast_threshold: 0.01}\n"
      "matcher: {name: bruteforce, ratio: 0.9, mutual: false}\n"
