@@ -38,6 +38,12 @@ bool LocalizerOptions::IsValid(std::string* error) const {
   } else if (!(heading_tolerance_deg >= 0 && heading_tolerance_deg <= 180)) {
     *error = GLVL_MESSAGE("LocalizerOptions.heading_tolerance_deg = " << heading_tolerance_deg
                                                                       << ", must be in [0, 180]");
+  } else if (!(max_anisotropy == 0 || max_anisotropy >= 1)) {
+    *error = GLVL_MESSAGE("LocalizerOptions.max_anisotropy = " << max_anisotropy
+                                                               << ", must be 0 (off) or >= 1");
+  } else if (!(turn_tolerance_deg > 0 && turn_tolerance_deg <= 180)) {
+    *error = GLVL_MESSAGE("LocalizerOptions.turn_tolerance_deg = " << turn_tolerance_deg
+                                                                   << ", must be in (0, 180]");
   } else if (!(uncertainty_scale > 0 && uncertainty_floor_px >= 0)) {
     *error = GLVL_MESSAGE("LocalizerOptions.uncertainty_scale = "
                           << uncertainty_scale << ", uncertainty_floor_px = "
@@ -51,6 +57,9 @@ bool LocalizerOptions::IsValid(std::string* error) const {
   } else if (screen_max_features < 0) {
     *error = GLVL_MESSAGE("LocalizerOptions.screen_max_features = " << screen_max_features
                                                                     << ", must be >= 0 (0: all)");
+  } else if (!(screen_search_crop > 0 && screen_search_crop <= 1)) {
+    *error = GLVL_MESSAGE("LocalizerOptions.screen_search_crop = " << screen_search_crop
+                                                                   << ", must be in (0, 1]");
   } else if (!(screen_refine_turn_deg >= 0 && screen_refine_turn_deg <= 180)) {
     *error = GLVL_MESSAGE("LocalizerOptions.screen_refine_turn_deg = "
                           << screen_refine_turn_deg << ", must be in [0, 180] (0: never)");
@@ -74,6 +83,8 @@ LocalizerOptions LocalizerOptions::FromConfig(Config& config) {
   block.Read("scale_tolerance", &options.scale_tolerance);
   block.Read("rotation_step_deg", &options.rotation_step_deg);
   block.Read("heading_tolerance_deg", &options.heading_tolerance_deg);
+  block.Read("turn_tolerance_deg", &options.turn_tolerance_deg);
+  block.Read("max_anisotropy", &options.max_anisotropy);
   block.Read("uncertainty_scale", &options.uncertainty_scale);
   block.Read("uncertainty_floor_px", &options.uncertainty_floor_px);
   block.Read("max_frame_size", &options.max_frame_size);
@@ -90,6 +101,7 @@ LocalizerOptions LocalizerOptions::FromConfig(Config& config) {
   screen.Read("keep", &options.screen_keep);
   screen.Read("max_features", &options.screen_max_features);
   screen.Read("refine_turn_deg", &options.screen_refine_turn_deg);
+  screen.Read("search_crop", &options.screen_search_crop);
   screen.Accept("matcher");
   screen.CheckNoUnknownKeys();
   ThrowIfInvalid(options, screen.Where());
@@ -127,6 +139,7 @@ struct FrameSetup {
 // descriptor.
 struct PreparedFrame {
   cv::Mat scaled;  // the gray frame at this scale (resized, blurred), for the scale's other turns
+  double rotation_deg = 0;  // the turn the detector saw (0 for a rotation-invariant one)
   Features features;
   std::vector<cv::Point2d> points;
   cv::Mat descriptor;
@@ -176,9 +189,10 @@ struct Localizer::Impl {
   FrameSetup Setup(const cv::Mat& image, const FrameInput& frame) const;
   // The frame at `resize`, turned by `rotation_deg` for what is not rotation invariant. With
   // `same_scale`, a frame prepared at the same resize, its scaled image (and a rotation-invariant
-  // detector's features) are taken from it rather than computed again.
+  // detector's features) are taken from it rather than computed again. With `crop` < 1, a
+  // detector that is not rotation invariant sees only that central fraction of each side.
   PreparedFrame Prepare(const FrameSetup& setup, double resize, double rotation_deg,
-                        const PreparedFrame* same_scale = nullptr) const;
+                        const PreparedFrame* same_scale = nullptr, double crop = 1.0) const;
   // The frame against one candidate patch with `with`: matches, robust homography and the
   // plausibility checks (scale against altitude, heading against the prior). With
   // `max_features` > 0, only that many of each side's strongest features.
@@ -333,7 +347,7 @@ FrameSetup Localizer::Impl::Setup(const cv::Mat& image, const FrameInput& frame)
 }
 
 PreparedFrame Localizer::Impl::Prepare(const FrameSetup& setup, double resize, double rotation_deg,
-                                       const PreparedFrame* same_scale) const {
+                                       const PreparedFrame* same_scale, double crop) const {
   PreparedFrame prepared;
   const cv::Mat& gray = setup.gray;
   cv::Mat scaled = gray;
@@ -348,17 +362,32 @@ PreparedFrame Localizer::Impl::Prepare(const FrameSetup& setup, double resize, d
     }
   }
   prepared.scaled = scaled;
-  // `turned`: `scaled` turned clockwise on a canvas that holds all of it, the corners filled with
-  // the frame's mean (a learned model normalises over the whole input), and a mask that keeps
-  // keypoints two cells off the corners' edges. Only a detector or retriever that is not rotation
-  // invariant sees it.
-  cv::Mat turned = scaled, mask;
-  cv::Matx23d scaled_from_turned(1, 0, 0, 0, 1, 0);
+  const bool turn_detector = !detector->RotationInvariant();
+  prepared.rotation_deg = turn_detector ? rotation_deg : 0;
+  // `source`: the scaled frame, or for a detector that is not rotation invariant its central
+  // `crop` (a fraction of each side), where the rotation search looks.
+  cv::Mat source = scaled;
+  cv::Point2d offset(0, 0);
+  if (crop < 1 && turn_detector) {
+    const int w = std::max(32, static_cast<int>(std::lround(scaled.cols * crop)));
+    const int h = std::max(32, static_cast<int>(std::lround(scaled.rows * crop)));
+    const cv::Rect window((scaled.cols - std::min(w, scaled.cols)) / 2,
+                          (scaled.rows - std::min(h, scaled.rows)) / 2, std::min(w, scaled.cols),
+                          std::min(h, scaled.rows));
+    source = scaled(window);
+    offset = cv::Point2d(window.x, window.y);
+  }
+  // `turned`: `source` turned clockwise on a canvas that holds all of it, the corners filled
+  // with the frame's mean (a learned model normalises over the whole input), and a mask that
+  // keeps keypoints two cells off the corners' edges. Only a detector or retriever that is not
+  // rotation invariant sees it.
+  cv::Mat turned = source, mask;
+  cv::Matx23d source_from_turned(1, 0, 0, 0, 1, 0);
   if (rotation_deg != 0) {
-    const cv::Point2f middle((scaled.cols - 1) / 2.0f, (scaled.rows - 1) / 2.0f);
+    const cv::Point2f middle((source.cols - 1) / 2.0f, (source.rows - 1) / 2.0f);
     // OpenCV's angle turns the content counterclockwise on screen.
     cv::Mat turn = cv::getRotationMatrix2D(middle, -rotation_deg, 1.0);
-    const cv::Rect2f bounds = cv::RotatedRect(middle, scaled.size(), rotation_deg).boundingRect2f();
+    const cv::Rect2f bounds = cv::RotatedRect(middle, source.size(), rotation_deg).boundingRect2f();
     const cv::Size canvas(cvCeil(bounds.width), cvCeil(bounds.height));
     turn.at<double>(0, 2) += (canvas.width - 1) / 2.0 - middle.x;
     turn.at<double>(1, 2) += (canvas.height - 1) / 2.0 - middle.y;
@@ -366,30 +395,30 @@ PreparedFrame Localizer::Impl::Prepare(const FrameSetup& setup, double resize, d
     // and the scale's other turns reuse them), which a warp onto a canvas of the same size (a
     // half turn) would overwrite.
     cv::Mat warped;
-    cv::warpAffine(scaled, warped, turn, canvas, cv::INTER_LINEAR, cv::BORDER_CONSTANT,
-                   cv::mean(scaled));
+    cv::warpAffine(source, warped, turn, canvas, cv::INTER_LINEAR, cv::BORDER_CONSTANT,
+                   cv::mean(source));
     turned = warped;
-    cv::warpAffine(cv::Mat(scaled.size(), CV_8U, cv::Scalar(255)), mask, turn, canvas,
+    cv::warpAffine(cv::Mat(source.size(), CV_8U, cv::Scalar(255)), mask, turn, canvas,
                    cv::INTER_NEAREST, cv::BORDER_CONSTANT);
     cv::erode(mask, mask, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(33, 33)));
     cv::Mat inverse;
     cv::invertAffineTransform(turn, inverse);
-    scaled_from_turned = cv::Matx23d(inverse);
+    source_from_turned = cv::Matx23d(inverse);
   }
-  const bool turn_detector = !detector->RotationInvariant();
   if (!turn_detector && same_scale != nullptr) {
     prepared.features = same_scale->features;
     prepared.points = same_scale->points;
   } else {
     prepared.features = turn_detector ? detector->Detect(turned, mask) : detector->Detect(scaled);
-    const cv::Matx23d scaled_from_detected =
-        turn_detector ? scaled_from_turned : cv::Matx23d(1, 0, 0, 0, 1, 0);
+    const cv::Matx23d source_from_detected =
+        turn_detector ? source_from_turned : cv::Matx23d(1, 0, 0, 0, 1, 0);
     // Keypoints in frame pixels, undistorted when the camera has distortion.
     const double sx = static_cast<double>(gray.cols) / scaled.cols;
     const double sy = static_cast<double>(gray.rows) / scaled.rows;
     for (const cv::KeyPoint& keypoint : prepared.features.keypoints) {
-      const cv::Vec2d p = scaled_from_detected * cv::Vec3d(keypoint.pt.x, keypoint.pt.y, 1);
-      prepared.points.push_back({(p[0] + 0.5) * sx - 0.5, (p[1] + 0.5) * sy - 0.5});
+      const cv::Vec2d p = source_from_detected * cv::Vec3d(keypoint.pt.x, keypoint.pt.y, 1);
+      prepared.points.push_back(
+          {(p[0] + offset.x + 0.5) * sx - 0.5, (p[1] + offset.y + 0.5) * sy - 0.5});
     }
     const std::optional<Camera>& camera = setup.camera;
     if (camera && camera->HasDistortion() && !prepared.points.empty()) {
@@ -442,13 +471,37 @@ Attempt Localizer::Impl::TryCandidate(const Matcher& with, const FrameSetup& set
     // Plausibility: the ground scale and heading the homography implies.
     const cv::Matx22d J = HomographyJacobian(report.target_from_source, setup.centre);
     const double mpp = std::sqrt(std::abs(cv::determinant(J))) * index.resolution_m();
-    if (setup.expected_mpp && options.scale_tolerance > 0) {
+    if (options.max_anisotropy > 0) {
+      cv::Matx21d singular;
+      cv::SVD::compute(J, singular, cv::SVD::NO_UV);
+      const double anisotropy = singular(0) / std::max(singular(1), 1e-12);
+      if (anisotropy > options.max_anisotropy) {
+        report.success = false;
+        attempt.implausible = true;
+        report.reason = GLVL_MESSAGE("the homography stretches the frame " << anisotropy
+                                     << " times more one way than the other (more than "
+                                     << "max_anisotropy " << options.max_anisotropy
+                                     << "): not a view of flat ground");
+      }
+    }
+    if (report.success && setup.expected_mpp && options.scale_tolerance > 0) {
       const double ratio = mpp / *setup.expected_mpp;
       if (ratio > options.scale_tolerance || ratio < 1 / options.scale_tolerance) {
         report.success = false;
         attempt.implausible = true;
         report.reason = GLVL_MESSAGE("scale " << mpp << " m/px, expected " << *setup.expected_mpp
                                               << " from altitude and focal length");
+      }
+    }
+    if (report.success && !detector->RotationInvariant() && options.turn_tolerance_deg < 180) {
+      const double turn = ImageRotationDeg(report.target_from_source, setup.centre);
+      if (std::abs(AngleDifference(turn, prepared.rotation_deg)) > options.turn_tolerance_deg) {
+        report.success = false;
+        attempt.implausible = true;
+        report.reason = GLVL_MESSAGE("the homography turns the frame " << turn
+                                     << " deg, matched at a turn of " << prepared.rotation_deg
+                                     << " deg (more than turn_tolerance_deg "
+                                     << options.turn_tolerance_deg << ")");
       }
     }
     if (report.success && meta.yaw_deg && options.heading_tolerance_deg > 0) {
@@ -517,8 +570,9 @@ Attempt Localizer::Impl::MatchScale(const FrameSetup& setup, double resize, cons
                                     int* candidates_tried) const {
   std::vector<PreparedFrame> turns;  // the first turn's scaled image serves the others
   turns.reserve(setup.rotations.size());
-  const auto prepare = [&](double rotation) -> const PreparedFrame& {
-    turns.push_back(Prepare(setup, resize, rotation, turns.empty() ? nullptr : &turns.front()));
+  const auto prepare = [&](double rotation, double crop = 1.0) -> const PreparedFrame& {
+    turns.push_back(
+        Prepare(setup, resize, rotation, turns.empty() ? nullptr : &turns.front(), crop));
     return turns.back();
   };
   if (options.screen_keep == 0) {
@@ -546,9 +600,12 @@ Attempt Localizer::Impl::MatchScale(const FrameSetup& setup, double resize, cons
   const int min_inliers = options.ransac.min_inliers;
   for (std::size_t begin = 0; begin < setup.rotations.size() && !best.success;) {
     const std::size_t end = begin == 0 ? setup.searched : begin + 1;
+    // A rotation search looks at the frame's centre only (search_crop); the kept pairs are
+    // matched on the whole frame.
+    const double crop = end - begin > 1 ? options.screen_search_crop : 1.0;
     std::vector<Hypothesis> hypotheses;
     for (std::size_t turn = begin; turn < end; ++turn) {
-      const PreparedFrame& prepared = prepare(setup.rotations[turn]);
+      const PreparedFrame& prepared = prepare(setup.rotations[turn], crop);
       if (static_cast<int>(prepared.features.size()) < min_inliers) {
         if (best.reason.empty()) {
           best.reason = GLVL_MESSAGE("only " << prepared.features.size()
@@ -582,19 +639,25 @@ Attempt Localizer::Impl::MatchScale(const FrameSetup& setup, double resize, cons
     Attempt group;
     int best_failed_inliers = -1;
     for (const Hypothesis& hypothesis : hypotheses) {
-      // Upright by the screen's homography when it turns the frame away from the screened turn.
+      // Upright by the screen's homography when it turns the frame away from the screened turn,
+      // and whole when the screen saw its centre only.
       const PreparedFrame* prepared = &turns[hypothesis.turn];
       std::optional<PreparedFrame> upright;
       const Attempt& screened = hypothesis.screened;
+      double turn = setup.rotations[hypothesis.turn];
+      bool again = crop < 1 && !detector->RotationInvariant();
       if (screened.success && options.screen_refine_turn_deg > 0 &&
           !(detector->RotationInvariant() && retriever->RotationInvariant())) {
-        const double turn = std::fmod(
+        const double seen = std::fmod(
             ImageRotationDeg(screened.homography.target_from_source, setup.centre) + 720, 360);
-        const double off = AngleDifference(turn, setup.rotations[hypothesis.turn]);
-        if (std::abs(off) > options.screen_refine_turn_deg) {
-          upright = Prepare(setup, resize, turn, &turns.front());
-          prepared = &*upright;
+        if (std::abs(AngleDifference(seen, turn)) > options.screen_refine_turn_deg) {
+          turn = seen;
+          again = true;
         }
+      }
+      if (again) {
+        upright = Prepare(setup, resize, turn, &turns.front());
+        prepared = &*upright;
       }
       KeepBetter(TryCandidate(*matcher, setup, *prepared, hypothesis.candidate, meta), &group,
                  &best_failed_inliers);

@@ -60,6 +60,17 @@ struct LocalizerOptions {
   // than this. 0 (the default) disables the check: the detectors are rotation invariant, and a
   // DJI GimbalYawDegree can be 180 degrees off the image (brighton's return leg is).
   double heading_tolerance_deg = 0;
+  // For a detector that is not rotation invariant, reject a homography that turns the frame more
+  // than this from the turn it was matched at: such a detector (XFeat) finds the same points only
+  // within 20-30 degrees of upright, so a fit far outside that is made of chance matches. Also
+  // ranks the screened pairs (an implausible one last). In (0, 180]; 180 disables the check.
+  double turn_tolerance_deg = 30;
+  // Reject a homography whose local stretch at the frame centre, the ratio of the singular values
+  // of its Jacobian there, exceeds this: a nadir view of flat ground gives about 1, a camera
+  // tilted t from nadir 1 / cos(t) (1.2: 34 degrees). A fit to chance matches is usually
+  // stretched far more (1.2-2.1 for the wrong cross-date fixes of the benchmark, at most 1.15 for
+  // the right ones). >= 1; 0 disables the check.
+  double max_anisotropy = 1.2;
   // Uncertainty model: sigma_m = sqrt((uncertainty_scale * s_cov)^2 + (uncertainty_floor_px *
   // r)^2), with s_cov the 68% radius in metres of the propagated covariance at the frame centre
   // and r the index resolution (m/px). The floor is in index pixels because what the covariance
@@ -98,6 +109,12 @@ struct LocalizerOptions {
   // steps find the turn and this puts the frame upright. 0: never. Only for a detector that is
   // not rotation invariant.
   double screen_refine_turn_deg = 10;
+  // The rotation search (no heading) screens its turns on the frame's centre only, this fraction
+  // of each side (`screen.search_crop`), then matches the kept pair on the whole frame: a learned
+  // detector's pass costs in proportion to the pixels, and eight of them on whole frames cost
+  // more than the matching. 1 (the default): the whole frame. Only for a detector that is not
+  // rotation invariant.
+  double screen_search_crop = 1;
 
   IndexOptions index;
   RansacOptions ransac;
