@@ -57,9 +57,6 @@ bool LocalizerOptions::IsValid(std::string* error) const {
   } else if (screen_max_features < 0) {
     *error = GLVL_MESSAGE("LocalizerOptions.screen_max_features = " << screen_max_features
                                                                     << ", must be >= 0 (0: all)");
-  } else if (!(screen_search_crop > 0 && screen_search_crop <= 1)) {
-    *error = GLVL_MESSAGE("LocalizerOptions.screen_search_crop = " << screen_search_crop
-                                                                   << ", must be in (0, 1]");
   } else if (!(screen_refine_turn_deg >= 0 && screen_refine_turn_deg <= 180)) {
     *error = GLVL_MESSAGE("LocalizerOptions.screen_refine_turn_deg = "
                           << screen_refine_turn_deg << ", must be in [0, 180] (0: never)");
@@ -101,7 +98,6 @@ LocalizerOptions LocalizerOptions::FromConfig(Config& config) {
   screen.Read("keep", &options.screen_keep);
   screen.Read("max_features", &options.screen_max_features);
   screen.Read("refine_turn_deg", &options.screen_refine_turn_deg);
-  screen.Read("search_crop", &options.screen_search_crop);
   screen.Accept("matcher");
   screen.CheckNoUnknownKeys();
   ThrowIfInvalid(options, screen.Where());
@@ -150,6 +146,7 @@ struct Attempt {
   bool success = false;
   std::string reason;
   bool implausible = false;  // a homography was found, but its scale or heading was rejected
+  int failure_inliers = -1;  // without success: the inliers of the failure `reason` is of
   int candidate_patch = -1;
   double retrieval_score = 0;
   int matches = 0;
@@ -189,10 +186,9 @@ struct Localizer::Impl {
   FrameSetup Setup(const cv::Mat& image, const FrameInput& frame) const;
   // The frame at `resize`, turned by `rotation_deg` for what is not rotation invariant. With
   // `same_scale`, a frame prepared at the same resize, its scaled image (and a rotation-invariant
-  // detector's features) are taken from it rather than computed again. With `crop` < 1, a
-  // detector that is not rotation invariant sees only that central fraction of each side.
+  // detector's features) are taken from it rather than computed again.
   PreparedFrame Prepare(const FrameSetup& setup, double resize, double rotation_deg,
-                        const PreparedFrame* same_scale = nullptr, double crop = 1.0) const;
+                        const PreparedFrame* same_scale = nullptr) const;
   // The frame against one candidate patch with `with`: matches, robust homography and the
   // plausibility checks (scale against altitude, heading against the prior). With
   // `max_features` > 0, only that many of each side's strongest features.
@@ -347,7 +343,7 @@ FrameSetup Localizer::Impl::Setup(const cv::Mat& image, const FrameInput& frame)
 }
 
 PreparedFrame Localizer::Impl::Prepare(const FrameSetup& setup, double resize, double rotation_deg,
-                                       const PreparedFrame* same_scale, double crop) const {
+                                       const PreparedFrame* same_scale) const {
   PreparedFrame prepared;
   const cv::Mat& gray = setup.gray;
   cv::Mat scaled = gray;
@@ -364,30 +360,17 @@ PreparedFrame Localizer::Impl::Prepare(const FrameSetup& setup, double resize, d
   prepared.scaled = scaled;
   const bool turn_detector = !detector->RotationInvariant();
   prepared.rotation_deg = turn_detector ? rotation_deg : 0;
-  // `source`: the scaled frame, or for a detector that is not rotation invariant its central
-  // `crop` (a fraction of each side), where the rotation search looks.
-  cv::Mat source = scaled;
-  cv::Point2d offset(0, 0);
-  if (crop < 1 && turn_detector) {
-    const int w = std::max(32, static_cast<int>(std::lround(scaled.cols * crop)));
-    const int h = std::max(32, static_cast<int>(std::lround(scaled.rows * crop)));
-    const cv::Rect window((scaled.cols - std::min(w, scaled.cols)) / 2,
-                          (scaled.rows - std::min(h, scaled.rows)) / 2, std::min(w, scaled.cols),
-                          std::min(h, scaled.rows));
-    source = scaled(window);
-    offset = cv::Point2d(window.x, window.y);
-  }
-  // `turned`: `source` turned clockwise on a canvas that holds all of it, the corners filled
+  // `turned`: `scaled` turned clockwise on a canvas that holds all of it, the corners filled
   // with the frame's mean (a learned model normalises over the whole input), and a mask that
   // keeps keypoints two cells off the corners' edges. Only a detector or retriever that is not
   // rotation invariant sees it.
-  cv::Mat turned = source, mask;
-  cv::Matx23d source_from_turned(1, 0, 0, 0, 1, 0);
+  cv::Mat turned = scaled, mask;
+  cv::Matx23d scaled_from_turned(1, 0, 0, 0, 1, 0);
   if (rotation_deg != 0) {
-    const cv::Point2f middle((source.cols - 1) / 2.0f, (source.rows - 1) / 2.0f);
+    const cv::Point2f middle((scaled.cols - 1) / 2.0f, (scaled.rows - 1) / 2.0f);
     // OpenCV's angle turns the content counterclockwise on screen.
     cv::Mat turn = cv::getRotationMatrix2D(middle, -rotation_deg, 1.0);
-    const cv::Rect2f bounds = cv::RotatedRect(middle, source.size(), rotation_deg).boundingRect2f();
+    const cv::Rect2f bounds = cv::RotatedRect(middle, scaled.size(), rotation_deg).boundingRect2f();
     const cv::Size canvas(cvCeil(bounds.width), cvCeil(bounds.height));
     turn.at<double>(0, 2) += (canvas.width - 1) / 2.0 - middle.x;
     turn.at<double>(1, 2) += (canvas.height - 1) / 2.0 - middle.y;
@@ -395,30 +378,29 @@ PreparedFrame Localizer::Impl::Prepare(const FrameSetup& setup, double resize, d
     // and the scale's other turns reuse them), which a warp onto a canvas of the same size (a
     // half turn) would overwrite.
     cv::Mat warped;
-    cv::warpAffine(source, warped, turn, canvas, cv::INTER_LINEAR, cv::BORDER_CONSTANT,
-                   cv::mean(source));
+    cv::warpAffine(scaled, warped, turn, canvas, cv::INTER_LINEAR, cv::BORDER_CONSTANT,
+                   cv::mean(scaled));
     turned = warped;
-    cv::warpAffine(cv::Mat(source.size(), CV_8U, cv::Scalar(255)), mask, turn, canvas,
+    cv::warpAffine(cv::Mat(scaled.size(), CV_8U, cv::Scalar(255)), mask, turn, canvas,
                    cv::INTER_NEAREST, cv::BORDER_CONSTANT);
     cv::erode(mask, mask, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(33, 33)));
     cv::Mat inverse;
     cv::invertAffineTransform(turn, inverse);
-    source_from_turned = cv::Matx23d(inverse);
+    scaled_from_turned = cv::Matx23d(inverse);
   }
   if (!turn_detector && same_scale != nullptr) {
     prepared.features = same_scale->features;
     prepared.points = same_scale->points;
   } else {
     prepared.features = turn_detector ? detector->Detect(turned, mask) : detector->Detect(scaled);
-    const cv::Matx23d source_from_detected =
-        turn_detector ? source_from_turned : cv::Matx23d(1, 0, 0, 0, 1, 0);
+    const cv::Matx23d scaled_from_detected =
+        turn_detector ? scaled_from_turned : cv::Matx23d(1, 0, 0, 0, 1, 0);
     // Keypoints in frame pixels, undistorted when the camera has distortion.
     const double sx = static_cast<double>(gray.cols) / scaled.cols;
     const double sy = static_cast<double>(gray.rows) / scaled.rows;
     for (const cv::KeyPoint& keypoint : prepared.features.keypoints) {
-      const cv::Vec2d p = source_from_detected * cv::Vec3d(keypoint.pt.x, keypoint.pt.y, 1);
-      prepared.points.push_back(
-          {(p[0] + offset.x + 0.5) * sx - 0.5, (p[1] + offset.y + 0.5) * sy - 0.5});
+      const cv::Vec2d p = scaled_from_detected * cv::Vec3d(keypoint.pt.x, keypoint.pt.y, 1);
+      prepared.points.push_back({(p[0] + 0.5) * sx - 0.5, (p[1] + 0.5) * sy - 0.5});
     }
     const std::optional<Camera>& camera = setup.camera;
     if (camera && camera->HasDistortion() && !prepared.points.empty()) {
@@ -533,6 +515,7 @@ void KeepBetter(Attempt attempt, Attempt* best, int* best_failed_inliers) {
   } else if (!best->success && !attempt.success &&
              attempt.homography.num_inliers > *best_failed_inliers) {
     *best_failed_inliers = attempt.homography.num_inliers;
+    best->failure_inliers = attempt.homography.num_inliers;
     best->reason = GLVL_MESSAGE("no candidate patch gave an acceptable homography (best: patch "
                                 << attempt.candidate_patch << ", " << attempt.reason << ")");
   }
@@ -570,9 +553,8 @@ Attempt Localizer::Impl::MatchScale(const FrameSetup& setup, double resize, cons
                                     int* candidates_tried) const {
   std::vector<PreparedFrame> turns;  // the first turn's scaled image serves the others
   turns.reserve(setup.rotations.size());
-  const auto prepare = [&](double rotation, double crop = 1.0) -> const PreparedFrame& {
-    turns.push_back(
-        Prepare(setup, resize, rotation, turns.empty() ? nullptr : &turns.front(), crop));
+  const auto prepare = [&](double rotation) -> const PreparedFrame& {
+    turns.push_back(Prepare(setup, resize, rotation, turns.empty() ? nullptr : &turns.front()));
     return turns.back();
   };
   if (options.screen_keep == 0) {
@@ -600,12 +582,9 @@ Attempt Localizer::Impl::MatchScale(const FrameSetup& setup, double resize, cons
   const int min_inliers = options.ransac.min_inliers;
   for (std::size_t begin = 0; begin < setup.rotations.size() && !best.success;) {
     const std::size_t end = begin == 0 ? setup.searched : begin + 1;
-    // A rotation search looks at the frame's centre only (search_crop); the kept pairs are
-    // matched on the whole frame.
-    const double crop = end - begin > 1 ? options.screen_search_crop : 1.0;
     std::vector<Hypothesis> hypotheses;
     for (std::size_t turn = begin; turn < end; ++turn) {
-      const PreparedFrame& prepared = prepare(setup.rotations[turn], crop);
+      const PreparedFrame& prepared = prepare(setup.rotations[turn]);
       if (static_cast<int>(prepared.features.size()) < min_inliers) {
         if (best.reason.empty()) {
           best.reason = GLVL_MESSAGE("only " << prepared.features.size()
@@ -639,25 +618,19 @@ Attempt Localizer::Impl::MatchScale(const FrameSetup& setup, double resize, cons
     Attempt group;
     int best_failed_inliers = -1;
     for (const Hypothesis& hypothesis : hypotheses) {
-      // Upright by the screen's homography when it turns the frame away from the screened turn,
-      // and whole when the screen saw its centre only.
+      // Upright by the screen's homography when it turns the frame away from the screened turn.
       const PreparedFrame* prepared = &turns[hypothesis.turn];
       std::optional<PreparedFrame> upright;
       const Attempt& screened = hypothesis.screened;
-      double turn = setup.rotations[hypothesis.turn];
-      bool again = crop < 1 && !detector->RotationInvariant();
       if (screened.success && options.screen_refine_turn_deg > 0 &&
           !(detector->RotationInvariant() && retriever->RotationInvariant())) {
-        const double seen = std::fmod(
+        const double turn = std::fmod(
             ImageRotationDeg(screened.homography.target_from_source, setup.centre) + 720, 360);
-        if (std::abs(AngleDifference(seen, turn)) > options.screen_refine_turn_deg) {
-          turn = seen;
-          again = true;
+        if (std::abs(AngleDifference(turn, setup.rotations[hypothesis.turn])) >
+            options.screen_refine_turn_deg) {
+          upright = Prepare(setup, resize, turn, &turns.front());
+          prepared = &*upright;
         }
-      }
-      if (again) {
-        upright = Prepare(setup, resize, turn, &turns.front());
-        prepared = &*upright;
       }
       KeepBetter(TryCandidate(*matcher, setup, *prepared, hypothesis.candidate, meta), &group,
                  &best_failed_inliers);
@@ -692,12 +665,18 @@ Fix Localizer::Localize(const cv::Mat& image, const FrameInput& frame) const {
   if (!setup.failure.empty()) return fail(setup.failure);
   const cv::Point2d& centre = setup.centre;
   Attempt best;
+  // Without a fix, the reason of the scale whose best failure had the most inliers (the first
+  // scale's on ties).
   std::string first_reason;
+  int failure_inliers = -2;
   for (double resize : setup.resizes) {
     int tried = 0;
     Attempt attempt = impl.MatchScale(setup, resize, frame.meta, &tried);
     fix.candidates_tried += tried;
-    if (!attempt.success && first_reason.empty()) first_reason = attempt.reason;
+    if (!attempt.success && attempt.failure_inliers > failure_inliers) {
+      failure_inliers = attempt.failure_inliers;
+      first_reason = attempt.reason;
+    }
     if (attempt.success &&
         (!best.success || attempt.homography.num_inliers > best.homography.num_inliers)) {
       best = std::move(attempt);

@@ -109,12 +109,6 @@ struct LocalizerOptions {
   // steps find the turn and this puts the frame upright. 0: never. Only for a detector that is
   // not rotation invariant.
   double screen_refine_turn_deg = 10;
-  // The rotation search (no heading) screens its turns on the frame's centre only, this fraction
-  // of each side (`screen.search_crop`), then matches the kept pair on the whole frame: a learned
-  // detector's pass costs in proportion to the pixels, and eight of them on whole frames cost
-  // more than the matching. 1 (the default): the whole frame. Only for a detector that is not
-  // rotation invariant.
-  double screen_search_crop = 1;
 
   IndexOptions index;
   RansacOptions ransac;

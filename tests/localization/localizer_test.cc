@@ -185,6 +185,30 @@ TEST_CASE("Localizer: screening ranks every turn's candidates, the matcher sees 
   CHECK_THROWS_WITH(localizer_with("screen: {kep: 1}\n"), Catch::Contains("unknown key 'kep'"));
 }
 
+TEST_CASE("Localizer: a homography that stretches the frame is rejected with the reason",
+          "[localization]") {
+  // The frame stretched 1.4 times along x against y is no view of flat ground from a camera
+  // near nadir (1.4 = 1 / cos 44 degrees of tilt); the unstretched view is found.
+  Scene scene;
+  const cv::Point2d centre(450, 380);
+  const cv::Matx33d nadir = NadirMapFromFrame({640, 480}, centre, 0.25 / 0.5, 20);
+  const cv::Matx33d stretch(1.4, 0, 319.5 * (1 - 1.4), 0, 1, 0, 0, 0, 1);
+  const cv::Mat frame = RenderView(scene.map, nadir * stretch, {640, 480});
+  const FrameInput input = Scene::Frame(0.25);
+  const Fix fix = scene.localizer.Localize(frame, input);
+  CHECK_FALSE(fix.success);
+  CHECK_THAT(fix.reason, Catch::Contains("stretches the frame") &&
+                             Catch::Contains("more than max_anisotropy 1.2"));
+  Config config = Scene::SceneConfig();
+  config.Merge(Config::Parse("localizer: {max_anisotropy: 0}\n"));
+  const Localizer unchecked(scene.map, config);
+  CHECK(unchecked.Localize(frame, input).success);
+  CHECK(scene.localizer.Localize(RenderView(scene.map, nadir, {640, 480}), input).success);
+  Config bad = Scene::SceneConfig();
+  bad.Merge(Config::Parse("localizer: {max_anisotropy: 0.5}\n"));
+  CHECK_THROWS_WITH(Localizer(scene.map, bad), Catch::Contains("max_anisotropy = 0.5"));
+}
+
 TEST_CASE("Localizer: an index made with another model file is rebuilt", "[localization]") {
   // The config names the model; the index also depends on the model's bytes.
   test::TempDir dir;
