@@ -114,6 +114,24 @@ double AngleDifference(double a, double b) {
   return d;
 }
 
+// One level of the patch index, with the retriever that describes frames for it (a learned
+// vocabulary, VLAD's, belongs to one index).
+struct IndexLevel {
+  PatchIndex index;
+  GlobalDescriptor* retriever = nullptr;
+  std::unique_ptr<GlobalDescriptor> own_retriever;  // the fine level's
+
+  // Index pixels <-> map pixels (both glvl convention; index pixels are s map pixels wide).
+  cv::Point2d MapFromIndex(const cv::Point2d& p) const {
+    const double s = index.map_pixels_per_index_pixel();
+    return {(p.x + 0.5) * s - 0.5, (p.y + 0.5) * s - 0.5};
+  }
+  cv::Point2d IndexFromMap(const cv::Point2d& p) const {
+    const double s = index.map_pixels_per_index_pixel();
+    return {(p.x + 0.5) / s - 0.5, (p.y + 0.5) / s - 0.5};
+  }
+};
+
 // A frame ready to match: its gray pixels, camera, centre and the resolutions to try.
 struct FrameSetup {
   std::string failure;  // non-empty: the frame cannot be localized, and why
@@ -129,6 +147,8 @@ struct FrameSetup {
   // heading: the rotation search); each further one is a fallback, screened only when those
   // before it gave no fix (the heading's reverse).
   std::size_t searched = 1;
+  // The index level the frame is matched at: the main one, or the fine one (IndexOptions).
+  const struct IndexLevel* level = nullptr;
 };
 
 // The frame's features at one scale: keypoints in (undistorted) frame pixels and its global
@@ -164,8 +184,8 @@ struct Localizer::Impl {
   std::unique_ptr<Detector> detector;
   std::unique_ptr<Matcher> matcher;
   std::unique_ptr<Matcher> screen_matcher;  // when options.screen_keep > 0
-  std::unique_ptr<GlobalDescriptor> retriever;
-  PatchIndex index;
+  std::unique_ptr<GlobalDescriptor> retriever;  // the main level's; decides rotation invariance
+  std::vector<IndexLevel> levels;               // [0] the main index, [1] the fine one if any
   bool index_loaded = false;
   // Azimuth of the map's up direction at its centre, degrees clockwise from north (the meridian
   // convergence of a projected map; 0 for a north-up geographic one).
@@ -173,15 +193,6 @@ struct Localizer::Impl {
 
   explicit Impl(const GeoMap& map_in) : map(map_in) {}
 
-  // Index pixels <-> map pixels (both glvl convention; index pixels are s map pixels wide).
-  cv::Point2d MapFromIndex(const cv::Point2d& p) const {
-    const double s = index.map_pixels_per_index_pixel();
-    return {(p.x + 0.5) * s - 0.5, (p.y + 0.5) * s - 0.5};
-  }
-  cv::Point2d IndexFromMap(const cv::Point2d& p) const {
-    const double s = index.map_pixels_per_index_pixel();
-    return {(p.x + 0.5) / s - 0.5, (p.y + 0.5) / s - 0.5};
-  }
 
   FrameSetup Setup(const cv::Mat& image, const FrameInput& frame) const;
   // The frame at `resize`, turned by `rotation_deg` for what is not rotation invariant. With
@@ -237,30 +248,62 @@ Localizer::Localizer(const GeoMap& map, Config config, const std::string& index_
   const auto described = [](const Config& block, const std::string& fingerprint) {
     return block.ToYaml() + (fingerprint.empty() ? "" : "fingerprint: " + fingerprint + "\n");
   };
-  const std::string signature = PatchIndex::Signature(
-      map, impl.options.index, described(detector_block, impl.detector->Fingerprint()),
-      described(retriever_block, impl.retriever->Fingerprint()));
-  if (!index_path.empty() && std::filesystem::exists(index_path)) {
-    try {
-      impl.index =
-          PatchIndex::Load(index_path, map, impl.options.index, impl.retriever.get(), signature);
-      impl.index_loaded = true;
-    } catch (const std::exception&) {
-      // Built for another map or configuration, by another glvl version, or damaged: the file is
-      // a cache, so it is rebuilt below and overwritten.
-    }
+  // The main level, and the fine one when the index options ask for it (each its own cache file,
+  // "<index>-fine.idx", and its own retriever: VLAD learns its vocabulary on its index).
+  std::vector<IndexOptions> level_options = {impl.options.index};
+  if (impl.options.index.fine_upsample > 0) {
+    level_options.push_back(impl.options.index);
+    level_options.back().upsample = impl.options.index.fine_upsample;
+    level_options.back().fine_upsample = 0;
   }
-  if (!impl.index_loaded) {
-    impl.index = PatchIndex::Build(map, impl.options.index, *impl.detector, impl.retriever.get(),
-                                   signature, progress);
-    if (!index_path.empty()) impl.index.Save(index_path, *impl.retriever);
+  impl.index_loaded = true;
+  for (std::size_t l = 0; l < level_options.size(); ++l) {
+    IndexLevel level;
+    if (l == 0) {
+      level.retriever = impl.retriever.get();
+    } else {
+      Config block = config.Block("retriever");
+      level.own_retriever = GlobalDescriptorRegistry().Create(block);
+      level.retriever = level.own_retriever.get();
+    }
+    std::string path = index_path;
+    if (l > 0 && !path.empty()) {
+      const std::size_t dot = path.rfind(".idx");
+      path = dot != std::string::npos && dot + 4 == path.size()
+                 ? path.substr(0, dot) + "-fine.idx"
+                 : path + "-fine";
+    }
+    const std::string signature = PatchIndex::Signature(
+        map, level_options[l], described(detector_block, impl.detector->Fingerprint()),
+        described(retriever_block, impl.retriever->Fingerprint()));
+    bool loaded = false;
+    if (!path.empty() && std::filesystem::exists(path)) {
+      try {
+        level.index =
+            PatchIndex::Load(path, map, level_options[l], level.retriever, signature);
+        loaded = true;
+      } catch (const std::exception&) {
+        // Built for another map or configuration, by another glvl version, or damaged: the file
+        // is a cache, so it is rebuilt below and overwritten.
+      }
+    }
+    if (!loaded) {
+      level.index = PatchIndex::Build(map, level_options[l], *impl.detector, level.retriever,
+                                      signature, progress);
+      if (!path.empty()) level.index.Save(path, *level.retriever);
+    }
+    impl.index_loaded = impl.index_loaded && loaded;
+    impl.levels.push_back(std::move(level));
   }
 }
 
 Localizer::~Localizer() = default;
 
 const GeoMap& Localizer::map() const { return impl_->map; }
-const PatchIndex& Localizer::index() const { return impl_->index; }
+const PatchIndex& Localizer::index() const { return impl_->levels.front().index; }
+const PatchIndex* Localizer::fine_index() const {
+  return impl_->levels.size() > 1 ? &impl_->levels[1].index : nullptr;
+}
 const LocalizerOptions& Localizer::options() const { return impl_->options; }
 const Config& Localizer::config() const { return impl_->config; }
 bool Localizer::index_loaded() const { return impl_->index_loaded; }
@@ -309,6 +352,15 @@ FrameSetup Localizer::Impl::Setup(const cv::Mat& image, const FrameInput& frame)
       hypotheses.push_back(mpp);
     }
   }
+  // The fine level for a frame whose shorter side would have too few pixels at the main one
+  // (known only with the altitude; a scale search stays at the main level).
+  setup.level = &levels.front();
+  if (levels.size() > 1 && setup.expected_mpp) {
+    const double shorter = std::min(gray.cols, gray.rows) *
+                           std::min(1.0, *setup.expected_mpp / levels[0].index.resolution_m());
+    if (shorter < options.index.fine_frame_px) setup.level = &levels[1];
+  }
+  const PatchIndex& index = setup.level->index;
   const double longest = std::max(gray.cols, gray.rows);
   for (double mpp : hypotheses) {
     double resize = std::min(1.0, mpp / index.resolution_m());
@@ -413,7 +465,8 @@ PreparedFrame Localizer::Impl::Prepare(const FrameSetup& setup, double resize, d
   }
   // VLAD pools the features; a learned retriever describes the pixels, turned when it must be.
   prepared.descriptor =
-      retriever->Describe(retriever->RotationInvariant() ? scaled : turned, prepared.features);
+      setup.level->retriever->Describe(retriever->RotationInvariant() ? scaled : turned,
+                                       prepared.features);
   return prepared;
 }
 
@@ -424,6 +477,7 @@ Attempt Localizer::Impl::TryCandidate(const Matcher& with, const FrameSetup& set
   attempt.candidate_patch = candidate.patch;
   attempt.retrieval_score = candidate.score;
   attempt.candidates_tried = 1;
+  const PatchIndex& index = setup.level->index;
   const PatchIndex::Entry& entry = index.entries()[candidate.patch];
   const int min_inliers = options.ransac.min_inliers;
   if (entry.features.empty()) {
@@ -440,7 +494,8 @@ Attempt Localizer::Impl::TryCandidate(const Matcher& with, const FrameSetup& set
                                               : with.Match(prepared.features, entry.features);
   for (const cv::DMatch& match : matches) {
     attempt.source.push_back(prepared.points[match.queryIdx]);
-    attempt.target.push_back(IndexFromMap(entry.features.keypoints[match.trainIdx].pt));
+    attempt.target.push_back(
+        setup.level->IndexFromMap(entry.features.keypoints[match.trainIdx].pt));
   }
   attempt.matches = static_cast<int>(matches.size());
   HomographyReport& report = attempt.homography;
@@ -532,7 +587,8 @@ Attempt Localizer::Impl::Match(const FrameSetup& setup, const PreparedFrame& pre
                                        << " features in the frame, need " << min_inliers);
     return best;
   }
-  const std::vector<Candidate> candidates = index.TopK(prepared.descriptor, options.top_k);
+  const std::vector<Candidate> candidates =
+      setup.level->index.TopK(prepared.descriptor, options.top_k);
   if (candidates.empty()) {
     best.reason = "the map has no patch with data";
     return best;
@@ -592,7 +648,8 @@ Attempt Localizer::Impl::MatchScale(const FrameSetup& setup, double resize, cons
         }
         continue;
       }
-      for (const Candidate& candidate : index.TopK(prepared.descriptor, options.top_k)) {
+      for (const Candidate& candidate :
+           setup.level->index.TopK(prepared.descriptor, options.top_k)) {
         Attempt screened = TryCandidate(*screen_matcher, setup, prepared, candidate, meta,
                                         options.screen_max_features);
         ++*candidates_tried;
@@ -695,7 +752,8 @@ Fix Localizer::Localize(const cv::Mat& image, const FrameInput& frame) const {
   double s_cov_m = 0;
   const RefinementReport refined = RefineHomography(
       best.source, best.target, best.homography.inlier_mask, H, impl.options.refinement);
-  const double res = impl.index.resolution_m();
+  const IndexLevel& level = *setup.level;
+  const double res = level.index.resolution_m();
   if (refined.success) H = refined.target_from_source;
   if (refined.success && refined.has_covariance) {
     const cv::Matx22d cov = MapPointCovariance(H, refined.covariance, centre);
@@ -708,7 +766,7 @@ Fix Localizer::Localize(const cv::Mat& image, const FrameInput& frame) const {
   if (!std::isfinite(centre_index.x) || !std::isfinite(centre_index.y)) {
     return fail("the homography sends the frame centre to infinity");
   }
-  const cv::Point2d centre_map = impl.MapFromIndex(centre_index);
+  const cv::Point2d centre_map = level.MapFromIndex(centre_index);
   const LatLon position = impl.map.PixelToWgs84(centre_map);
   const LatLon north_of = impl.map.PixelToWgs84(centre_map + cv::Point2d(0, -10));
   const double map_up_azimuth = GeodesicAzimuth(position, north_of);
@@ -724,7 +782,7 @@ Fix Localizer::Localize(const cv::Mat& image, const FrameInput& frame) const {
   fix.patch = best.candidate_patch;
   fix.retrieval_score = best.retrieval_score;
   fix.frame_mpp = std::sqrt(std::abs(cv::determinant(HomographyJacobian(H, centre)))) * res;
-  const double s = impl.index.map_pixels_per_index_pixel();
+  const double s = level.index.map_pixels_per_index_pixel();
   const cv::Matx33d map_from_index(s, 0, 0.5 * s - 0.5, 0, s, 0.5 * s - 0.5, 0, 0, 1);
   fix.map_from_frame = map_from_index * H;
   fix.time_s = timer.Seconds();
@@ -735,7 +793,7 @@ std::vector<Candidate> Localizer::Retrieve(const cv::Mat& image, const FrameInpu
                                            int k) const {
   const FrameSetup setup = impl_->Setup(image, frame);
   if (!setup.failure.empty()) return {};
-  return impl_->index.TopK(
+  return setup.level->index.TopK(
       impl_->Prepare(setup, setup.resizes.front(), setup.rotations.front()).descriptor, k);
 }
 

@@ -149,7 +149,9 @@ class Localizer {
   std::vector<Candidate> Retrieve(const cv::Mat& image, const FrameInput& frame, int k) const;
 
   const GeoMap& map() const;
+  // The patch index, and its fine level when the index options have one (else null).
   const PatchIndex& index() const;
+  const PatchIndex* fine_index() const;
   const LocalizerOptions& options() const;
   // The fully resolved config, every default filled in, as the run used it.
   const Config& config() const;

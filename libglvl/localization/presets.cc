@@ -26,7 +26,27 @@ struct PresetEntry {
 // half-map-pixel accuracy of tests/localization. The exhaustive presets use their retrieval
 // twin's detector, matcher and index, so that the two differ only in the retrieval.
 const PresetEntry kPresets[] = {
-    {"sift", "VLAD retrieval + RootSIFT matching: the accurate general-purpose default",
+    // The default (the first entry), chosen on the cross-date benchmark scenes (issue 12: a
+    // user's map is always older than the flight and from another sensor): XFeat's features
+    // matched by LightGlue (LighterGlue) find most frames rendered from a map of another date,
+    // where RootSIFT finds few (bench/results/). LightGlue costs 0.3-0.4 s a pair on 2 cores, so
+    // the top 10 candidates of every turn are screened with mutual nearest neighbours of their
+    // 1000 strongest features and only the best pair goes to LightGlue; a screen with 40 inliers
+    // is taken as it is. The index is read at the map's own resolution (upsample 1; XFeat has no
+    // scale space, and frames of another date match a coarse map best at its own resolution),
+    // with a finer level (upsample 2) for frames that would have fewer than 240 px across there
+    // (a low flight over a coarse map).
+    {"xfeat-lightglue",
+     "XFeat + LightGlue behind a nearest-neighbour screen: robust to a map of another date (the "
+     "default)",
+     "detector: {name: dnn, model: xfeat, max_features: 2000}\n"
+     "matcher: {name: lightglue, max_keypoints: 512}\n"
+     "retriever: {name: vlad, words: 64}\n"
+     "index: {upsample: 1, fine_upsample: 2}\n"
+     "localizer: {top_k: 10, early_exit_inliers: 40}\n"
+     "screen: {keep: 1, max_features: 1000}\n"
+     "ransac: {min_inliers: 10}\n"},
+    {"sift", "VLAD retrieval + RootSIFT matching: accurate and fast on a map of the same date",
      "detector: {name: sift, max_features: 2500, contrast_threshold: 0.01}\n"
      "matcher: {name: bruteforce, ratio: 0.9, mutual: false}\n"
      "retriever: {name: vlad, words: 64}\n"
@@ -75,21 +95,6 @@ const PresetEntry kPresets[] = {
      "retriever: {name: dnn, model: glvl_separate}\n"
      "ransac: {min_inliers: 10}\n"
      "localizer: {uncertainty_scale: 4.5}\n"},
-    // Cross-date matching (issue 12): XFeat's features matched by LightGlue (LighterGlue), the
-    // only method that finds most frames rendered from a map of another date (the xBD scene,
-    // bench/results/). LightGlue costs 0.3-0.4 s a pair on 2 cores, so every candidate (and every
-    // turn of the rotation search) is screened with mutual nearest neighbours first and only the
-    // best pair is matched by it (screen.keep 1; a screen with early_exit_inliers is taken as it
-    // is). The index is read at the map's own resolution (upsample 1): XFeat has no scale space,
-    // and the frames scaled down to a coarse map match it better than to its enlargement.
-    {"xfeat-lightglue",
-     "XFeat + LightGlue behind a nearest-neighbour screen: robust to a map of another date",
-     "detector: {name: dnn, model: xfeat, max_features: 2000}\n"
-     "matcher: {name: lightglue, max_keypoints: 512}\n"
-     "retriever: {name: vlad, words: 64}\n"
-     "index: {upsample: 1}\n"
-     "screen: {keep: 1}\n"
-     "ransac: {min_inliers: 10}\n"},
     {"dnn-glvl-sift", "GLVL learned retrieval + RootSIFT matching",
      "detector: {name: sift, max_features: 2500, contrast_threshold: 0.01}\n"
      "matcher: {name: bruteforce, ratio: 0.9, mutual: false}\n"

@@ -93,6 +93,20 @@ std::string FirstDifference(const std::string& a, const std::string& b) {
 
 bool IndexOptions::IsValid(std::string* error) const {
   if (!tiling.IsValid(error)) return false;
+  if (!(upsample >= 1)) {
+    *error = GLVL_MESSAGE("IndexOptions.upsample = " << upsample << ", must be >= 1");
+    return false;
+  }
+  if (!(fine_upsample == 0 || fine_upsample > upsample)) {
+    *error = GLVL_MESSAGE("IndexOptions.fine_upsample = " << fine_upsample
+                                                          << ", must be 0 (none) or > upsample ("
+                                                          << upsample << ")");
+    return false;
+  }
+  if (fine_frame_px <= 0) {
+    *error = GLVL_MESSAGE("IndexOptions.fine_frame_px = " << fine_frame_px << ", must be > 0");
+    return false;
+  }
   if (!(min_resolution_m > 0)) {
     *error =
         GLVL_MESSAGE("IndexOptions.min_resolution_m = " << min_resolution_m << ", must be > 0");
@@ -107,6 +121,8 @@ IndexOptions IndexOptions::FromConfig(Config& block) {
   options.tiling = TilingOptions::FromConfig(tiling);
   block.Read("min_resolution_m", &options.min_resolution_m);
   block.Read("upsample", &options.upsample);
+  block.Read("fine_upsample", &options.fine_upsample);
+  block.Read("fine_frame_px", &options.fine_frame_px);
   block.Read("seed", &options.seed);
   block.CheckNoUnknownKeys();
   ThrowIfInvalid(options, block.Where());

@@ -31,6 +31,14 @@ struct IndexOptions {
   // doubles the inliers. Sub-metre fixes need no finer than about 0.25 m/px.
   double min_resolution_m = 0.25;  // > 0
   double upsample = 2;             // >= 1
+  // A second, finer level (the Localizer's): with fine_upsample > upsample, the map is also
+  // indexed at max(map m/px / fine_upsample, min_resolution_m), and a frame whose shorter side
+  // would be under fine_frame_px pixels at the main level's resolution is matched there instead.
+  // A detector without a scale space (XFeat) needs both: frames of another date match a coarse
+  // map best at its own resolution, but a low flight's small footprint leaves too few pixels
+  // there. 0 (the default): one level.
+  double fine_upsample = 0;
+  int fine_frame_px = 240;  // > 0
   // Seed for anything random in building the index (the VLAD vocabulary).
   int seed = 0;
 

@@ -40,10 +40,11 @@ case "$case_name" in
       "$localize" info --map "$source/../shared/data/turku/tiles/map.csv"
     ;;
   presets)
-    expect 0 "^sift +VLAD retrieval.*\[default\]" "$localize" presets
+    expect 0 "^xfeat-lightglue +XFeat.*\[default\]" "$localize" presets
+    expect 0 "^sift +VLAD retrieval" "$localize" presets
     expect 0 "orb-exhaustive" "$localize" presets
     expect 0 "detector:" "$localize" presets --show orb
-    expect 2 "unknown preset 'nope'; presets: sift, orb" "$localize" presets --show nope
+    expect 2 "unknown preset 'nope'; presets: xfeat-lightglue, sift, orb" "$localize" presets --show nope
     ;;
   run_brighton)
     expect 0 "localized +1[0-9] " "$localize" run --map "$data/map/odm_orthophoto.tif" \

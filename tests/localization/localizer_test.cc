@@ -20,7 +20,8 @@ struct Scene {
   GeoMap map = WriteSyntheticMap(dir.File("map.tif"), {900, 760}, 0.5, 21);
   static Config SceneConfig() {
     Config config =
-        ResolveConfig(Config::Parse("index: {tiling: {size: 150, stride: 75}}\n"
+        ResolveConfig(Config::Parse("preset: sift\n"
+                                    "index: {tiling: {size: 150, stride: 75}}\n"
                                     "detector: {max_features: 1500}\n"));
     return config;
   }
@@ -306,6 +307,44 @@ TEST_CASE("Localizer: the resolved config has every default and rebuilds the sam
   }
   Localizer again(scene.map, Config::Parse(yaml, "config.yaml"));
   CHECK(again.config().ToYaml() == yaml);
+}
+
+TEST_CASE("Localizer: a frame with few pixels at the main index level is matched at the fine one",
+          "[localization]") {
+  // A 0.5 m/px map indexed at its own resolution; a low frame (0.08 m/px, 51 m x 38 m) has
+  // 102 x 77 px there, too few for XFeat (no scale space), and 205 x 154 px at the fine level
+  // (0.25 m/px).
+  test::TempDir dir;
+  const GeoMap map = WriteSyntheticMap(dir.File("map.tif"), {400, 400}, 0.5, 9);
+  RegisterBuiltinPlugins();
+  const auto localizer_with = [&](const std::string& index_yaml) {
+    return std::make_unique<Localizer>(
+        map,
+        ResolveConfig(Config::Parse("preset: dnn-xfeat\nindex: {tiling: {size: 100, stride: 50}, " +
+                                    index_yaml + "}\n")),
+        dir.File("index.idx"));
+  };
+  const cv::Point2d centre(210.25, 190.75);
+  const double frame_mpp = 0.08;
+  const cv::Mat frame =
+      RenderView(map, NadirMapFromFrame({640, 480}, centre, frame_mpp / 0.5, 30), {640, 480});
+  const FrameInput input = Scene::Frame(frame_mpp);
+  const std::unique_ptr<Localizer> coarse = localizer_with("upsample: 1");
+  CHECK(coarse->fine_index() == nullptr);
+  const Fix at_main = coarse->Localize(frame, input);
+  const std::unique_ptr<Localizer> two = localizer_with("upsample: 1, fine_upsample: 2");
+  REQUIRE(two->fine_index() != nullptr);
+  CHECK(two->index().resolution_m() == Approx(0.5).epsilon(1e-3));
+  CHECK(two->fine_index()->resolution_m() == Approx(0.25).epsilon(1e-3));
+  CHECK(std::filesystem::exists(dir.File("index-fine.idx")));
+  const Fix fine = two->Localize(frame, input);
+  REQUIRE(fine.success);
+  CHECK(cv::norm(map.Wgs84ToPixel({fine.lat, fine.lon}) - centre) < 0.5);
+  CHECK(fine.inliers > 2 * at_main.inliers);
+  // Both levels are loaded from their files the next time.
+  CHECK(localizer_with("upsample: 1, fine_upsample: 2")->index_loaded());
+  CHECK_THROWS_WITH(localizer_with("upsample: 2, fine_upsample: 2"),
+                    Catch::Contains("fine_upsample = 2, must be 0 (none) or > upsample (2)"));
 }
 
 TEST_CASE("Localizer: an index file is built once, then loaded", "[localization]") {

@@ -32,8 +32,9 @@ TEST_CASE("Presets: a user's file overrides its preset key by key", "[localizati
   CHECK(detector.Require<int>("max_features") == 123);
   CHECK(resolved.Require<std::string>("preset") == "orb");
   CHECK(ResolveConfig(Config()).Require<std::string>("preset") == DefaultPresetName());
+  CHECK(DefaultPresetName() == "xfeat-lightglue");
   GLVL_CHECK_THROWS(ResolveConfig(Config(), "superglue"), std::invalid_argument,
-                    "unknown preset 'superglue'; presets: sift, orb");
+                    "unknown preset 'superglue'; presets: xfeat-lightglue, sift, orb");
   GLVL_CHECK_THROWS(ResolveConfig(Config::Parse("preset: orb\n", "mine.yaml"), "sift"),
                     std::invalid_argument, "mine.yaml: preset = 'orb' but the preset 'sift'");
 }

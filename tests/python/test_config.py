@@ -9,7 +9,7 @@ from conftest import FRAMES
 
 def test_presets_are_listed_default_first():
     names = [name for name, _ in glvl.presets()]
-    assert names[0] == glvl.default_preset() == "sift"
+    assert names[0] == glvl.default_preset() == "xfeat-lightglue"
     assert {"sift", "orb", "sift-exhaustive", "orb-exhaustive"} <= set(names)
     assert all(description for _, description in glvl.presets())
     assert glvl.preset("orb")["detector"]["name"] == "orb"
@@ -19,7 +19,7 @@ def test_resolve_config_merges_a_dict_over_its_preset():
     resolved = glvl.resolve_config({"preset": "orb", "detector": {"max_features": 1000}})
     assert resolved["preset"] == "orb"
     assert resolved["detector"] == {"name": "orb", "max_features": 1000, "fast_threshold": 10}
-    assert glvl.resolve_config()["preset"] == "sift"
+    assert glvl.resolve_config()["preset"] == "xfeat-lightglue"
     assert glvl.resolve_config(preset="orb") == glvl.resolve_config("orb")
 
 

@@ -20,7 +20,7 @@ def test_bad_config_is_value_error(geo_map):
         glvl.Localizer(geo_map, {"detector": {"max_features": "many"}})
     with pytest.raises(ValueError, match="unknown detector 'surf'; registered: dnn, orb, sift"):
         glvl.Localizer(geo_map, {"detector": {"name": "surf"}})
-    with pytest.raises(ValueError, match="unknown preset 'sfit'; presets: sift, orb"):
+    with pytest.raises(ValueError, match="unknown preset 'sfit'; presets: xfeat-lightglue, sift, orb"):
         glvl.Localizer(geo_map, "sfit")
     # A typo'd block merges over the preset, and the Localizer rejects it.
     assert glvl.resolve_config({"localiser": {}})["localiser"] == {}
