@@ -301,6 +301,7 @@ MatcherRow RunMatcherRow(const PairSet& set, const Method& method) {
   row.solved_10px_pct = 100.0 * solved10 / n;
   row.corner_error_median_px = Median(corner_errors);
   row.time_median_s = Median(times);
+  for (double error : corner_errors) row.corner_errors_px.push_back(std::min(error, 1e9));
   return row;
 }
 
@@ -317,6 +318,7 @@ void SaveMatcherRow(const MatcherRow& row, const std::string& path) {
   // YAML has no infinity that yaml-cpp reads back as a double: a median past every fit is 1e9.
   config.Set("corner_error_median_px", std::min(row.corner_error_median_px, 1e9));
   config.Set("time_median_s", row.time_median_s);
+  config.Set("corner_errors_px", row.corner_errors_px);
   config.Save(path);
 }
 
@@ -333,6 +335,7 @@ MatcherRow LoadMatcherRow(const std::string& path) {
   config.Read("solved_10px_pct", &row.solved_10px_pct);
   config.Read("corner_error_median_px", &row.corner_error_median_px);
   config.Read("time_median_s", &row.time_median_s);
+  config.Read("corner_errors_px", &row.corner_errors_px);
   return row;
 }
 

@@ -45,6 +45,7 @@ struct MatcherRow {
   double solved_10px_pct = 0;         //   ... within 10 px
   double corner_error_median_px = 0;  // over all pairs (a failed fit counts as infinite)
   double time_median_s = 0;           // detection of both images, matching and the homography
+  std::vector<double> corner_errors_px;  // per pair, in pair order (1e9: no fit)
 };
 
 // A match is correct when the truth maps its first keypoint within this many pixels of its second.

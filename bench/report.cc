@@ -534,7 +534,12 @@ cv::Scalar MethodColour(const std::string& method) {
                                                             {"dnn-xfeat", {170, 170, 0}},
                                                             {"vlad-glvl", {0, 190, 110}},
                                                             {"glvl-xfeat", {200, 0, 200}},
-                                                            {"xfeat-fine", {90, 50, 0}}};
+                                                            {"xfeat-fine", {90, 50, 0}},
+                                                            {"xfeat-lightglue", {0, 0, 160}},
+                                                            {"xfeat-lightglue-no-heading",
+                                                             {120, 120, 255}},
+                                                            {"dnn-xfeat-no-heading",
+                                                             {210, 210, 90}}};
   const auto it = colours.find(method);
   return it == colours.end() ? kBlack : it->second;
 }
@@ -699,6 +704,66 @@ void WriteScalingPlot(const std::string& path, const std::vector<RowResult>& row
     const cv::Point key(axes.area.x + axes.area.width + 20, axes.area.y + 20 + 22 * m);
     cv::circle(image, key, 5, colour, cv::FILLED, cv::LINE_AA);
     Text(image, m == 0 ? "retrieval (sift)" : "exhaustive (sift)", {key.x + 10, key.y + 5}, 0.45);
+  }
+  cv::imwrite(path, image);
+}
+
+// The matcher table as curves: per pair set, the share of pairs whose corner error is at most x
+// (log x from 1 to 100 px), one line per method.
+void WriteMatcherPlot(const std::string& path, const std::vector<PairSet>& sets,
+                      const std::vector<MatcherRow>& rows) {
+  if (rows.empty() || sets.empty()) return;
+  const int panel_width = 520, height = 420, left = 70;
+  cv::Mat image(height, left + panel_width * static_cast<int>(sets.size()) + 200, CV_8UC3,
+                cv::Scalar::all(255));
+  Text(image, "Matcher level: share of pairs with corner error <= x (log x)", {left, 28}, 0.6);
+  for (std::size_t p = 0; p < sets.size(); ++p) {
+    const cv::Rect area(left + static_cast<int>(p) * panel_width, 60, panel_width - 60, 300);
+    cv::rectangle(image, area, kDarkGrey, 1);
+    Text(image, sets[p].name + " (" + std::to_string(sets[p].pairs.size()) + " pairs)",
+         {area.x, area.y - 8}, 0.5);
+    const auto x_of = [&](double px) {
+      return area.x + static_cast<int>(std::lround(std::log10(px) / 2.0 * area.width));
+    };
+    const auto y_of = [&](double share) {
+      return area.y + area.height - static_cast<int>(std::lround(share * area.height));
+    };
+    for (double tick : {1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0}) {
+      const int x = x_of(tick);
+      cv::line(image, {x, area.y}, {x, area.y + area.height}, kGrey, 1);
+      Text(image, Fmt(tick, 0), {x - 8, area.y + area.height + 16}, 0.4, kDarkGrey);
+    }
+    for (int share = 0; share <= 100; share += 25) {
+      const int y = y_of(share / 100.0);
+      cv::line(image, {area.x, y}, {area.x + area.width, y}, kGrey, 1);
+      if (p == 0) Text(image, std::to_string(share) + "%", {area.x - 45, y + 5}, 0.4, kDarkGrey);
+    }
+    Text(image, "corner error (px)", {area.x + area.width / 2 - 60, area.y + area.height + 36},
+         0.45, kDarkGrey);
+    int key = 0;
+    for (const MatcherRow& row : rows) {
+      if (row.set != sets[p].name || row.corner_errors_px.empty()) continue;
+      std::vector<double> errors = row.corner_errors_px;
+      std::sort(errors.begin(), errors.end());
+      const cv::Scalar colour = MethodColour(row.method);
+      cv::Point previous(-1, -1);
+      for (int i = 0; i <= 200; ++i) {
+        const double px = std::pow(10.0, i / 100.0);
+        const double share =
+            static_cast<double>(std::upper_bound(errors.begin(), errors.end(), px) -
+                                errors.begin()) /
+            errors.size();
+        const cv::Point at(x_of(px), y_of(share));
+        if (previous.x >= 0) cv::line(image, previous, at, colour, 2, cv::LINE_AA);
+        previous = at;
+      }
+      if (p + 1 == sets.size()) {
+        const cv::Point where(area.x + area.width + 20, area.y + 10 + 18 * key);
+        cv::line(image, where, where + cv::Point(20, 0), colour, 2, cv::LINE_AA);
+        Text(image, row.method, where + cv::Point(26, 5), 0.42);
+      }
+      ++key;
+    }
   }
   cv::imwrite(path, image);
 }
@@ -1023,6 +1088,7 @@ std::string WriteReport(const SuiteOptions& options, const RunInfo& info,
 
   WriteErrorPlot(stem + "-errors.png", scenes, rows);
   WriteScalingPlot(stem + "-scaling.png", rows);
+  WriteMatcherPlot(stem + "-matchers.png", pair_sets, matcher_rows);
 
   std::ostringstream md;
   md << "# glvl benchmark, " << options.date << (options.quick ? " (quick)" : "") << "\n\n"
@@ -1182,6 +1248,9 @@ std::string WriteReport(const SuiteOptions& options, const RunInfo& info,
 
   md << "\n## Plots\n\n![error per frame](" << stem_name << "-errors.png)\n\n![time per frame vs "
      << "map area](" << stem_name << "-scaling.png)\n";
+  if (!matcher_rows.empty()) {
+    md << "\n![matcher level: corner error](" << stem_name << "-matchers.png)\n";
+  }
 
   if (!options.notes.empty() && fs::exists(options.notes)) {
     std::ifstream in(options.notes);
