@@ -139,8 +139,9 @@ bool Selected(const SuiteOptions& options, const std::string& id) {
 
 int Main(int argc, char** argv) {
   CLI::App app(
-      "glvl-bench: the glvl benchmark suite. Localizes brighton and simulated turku flights with "
-      "every preset and a naive OpenCV baseline, measures retrieval recall and how time grows "
+      "glvl-bench: the glvl benchmark suite. Localizes brighton, simulated turku flights and "
+      "cross-date flights (xBD, Joplin) with every preset and a naive OpenCV baseline, scores "
+      "matchers on cross-date pairs (SRIF, Akagi), measures retrieval recall and how time grows "
       "with the map, and writes RESULTS/<date>.md, <date>.json and plots.",
       "glvl-bench");
   SuiteOptions options;
@@ -197,7 +198,7 @@ int Main(int argc, char** argv) {
   app.add_flag("--child-prepare", child_prepare)->group("");
   app.footer(
       "Examples:\n"
-      "  make bench                               # the whole suite (about 35 min on 2 cores)\n"
+      "  make bench                               # the whole suite (about 90 min on 2 cores)\n"
       "  build/bench/glvl-bench --quick           # a smaller run for development\n"
       "  build/bench/glvl-bench --only turku-native:sift,turku-native:naive  # rerun rows\n");
   try {
