@@ -210,17 +210,25 @@ std::vector<PairSet> MatcherPairSets(const SuiteOptions& options) {
   if (fs::is_directory(akagi)) {
     PairSet set;
     set.name = "akagi";
+    std::string incomplete;  // pairs with truth but an image missing (the shared copy lacks 44_sat)
     for (int n = 0; n < 1000; ++n) {
       const std::string id = std::to_string(n);
       const std::string mat = akagi + "/" + id + "_h_matrix.mat";
       if (!fs::exists(mat)) continue;
-      set.pairs.push_back(
-          {id, akagi + "/" + id + "_uav.jpg", akagi + "/" + id + "_sat.jpg", ReadAkagiTruth(mat)});
+      const std::string uav = akagi + "/" + id + "_uav.jpg", sat = akagi + "/" + id + "_sat.jpg";
+      if (!fs::exists(uav) || !fs::exists(sat)) {
+        incomplete += (incomplete.empty() ? "" : ", ") + id;
+        continue;
+      }
+      set.pairs.push_back({id, uav, sat, ReadAkagiTruth(mat)});
     }
     set.description = GLVL_MESSAGE(
         set.pairs.size() << " real drone frames (winter) against satellite patches (summer), "
                             "192 x 192 px; the homography of 7-21 manual control points (about "
-                            "2 px)");
+                            "2 px)"
+                         << (incomplete.empty() ? ""
+                                                : "; left out, an image missing: pair " +
+                                                      incomplete));
     if (!set.pairs.empty()) sets.push_back(set);
   }
   return sets;
