@@ -92,6 +92,8 @@ struct FrameRecord {
   int correct_rank = -1;  // rank (1-based) of the first correct patch in the top 20, 0: none,
                           // -1: not measured
   std::string reason;
+  int matches = 0;
+  FixEvidence evidence;  // of a fix (rows cached before it was recorded: the defaults)
 };
 
 struct RowResult {

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <type_traits>
 #include <opencv2/imgcodecs.hpp>
 
 #include "bench/bench.h"
@@ -172,6 +173,8 @@ void RunPart(const SuiteOptions& options, const Scene& part, const Method& metho
     record.inliers = fix.inliers;
     record.candidates = fix.candidates_tried;
     record.reason = fix.reason;
+    record.matches = fix.matches;
+    record.evidence = fix.evidence;
     records.push_back(record);
   }
   std::vector<FrameResult> scored = ToFrameResults(records, fixes);
@@ -285,6 +288,49 @@ RowResult RunRow(const SuiteOptions& options, const Scene& scene, const Method& 
 }
 
 // Rows travel from the child to the driver as a config file (YAML), read back with Config.
+namespace {
+
+// The per-frame FixEvidence (and tentative matches) as one list per field of the `records` block.
+// Each field: its name, and a getter of a reference into the record.
+template <typename Visit>
+void ForEachEvidenceField(Visit&& visit) {
+  visit("matches", [](FrameRecord& r) -> int& { return r.matches; });
+  visit("log10_nfa", [](FrameRecord& r) -> double& { return r.evidence.log10_nfa; });
+  visit("inlier_ratio", [](FrameRecord& r) -> double& { return r.evidence.inlier_ratio; });
+  visit("inlier_spread", [](FrameRecord& r) -> double& { return r.evidence.inlier_spread; });
+  visit("anisotropy", [](FrameRecord& r) -> double& { return r.evidence.anisotropy; });
+  visit("scale_ratio", [](FrameRecord& r) -> double& { return r.evidence.scale_ratio; });
+  visit("runner_up_inliers",
+        [](FrameRecord& r) -> int& { return r.evidence.runner_up_inliers; });
+  visit("screen_inliers", [](FrameRecord& r) -> int& { return r.evidence.screen_inliers; });
+  visit("screen_runner_up_inliers",
+        [](FrameRecord& r) -> int& { return r.evidence.screen_runner_up_inliers; });
+}
+
+void SaveEvidence(std::vector<FrameRecord> records, Config& block) {
+  ForEachEvidenceField([&](const char* name, auto field) {
+    using T = std::decay_t<std::invoke_result_t<decltype(field), FrameRecord&>>;
+    std::vector<T> values;
+    for (FrameRecord& r : records) {
+      // YAML has no infinity that yaml-cpp reads back: a log NFA past every bound is 1e9.
+      values.push_back(std::isfinite(static_cast<double>(field(r))) ? field(r) : T(1e9));
+    }
+    block.Set(name, values);
+  });
+}
+
+void LoadEvidence(Config& block, std::vector<FrameRecord>* records) {
+  ForEachEvidenceField([&](const char* name, auto field) {
+    using T = std::decay_t<std::invoke_result_t<decltype(field), FrameRecord&>>;
+    std::vector<T> values;
+    block.Read(name, &values);
+    if (values.size() != records->size()) return;  // a row cached before evidence was recorded
+    for (std::size_t i = 0; i < values.size(); ++i) field((*records)[i]) = values[i];
+  });
+}
+
+}  // namespace
+
 void RowResult::Save(const std::string& path) const {
   Config config;
   config.Set("scene", scene);
@@ -342,6 +388,7 @@ void RowResult::Save(const std::string& path) const {
     sigmas.push_back(r.sigma_m);
     times.push_back(r.time_s);
   }
+  SaveEvidence(records, frames_block);
   frames_block.Set("frame", names);
   frames_block.Set("success", success);
   frames_block.Set("error_m", errors);
@@ -427,6 +474,7 @@ RowResult RowResult::Load(const std::string& path) {
     r.reason = reasons.at(i);
     row.records.push_back(r);
   }
+  LoadEvidence(frames_block, &row.records);
   return row;
 }
 

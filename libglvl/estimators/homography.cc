@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <limits>
+#include <stdexcept>
 #include <opencv2/calib3d.hpp>
 
 #include "libglvl/util/check.h"
@@ -221,6 +223,47 @@ HomographyReport EstimateHomography(const std::vector<cv::Point2d>& source,
   }
   report.success = report.reason.empty();
   return report;
+}
+
+double HomographyLog10Nfa(const std::vector<cv::Point2d>& source,
+                          const std::vector<cv::Point2d>& target,
+                          const cv::Matx33d& target_from_source, double target_area_px2) {
+  if (source.size() != target.size()) {
+    throw std::invalid_argument(GLVL_MESSAGE("HomographyLog10Nfa: " << source.size()
+                                             << " source points but " << target.size()
+                                             << " target points"));
+  }
+  if (!(target_area_px2 > 0)) {
+    throw std::invalid_argument(
+        GLVL_MESSAGE("HomographyLog10Nfa: target area " << target_area_px2 << ", must be > 0"));
+  }
+  constexpr int kSample = 4;
+  const int n = static_cast<int>(source.size());
+  if (n <= kSample) return std::numeric_limits<double>::infinity();
+  std::vector<double> squared(n);
+  for (int i = 0; i < n; ++i) {
+    const cv::Point2d d = ApplyHomography(target_from_source, source[i]) - target[i];
+    const double e2 = d.dot(d);
+    squared[i] = std::isfinite(e2) ? e2 : std::numeric_limits<double>::infinity();
+  }
+  std::sort(squared.begin(), squared.end());
+  const auto log10_choose = [](int a, int b) {
+    return (std::lgamma(a + 1.0) - std::lgamma(b + 1.0) - std::lgamma(a - b + 1.0)) /
+           std::log(10.0);
+  };
+  // Residuals below a thousandth of a pixel are rounding: no match is located better.
+  constexpr double kMinSquared = 1e-6;
+  const double log10_alpha0 = std::log10(M_PI / target_area_px2);
+  double best = std::numeric_limits<double>::infinity();
+  for (int k = kSample + 1; k <= n; ++k) {
+    const double e2 = squared[k - 1];
+    if (!std::isfinite(e2)) break;
+    const double log10_alpha = std::min(0.0, log10_alpha0 + std::log10(std::max(e2, kMinSquared)));
+    const double nfa = std::log10(static_cast<double>(n - kSample)) + log10_choose(n, k) +
+                       log10_choose(k, kSample) + (k - kSample) * log10_alpha;
+    best = std::min(best, nfa);
+  }
+  return best;
 }
 
 }  // namespace glvl

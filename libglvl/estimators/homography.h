@@ -93,4 +93,18 @@ cv::Point2d ApplyHomography(const cv::Matx33d& target_from_source, const cv::Poi
 cv::Matx22d HomographyJacobian(const cv::Matx33d& target_from_source,
                                const cv::Point2d& source_point);
 
+// The a-contrario significance of a homography (Moisan and Stival 2004, as in OpenMVG's
+// AC-RANSAC): log10 of the number of false alarms (NFA) of its most significant inlier set.
+// With the residuals e_(1) <= ... <= e_(n) of all n correspondences under H, the k closest as
+// inliers would arise by chance, from target points spread uniformly over `target_area_px2`,
+// with probability alpha_k = pi e_(k)^2 / area each; the NFA counts the (n - 4) C(n, k) C(k, 4)
+// ways to pick a model and inliers:
+//   log10 NFA = min over k in [5, n] of log10((n - 4) C(n, k) C(k, 4) alpha_k^(k - 4)).
+// Below 0 the model is meaningful; the lower, the less a chance alignment explains it. +inf
+// with fewer than 5 correspondences. Throws std::invalid_argument when the sizes differ or the
+// area is not positive.
+double HomographyLog10Nfa(const std::vector<cv::Point2d>& source,
+                          const std::vector<cv::Point2d>& target,
+                          const cv::Matx33d& target_from_source, double target_area_px2);
+
 }  // namespace glvl

@@ -6,6 +6,36 @@
 
 namespace glvl {
 
+// What a fix rests on: the measures an integrity check weighs before trusting it. Each is
+// computed from the chosen homography and the other fits tried for the frame; none is a
+// probability by itself.
+struct FixEvidence {
+  // A-contrario significance of the refined homography over all tentative matches
+  // (HomographyLog10Nfa, over the patch's area): below 0 meaningful, the lower the less a chance
+  // alignment explains it.
+  double log10_nfa = 0;
+  double inlier_ratio = 0;   // inliers / tentative matches
+  // Area of the inliers' convex hull in the frame over the frame's area, in [0, 1]: inliers
+  // bunched in a corner constrain the frame centre poorly.
+  double inlier_spread = 0;
+  // Ratio of the singular values of the homography's Jacobian at the frame centre (>= 1; a nadir
+  // view of flat ground about 1).
+  double anisotropy = 1;
+  // The ground scale the homography implies over the one from altitude and focal length; 0 when
+  // they are not known.
+  double scale_ratio = 0;
+  // The most inliers of another fit (the same matcher, any candidate, turn or scale) that puts
+  // the frame centre more than kRunnerUpDistanceM from this fix; 0 when none did.
+  int runner_up_inliers = 0;
+  // With screening (LocalizerOptions::screen_keep), the screen's inliers at this fix's place
+  // (within kRunnerUpDistanceM; 0 when the screen found none there) and its most inliers
+  // elsewhere.
+  int screen_inliers = 0;
+  int screen_runner_up_inliers = 0;
+
+  static constexpr double kRunnerUpDistanceM = 10;
+};
+
 struct Fix {
   // False when there is no position; `reason` then says why ("blank frame", "no candidate
   // patch gave 12 inliers (best: 7 in patch 3)"). An expected outcome, not an error.
@@ -27,6 +57,7 @@ struct Fix {
   double retrieval_score = 0;  // its global-descriptor similarity (0 for exhaustive retrieval)
   int candidates_tried = 0;    // patches matched before deciding
   double frame_mpp = 0;        // ground metres per frame pixel the match implies
+  FixEvidence evidence;        // on success
   cv::Matx33d map_from_frame = cv::Matx33d::eye();  // frame pixels -> map pixels
   double time_s = 0;                                // wall-clock seconds spent on this frame
 };

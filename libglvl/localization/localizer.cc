@@ -161,6 +161,14 @@ struct PreparedFrame {
   cv::Mat descriptor;
 };
 
+// A homography that passed every check, wherever it put the frame: the evidence of competing
+// places (FixEvidence::runner_up_inliers).
+struct Sighting {
+  cv::Point2d centre;  // the frame centre in index pixels
+  int inliers = 0;
+  bool screened = false;  // found by the screen's matcher
+};
+
 // The outcome of matching the frame at one scale and turn against one or more candidate patches.
 struct Attempt {
   bool success = false;
@@ -173,6 +181,7 @@ struct Attempt {
   int candidates_tried = 0;
   HomographyReport homography;
   std::vector<cv::Point2d> source, target;  // frame pixels, index pixels
+  std::vector<Sighting> sightings;           // of this attempt and those it was chosen over
 };
 
 }  // namespace
@@ -215,6 +224,11 @@ struct Localizer::Impl {
   // fallback of the one before. Counts the patches matched in *candidates_tried.
   Attempt MatchScale(const FrameSetup& setup, double resize, const FrameMeta& meta,
                      int* candidates_tried) const;
+  // The evidence of the chosen attempt `best`, refined to H (frame -> index pixels), which puts
+  // the frame centre at `centre_index`, against every fit of the frame (`sightings`).
+  FixEvidence Evidence(const FrameSetup& setup, const Attempt& best, const cv::Matx33d& H,
+                       const cv::Point2d& centre_index,
+                       const std::vector<Sighting>& sightings) const;
 };
 
 Localizer::Localizer(const GeoMap& map, Config config, const std::string& index_path,
@@ -553,6 +567,10 @@ Attempt Localizer::Impl::TryCandidate(const Matcher& with, const FrameSetup& set
   }
   attempt.success = report.success;
   attempt.reason = report.reason;
+  if (attempt.success) {
+    attempt.sightings.push_back({ApplyHomography(report.target_from_source, setup.centre),
+                                 report.num_inliers, &with == screen_matcher.get()});
+  }
   return attempt;
 }
 
@@ -563,6 +581,8 @@ namespace {
 void KeepBetter(Attempt attempt, Attempt* best, int* best_failed_inliers) {
   best->candidates_tried += attempt.candidates_tried;
   const int tried = best->candidates_tried;
+  std::vector<Sighting> sightings = std::move(best->sightings);
+  sightings.insert(sightings.end(), attempt.sightings.begin(), attempt.sightings.end());
   if (attempt.success &&
       (!best->success || attempt.homography.num_inliers > best->homography.num_inliers)) {
     *best = std::move(attempt);
@@ -574,6 +594,7 @@ void KeepBetter(Attempt attempt, Attempt* best, int* best_failed_inliers) {
     best->reason = GLVL_MESSAGE("no candidate patch gave an acceptable homography (best: patch "
                                 << attempt.candidate_patch << ", " << attempt.reason << ")");
   }
+  best->sightings = std::move(sightings);
 }
 
 }  // namespace
@@ -636,6 +657,12 @@ Attempt Localizer::Impl::MatchScale(const FrameSetup& setup, double resize, cons
   };
   Attempt best;
   const int min_inliers = options.ransac.min_inliers;
+  std::vector<Sighting> screened_sightings;  // of every screened pair, joined to the result
+  const auto with_screened = [&screened_sightings](Attempt attempt) {
+    attempt.sightings.insert(attempt.sightings.end(), screened_sightings.begin(),
+                             screened_sightings.end());
+    return attempt;
+  };
   for (std::size_t begin = 0; begin < setup.rotations.size() && !best.success;) {
     const std::size_t end = begin == 0 ? setup.searched : begin + 1;
     std::vector<Hypothesis> hypotheses;
@@ -653,6 +680,9 @@ Attempt Localizer::Impl::MatchScale(const FrameSetup& setup, double resize, cons
         Attempt screened = TryCandidate(*screen_matcher, setup, prepared, candidate, meta,
                                         options.screen_max_features);
         ++*candidates_tried;
+        screened_sightings.insert(screened_sightings.end(), screened.sightings.begin(),
+                                  screened.sightings.end());
+        screened.sightings.clear();
         const int score = screened.implausible ? -1 : screened.homography.num_inliers;
         hypotheses.push_back({turn, candidate, score, std::move(screened)});
       }
@@ -669,7 +699,7 @@ Attempt Localizer::Impl::MatchScale(const FrameSetup& setup, double resize, cons
         strongest.homography.num_inliers >= options.early_exit_inliers) {
       strongest.candidates_tried = 0;  // counted above
       *candidates_tried += best.candidates_tried;
-      return std::move(strongest);
+      return with_screened(std::move(strongest));
     }
     hypotheses.resize(std::min(hypotheses.size(), static_cast<std::size_t>(options.screen_keep)));
     Attempt group;
@@ -705,7 +735,52 @@ Attempt Localizer::Impl::MatchScale(const FrameSetup& setup, double resize, cons
     }
   }
   *candidates_tried += best.candidates_tried;
-  return best;
+  return with_screened(std::move(best));
+}
+
+FixEvidence Localizer::Impl::Evidence(const FrameSetup& setup, const Attempt& best,
+                                      const cv::Matx33d& H, const cv::Point2d& centre_index,
+                                      const std::vector<Sighting>& sightings) const {
+  FixEvidence evidence;
+  const PatchIndex& index = setup.level->index;
+  const double s = index.map_pixels_per_index_pixel();
+  const double patch_area = index.entries()[best.candidate_patch].features.extent.area() / (s * s);
+  if (patch_area > 0) {
+    evidence.log10_nfa = HomographyLog10Nfa(best.source, best.target, H, patch_area);
+  }
+  evidence.inlier_ratio =
+      best.matches > 0 ? static_cast<double>(best.homography.num_inliers) / best.matches : 0;
+  std::vector<cv::Point2f> inliers;
+  for (std::size_t i = 0; i < best.source.size(); ++i) {
+    if (best.homography.inlier_mask[i]) inliers.emplace_back(best.source[i]);
+  }
+  if (inliers.size() >= 3) {
+    std::vector<cv::Point2f> hull;
+    cv::convexHull(inliers, hull);
+    evidence.inlier_spread =
+        std::min(1.0, cv::contourArea(hull) / (static_cast<double>(setup.gray.total())));
+  }
+  cv::Matx21d singular;
+  cv::SVD::compute(HomographyJacobian(H, setup.centre), singular, cv::SVD::NO_UV);
+  evidence.anisotropy = singular(0) / std::max(singular(1), 1e-12);
+  if (setup.expected_mpp) {
+    const double mpp = std::sqrt(std::abs(cv::determinant(HomographyJacobian(H, setup.centre)))) *
+                       index.resolution_m();
+    evidence.scale_ratio = mpp / *setup.expected_mpp;
+  }
+  const double near_px = FixEvidence::kRunnerUpDistanceM / index.resolution_m();
+  for (const Sighting& sighting : sightings) {
+    const cv::Point2d d = sighting.centre - centre_index;
+    const bool here = d.dot(d) <= near_px * near_px;
+    int* slot = nullptr;  // the matcher's fits here are the fix itself
+    if (sighting.screened) {
+      slot = here ? &evidence.screen_inliers : &evidence.screen_runner_up_inliers;
+    } else if (!here) {
+      slot = &evidence.runner_up_inliers;
+    }
+    if (slot != nullptr) *slot = std::max(*slot, sighting.inliers);
+  }
+  return evidence;
 }
 
 Fix Localizer::Localize(const cv::Mat& image, const FrameInput& frame) const {
@@ -726,10 +801,12 @@ Fix Localizer::Localize(const cv::Mat& image, const FrameInput& frame) const {
   // scale's on ties).
   std::string first_reason;
   int failure_inliers = -2;
+  std::vector<Sighting> sightings;  // of every scale
   for (double resize : setup.resizes) {
     int tried = 0;
     Attempt attempt = impl.MatchScale(setup, resize, frame.meta, &tried);
     fix.candidates_tried += tried;
+    sightings.insert(sightings.end(), attempt.sightings.begin(), attempt.sightings.end());
     if (!attempt.success && attempt.failure_inliers > failure_inliers) {
       failure_inliers = attempt.failure_inliers;
       first_reason = attempt.reason;
@@ -785,6 +862,7 @@ Fix Localizer::Localize(const cv::Mat& image, const FrameInput& frame) const {
   const double s = level.index.map_pixels_per_index_pixel();
   const cv::Matx33d map_from_index(s, 0, 0.5 * s - 0.5, 0, s, 0.5 * s - 0.5, 0, 0, 1);
   fix.map_from_frame = map_from_index * H;
+  fix.evidence = impl.Evidence(setup, best, H, centre_index, sightings);
   fix.time_s = timer.Seconds();
   return fix;
 }

@@ -1,5 +1,9 @@
 #include "libglvl/estimators/homography.h"
 
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+#include <random>
 #include <stdexcept>
 
 #include "tests/estimators/synthetic_views.h"
@@ -238,6 +242,46 @@ TEST_CASE("HomographyJacobian: matches finite differences of ApplyHomography", "
   CHECK(jacobian(0, 1) == Approx(dy.x).epsilon(1e-6));
   CHECK(jacobian(1, 1) == Approx(dy.y).epsilon(1e-6));
   CHECK(cv::determinant(jacobian) > 0);
+}
+
+TEST_CASE("HomographyLog10Nfa: known answer, and chance alignments are not significant",
+          "[estimators]") {
+  // Five correspondences 1 px off under the identity, on a 100 x 100 px target: the only inlier
+  // set is all five, NFA = (5 - 4) C(5, 5) C(5, 4) (pi 1^2 / 10^4)^1.
+  const std::vector<cv::Point2d> source = {{10, 10}, {80, 15}, {50, 50}, {20, 70}, {75, 80}};
+  std::vector<cv::Point2d> target = source;
+  for (cv::Point2d& p : target) p.x += 1;
+  CHECK(HomographyLog10Nfa(source, target, cv::Matx33d::eye(), 1e4) ==
+        Approx(std::log10(5 * M_PI / 1e4)).epsilon(1e-9));
+  // Four are too few to say anything.
+  CHECK(std::isinf(HomographyLog10Nfa({source.begin(), source.begin() + 4},
+                                      {target.begin(), target.begin() + 4}, cv::Matx33d::eye(),
+                                      1e4)));
+
+  // The true model of 300 correspondences, 60% inliers with 1 px noise, is highly significant.
+  const test::Correspondences data = MakeCorrespondences(300, 0.4, 1.0, 7);
+  std::vector<cv::Point2f> targets(data.target.begin(), data.target.end());
+  const double area = cv::boundingRect(targets).area();  // where the targets fall
+  CHECK(HomographyLog10Nfa(data.source, data.target, TrueMapFromFrame(), area) < -100);
+  // Targets uniform over their 1000 x 1000 px square, unrelated to the sources: whatever the
+  // model, chance alone explains its best inliers (a-contrario: P(log10 NFA < -2) <= 1%).
+  for (unsigned seed = 1; seed <= 5; ++seed) {
+    std::mt19937 random(seed);
+    std::uniform_real_distribution<double> uniform(0, 1000);
+    std::vector<cv::Point2d> from, to;
+    for (int i = 0; i < 300; ++i) {
+      from.emplace_back(uniform(random), uniform(random));
+      to.emplace_back(uniform(random), uniform(random));
+    }
+    CAPTURE(seed);
+    CHECK(HomographyLog10Nfa(from, to, cv::Matx33d::eye(), 1e6) > -2);
+  }
+
+  CHECK_THROWS_WITH(HomographyLog10Nfa(source, {target.begin(), target.begin() + 3},
+                                       cv::Matx33d::eye(), 1e4),
+                    Catch::Contains("5 source points but 3 target points"));
+  CHECK_THROWS_WITH(HomographyLog10Nfa(source, target, cv::Matx33d::eye(), 0),
+                    Catch::Contains("target area 0, must be > 0"));
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "libglvl/georef/geodesy.h"
+#include "libglvl/georef/raster_writer.h"
 #include "libglvl/localization/presets.h"
 #include "libglvl/testing/synthetic_map.h"
 #include "plugins/builtin_plugins.h"
@@ -68,6 +69,45 @@ TEST_CASE("Localizer: a synthetic perspective view is localized within half a ma
   CHECK(fix.frame_mpp == Approx(frame_mpp).epsilon(0.05));
   CHECK(fix.reason.empty());
   CHECK(fix.time_s > 0);
+}
+
+TEST_CASE("Localizer: a fix carries its evidence; a map that repeats itself gives a runner-up",
+          "[localization]") {
+  Scene scene;
+  const cv::Point2d centre(450.25, 380.75);
+  const cv::Mat frame =
+      RenderView(scene.map, NadirMapFromFrame({640, 480}, centre, 0.2 / 0.5, 30), {640, 480});
+  const Fix fix = scene.localizer.Localize(frame, Scene::Frame(0.2));
+  REQUIRE(fix.success);
+  const FixEvidence& evidence = fix.evidence;
+  CHECK(evidence.log10_nfa < -50);
+  CHECK(evidence.inlier_ratio == Approx(static_cast<double>(fix.inliers) / fix.matches));
+  CHECK(evidence.inlier_spread > 0.3);  // inliers all over the frame
+  CHECK(evidence.inlier_spread <= 1.0);
+  CHECK(evidence.anisotropy >= 1.0);
+  CHECK(evidence.anisotropy < 1.05);
+  CHECK(evidence.scale_ratio == Approx(1.0).epsilon(0.05));
+  CHECK(evidence.runner_up_inliers == 0);
+  CHECK(evidence.screen_inliers == 0);  // no screening in this preset
+
+  // The same texture twice side by side, 450 m apart: the frame fits both copies equally well.
+  const cv::Size size(scene.map.width(), scene.map.height());
+  const MapPatch whole = scene.map.Read({{0, 0}, size}, size);
+  cv::Mat twice;
+  cv::hconcat(whole.image, whole.image, twice);
+  WriteGeoTiff(scene.dir.File("twice.tif"), twice, scene.map.geo_transform(), "EPSG:32635");
+  Config config = Scene::SceneConfig();
+  config.Merge(Config::Parse("localizer: {top_k: 20, early_exit_inliers: 0}\n"));
+  const Localizer on_twice(GeoMap::Open(scene.dir.File("twice.tif")), config);
+  const Fix ambiguous = on_twice.Localize(frame, Scene::Frame(0.2));
+  REQUIRE(ambiguous.success);
+  CHECK(ambiguous.evidence.runner_up_inliers >= 0.8 * ambiguous.inliers);
+  // Without altitude and camera the scale is unknown.
+  FrameInput unknown = Scene::Frame(0.2);
+  unknown.meta.rel_alt_m.reset();
+  const Fix unscaled = scene.localizer.Localize(frame, unknown);
+  REQUIRE(unscaled.success);
+  CHECK(unscaled.evidence.scale_ratio == 0);
 }
 
 TEST_CASE("Localizer: frame_blur_px smooths the scaled frame before detection", "[localization]") {

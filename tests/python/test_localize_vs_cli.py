@@ -100,6 +100,12 @@ def test_localize_equals_the_cli_frame_by_frame(cli_run):
         # localize_file does the reading itself.
         again = localizer.localize_file(path, camera=glvl.Camera.load(CAMERA_PATH))
         assert fixes_csv_fields(again, error_m) == expected, name
+        # The evidence comes along, as a class and in to_dict().
+        if fix.success:
+            assert fix.evidence.log10_nfa < 0, name
+            assert 0 < fix.evidence.inlier_ratio <= 1, name
+            assert fix.to_dict()["evidence"] == fix.evidence.to_dict(), name
+            assert again.evidence.to_dict() == fix.evidence.to_dict(), name
 
 
 def test_localize_many_writes_what_the_cli_writes(cli_run, tmp_path):

@@ -319,6 +319,18 @@ def simulate(
 
 # localization -------------------------------------------------------------------------------------
 
+class FixEvidence:
+    log10_nfa: float
+    inlier_ratio: float
+    inlier_spread: float
+    anisotropy: float
+    scale_ratio: float
+    runner_up_inliers: int
+    screen_inliers: int
+    screen_runner_up_inliers: int
+    def __init__(self) -> None: ...
+    def to_dict(self) -> Dict[str, object]: ...
+
 class Fix:
     success: bool
     reason: str
@@ -333,6 +345,7 @@ class Fix:
     candidates_tried: int
     frame_mpp: float
     map_from_frame: npt.NDArray[np.float64]
+    evidence: FixEvidence
     time_s: float
     def __init__(self) -> None: ...
     def to_dict(self) -> Dict[str, object]: ...

@@ -161,6 +161,14 @@ std::string Format(const char* format, double value) {
   return buffer;
 }
 
+py::dict EvidenceToDict(const FixEvidence& e) {
+  return py::dict("log10_nfa"_a = e.log10_nfa, "inlier_ratio"_a = e.inlier_ratio,
+                  "inlier_spread"_a = e.inlier_spread, "anisotropy"_a = e.anisotropy,
+                  "scale_ratio"_a = e.scale_ratio, "runner_up_inliers"_a = e.runner_up_inliers,
+                  "screen_inliers"_a = e.screen_inliers,
+                  "screen_runner_up_inliers"_a = e.screen_runner_up_inliers);
+}
+
 py::dict FixToDict(const Fix& f) {
   py::list rows;
   for (int r = 0; r < 3; ++r) {
@@ -172,7 +180,8 @@ py::dict FixToDict(const Fix& f) {
                   "matches"_a = f.matches, "patch"_a = f.patch,
                   "retrieval_score"_a = f.retrieval_score,
                   "candidates_tried"_a = f.candidates_tried, "frame_mpp"_a = f.frame_mpp,
-                  "map_from_frame"_a = py::list(rows), "time_s"_a = f.time_s);
+                  "map_from_frame"_a = py::list(rows), "evidence"_a = EvidenceToDict(f.evidence),
+                  "time_s"_a = f.time_s);
 }
 
 std::string FixRepr(const Fix& f) {
@@ -195,6 +204,26 @@ py::dict SummaryToDict(const Summary& s) {
 }  // namespace
 
 void BindLocalization(py::module_& m) {
+  py::class_<FixEvidence>(m, "FixEvidence",
+                          "What a fix rests on: the measures an integrity check weighs.")
+      .def(py::init<>())
+      .def_readwrite("log10_nfa", &FixEvidence::log10_nfa,
+                     "A-contrario significance of the homography (below 0: meaningful).")
+      .def_readwrite("inlier_ratio", &FixEvidence::inlier_ratio, "Inliers / tentative matches.")
+      .def_readwrite("inlier_spread", &FixEvidence::inlier_spread,
+                     "Area of the inliers' convex hull over the frame's, [0, 1].")
+      .def_readwrite("anisotropy", &FixEvidence::anisotropy,
+                     "Singular-value ratio of the homography's Jacobian at the frame centre.")
+      .def_readwrite("scale_ratio", &FixEvidence::scale_ratio,
+                     "Implied ground scale over the one from altitude (0: unknown).")
+      .def_readwrite("runner_up_inliers", &FixEvidence::runner_up_inliers,
+                     "Most inliers of a fit placing the frame elsewhere (over 10 m away).")
+      .def_readwrite("screen_inliers", &FixEvidence::screen_inliers,
+                     "The screen's inliers at this place (screening presets).")
+      .def_readwrite("screen_runner_up_inliers", &FixEvidence::screen_runner_up_inliers,
+                     "The screen's most inliers elsewhere.")
+      .def("to_dict", &EvidenceToDict);
+
   py::class_<Fix>(m, "Fix",
                   "The localizer's answer for one frame. success is False, with a reason, when "
                   "there is no position (an expected outcome, not an error).")
@@ -224,6 +253,7 @@ void BindLocalization(py::module_& m) {
             std::copy(h.data(), h.data() + 9, f.map_from_frame.val);
           },
           "3x3 float64 homography from frame pixels to map pixels.")
+      .def_readwrite("evidence", &Fix::evidence, "What the fix rests on (FixEvidence).")
       .def_readwrite("time_s", &Fix::time_s, "Wall-clock seconds spent on this frame.")
       .def("to_dict", &FixToDict, "Every field; map_from_frame as three row tuples.")
       .def("__repr__", &FixRepr);
