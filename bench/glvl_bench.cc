@@ -137,6 +137,16 @@ bool Selected(const SuiteOptions& options, const std::string& id) {
   return false;
 }
 
+// True when the cached row at `path` exists and was made with `signature` (its .signature file).
+bool CachedRowMatches(const std::string& path, const std::string& signature) {
+  const std::string signature_path = path + ".signature";
+  if (!fs::exists(path) || !fs::exists(signature_path)) return false;
+  std::ifstream in(signature_path);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str() == signature;
+}
+
 int Main(int argc, char** argv) {
   CLI::App app(
       "glvl-bench: the glvl benchmark suite. Localizes brighton, simulated turku flights and "
@@ -288,13 +298,7 @@ int Main(int argc, char** argv) {
     const std::string path = RowsDir(options) + "/" + scene.name + "__" + method.name + ".yaml";
     const std::string signature_path = path + ".signature";
     const std::string signature = RowSignature(options, method);
-    const auto cached = [&]() {
-      if (!fs::exists(path) || !fs::exists(signature_path)) return false;
-      std::ifstream in(signature_path);
-      std::stringstream text;
-      text << in.rdbuf();
-      return text.str() == signature;
-    };
+    const auto cached = [&] { return CachedRowMatches(path, signature); };
     const bool run = Selected(options, id) && !(options.reuse && cached());
     if (!run) {
       if (cached()) {
@@ -336,13 +340,7 @@ int Main(int argc, char** argv) {
       const std::string path = RowsDir(options) + "/" + set.name + "__" + method.name + ".yaml";
       const std::string signature_path = path + ".signature";
       const std::string signature = RowSignature(options, method);
-      const auto cached = [&]() {
-        if (!fs::exists(path) || !fs::exists(signature_path)) return false;
-        std::ifstream in(signature_path);
-        std::stringstream text;
-        text << in.rdbuf();
-        return text.str() == signature;
-      };
+      const auto cached = [&] { return CachedRowMatches(path, signature); };
       if (!Selected(options, id) || (options.reuse && cached())) {
         if (cached()) matcher_rows.push_back(LoadMatcherRow(path));
         continue;

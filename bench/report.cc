@@ -138,6 +138,14 @@ std::string JsonArray(const std::vector<T>& values, F&& to_json) {
   return out + "]";
 }
 
+// Already written JSON values as an array, one per line at `indent` + 2, the bracket at `indent`.
+std::string JsonLines(const std::vector<std::string>& items, int indent) {
+  const std::string pad(indent + 2, ' ');
+  std::string out = "[\n";
+  for (std::size_t i = 0; i < items.size(); ++i) out += (i ? ",\n" : "") + pad + items[i];
+  return out + "\n" + std::string(indent, ' ') + "]";
+}
+
 std::string SummaryJson(const Summary& s, int indent) {
   return JsonObject(indent)
       .Num("frames", s.frames)
@@ -1009,19 +1017,10 @@ std::string WriteReport(const SuiteOptions& options, const RunInfo& info,
                                .Num("copies", scene.copies)
                                .ToString());
     }
-    root.Raw(
-        "scenes", "[\n    " + [&] {
-          std::string joined;
-          for (std::size_t i = 0; i < scene_json.size(); ++i) {
-            joined += (i ? ",\n    " : "") + scene_json[i];
-          }
-          return joined;
-        }() + "\n  ]");
+    root.Raw("scenes", JsonLines(scene_json, 2));
     std::vector<std::string> row_json;
     for (const RowResult& row : rows) row_json.push_back(RowJson(row));
-    std::string joined;
-    for (std::size_t i = 0; i < row_json.size(); ++i) joined += (i ? ",\n    " : "") + row_json[i];
-    root.Raw("rows", "[\n    " + joined + "\n  ]");
+    root.Raw("rows", JsonLines(row_json, 2));
     std::vector<std::string> target_json;
     for (const Target& t : targets) {
       target_json.push_back(JsonObject(4)
@@ -1031,11 +1030,7 @@ std::string WriteReport(const SuiteOptions& options, const RunInfo& info,
                                 .Str("note", t.note)
                                 .ToString());
     }
-    joined.clear();
-    for (std::size_t i = 0; i < target_json.size(); ++i) {
-      joined += (i ? ",\n    " : "") + target_json[i];
-    }
-    root.Raw("targets", "[\n    " + joined + "\n  ]");
+    root.Raw("targets", JsonLines(target_json, 2));
     std::vector<std::string> matcher_json;
     for (const MatcherRow& row : matcher_rows) {
       matcher_json.push_back(JsonObject(4)
@@ -1051,11 +1046,7 @@ std::string WriteReport(const SuiteOptions& options, const RunInfo& info,
                                  .Num("time_median_s", row.time_median_s)
                                  .ToString());
     }
-    joined.clear();
-    for (std::size_t i = 0; i < matcher_json.size(); ++i) {
-      joined += (i ? ",\n    " : "") + matcher_json[i];
-    }
-    root.Raw("matcher_table", "[\n    " + joined + "\n  ]");
+    root.Raw("matcher_table", JsonLines(matcher_json, 2));
     std::vector<std::string> calibration_rows;
     for (const CalibrationRow& row : calibration.rows) {
       calibration_rows.push_back(
@@ -1072,16 +1063,12 @@ std::string WriteReport(const SuiteOptions& options, const RunInfo& info,
                        : WithinPct(row.errors, calibration.fit_scale, calibration.fit_floor))
               .ToString());
     }
-    joined.clear();
-    for (std::size_t i = 0; i < calibration_rows.size(); ++i) {
-      joined += (i ? ",\n      " : "") + calibration_rows[i];
-    }
     root.Raw("uncertainty_calibration", JsonObject(2)
                                             .Num("uncertainty_scale", calibration.scale)
                                             .Num("uncertainty_floor_px", calibration.floor)
                                             .Num("fit_uncertainty_scale", calibration.fit_scale)
                                             .Num("fit_uncertainty_floor_px", calibration.fit_floor)
-                                            .Raw("rows", "[\n      " + joined + "\n    ]")
+                                            .Raw("rows", JsonLines(calibration_rows, 4))
                                             .ToString());
     std::ofstream(stem + ".json") << root.ToString() << "\n";
   }

@@ -225,6 +225,12 @@ HomographyReport EstimateHomography(const std::vector<cv::Point2d>& source,
   return report;
 }
 
+double HomographyAnisotropy(const cv::Matx33d& h, const cv::Point2d& p) {
+  cv::Matx21d singular;
+  cv::SVD::compute(HomographyJacobian(h, p), singular, cv::SVD::NO_UV);
+  return singular(0) / std::max(singular(1), 1e-12);
+}
+
 double HomographyLog10Nfa(const std::vector<cv::Point2d>& source,
                           const std::vector<cv::Point2d>& target,
                           const cv::Matx33d& target_from_source, double target_area_px2) {

@@ -93,6 +93,11 @@ cv::Point2d ApplyHomography(const cv::Matx33d& target_from_source, const cv::Poi
 cv::Matx22d HomographyJacobian(const cv::Matx33d& target_from_source,
                                const cv::Point2d& source_point);
 
+// How much more H stretches one direction than the other at `source_point`: the ratio of the
+// singular values of HomographyJacobian() there, >= 1 (1 for a similarity; a nadir view of flat
+// ground about 1, a camera tilted t from nadir about 1 / cos t).
+double HomographyAnisotropy(const cv::Matx33d& target_from_source, const cv::Point2d& source_point);
+
 // The a-contrario significance of a homography (Moisan and Stival 2004, as in OpenMVG's
 // AC-RANSAC): log10 of the number of false alarms (NFA) of its most significant inlier set.
 // With the residuals e_(1) <= ... <= e_(n) of all n correspondences under H, the k closest as

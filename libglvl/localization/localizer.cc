@@ -225,9 +225,10 @@ struct Localizer::Impl {
   Attempt MatchScale(const FrameSetup& setup, double resize, const FrameMeta& meta,
                      int* candidates_tried) const;
   // The evidence of the chosen attempt `best`, refined to H (frame -> index pixels), which puts
-  // the frame centre at `centre_index`, against every fit of the frame (`sightings`).
+  // the frame centre at `centre_index` with `frame_mpp` metres per frame pixel, against every fit
+  // of the frame (`sightings`).
   FixEvidence Evidence(const FrameSetup& setup, const Attempt& best, const cv::Matx33d& H,
-                       const cv::Point2d& centre_index,
+                       const cv::Point2d& centre_index, double frame_mpp,
                        const std::vector<Sighting>& sightings) const;
 };
 
@@ -523,9 +524,7 @@ Attempt Localizer::Impl::TryCandidate(const Matcher& with, const FrameSetup& set
     const cv::Matx22d J = HomographyJacobian(report.target_from_source, setup.centre);
     const double mpp = std::sqrt(std::abs(cv::determinant(J))) * index.resolution_m();
     if (options.max_anisotropy > 0) {
-      cv::Matx21d singular;
-      cv::SVD::compute(J, singular, cv::SVD::NO_UV);
-      const double anisotropy = singular(0) / std::max(singular(1), 1e-12);
+      const double anisotropy = HomographyAnisotropy(report.target_from_source, setup.centre);
       if (anisotropy > options.max_anisotropy) {
         report.success = false;
         attempt.implausible = true;
@@ -740,6 +739,7 @@ Attempt Localizer::Impl::MatchScale(const FrameSetup& setup, double resize, cons
 
 FixEvidence Localizer::Impl::Evidence(const FrameSetup& setup, const Attempt& best,
                                       const cv::Matx33d& H, const cv::Point2d& centre_index,
+                                      double frame_mpp,
                                       const std::vector<Sighting>& sightings) const {
   FixEvidence evidence;
   const PatchIndex& index = setup.level->index;
@@ -760,14 +760,8 @@ FixEvidence Localizer::Impl::Evidence(const FrameSetup& setup, const Attempt& be
     evidence.inlier_spread =
         std::min(1.0, cv::contourArea(hull) / (static_cast<double>(setup.gray.total())));
   }
-  cv::Matx21d singular;
-  cv::SVD::compute(HomographyJacobian(H, setup.centre), singular, cv::SVD::NO_UV);
-  evidence.anisotropy = singular(0) / std::max(singular(1), 1e-12);
-  if (setup.expected_mpp) {
-    const double mpp = std::sqrt(std::abs(cv::determinant(HomographyJacobian(H, setup.centre)))) *
-                       index.resolution_m();
-    evidence.scale_ratio = mpp / *setup.expected_mpp;
-  }
+  evidence.anisotropy = HomographyAnisotropy(H, setup.centre);
+  if (setup.expected_mpp) evidence.scale_ratio = frame_mpp / *setup.expected_mpp;
   const double near_px = FixEvidence::kRunnerUpDistanceM / index.resolution_m();
   for (const Sighting& sighting : sightings) {
     const cv::Point2d d = sighting.centre - centre_index;
@@ -862,7 +856,7 @@ Fix Localizer::Localize(const cv::Mat& image, const FrameInput& frame) const {
   const double s = level.index.map_pixels_per_index_pixel();
   const cv::Matx33d map_from_index(s, 0, 0.5 * s - 0.5, 0, s, 0.5 * s - 0.5, 0, 0, 1);
   fix.map_from_frame = map_from_index * H;
-  fix.evidence = impl.Evidence(setup, best, H, centre_index, sightings);
+  fix.evidence = impl.Evidence(setup, best, H, centre_index, fix.frame_mpp, sightings);
   fix.time_s = timer.Seconds();
   return fix;
 }

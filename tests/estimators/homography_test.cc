@@ -244,6 +244,15 @@ TEST_CASE("HomographyJacobian: matches finite differences of ApplyHomography", "
   CHECK(cv::determinant(jacobian) > 0);
 }
 
+TEST_CASE("HomographyAnisotropy: 1 for a similarity, the stretch for an affine stretch",
+          "[estimators]") {
+  const double c = std::cos(0.7), s = std::sin(0.7);
+  CHECK(HomographyAnisotropy({2 * c, -2 * s, 40, 2 * s, 2 * c, -7, 0, 0, 1}, {100, 50}) ==
+        Approx(1.0));
+  CHECK(HomographyAnisotropy({1.4, 0, 0, 0, 1, 0, 0, 0, 1}, {100, 50}) == Approx(1.4));
+  CHECK(HomographyAnisotropy({1, 0, 0, 0, 0.5, 0, 0, 0, 1}, {0, 0}) == Approx(2.0));
+}
+
 TEST_CASE("HomographyLog10Nfa: known answer, and chance alignments are not significant",
           "[estimators]") {
   // Five correspondences 1 px off under the identity, on a 100 x 100 px target: the only inlier
