@@ -1,7 +1,7 @@
 // The post-processing of the "dnn" plugin: from a model's raw maps (DnnOutputs) to keypoints,
-// descriptors and a global descriptor, and from a LightGlue graph's raw scores to matches. The graph contract (plugins/dnn/README.md) puts all of it
-// in C++, so that one implementation serves every model and the ONNX graphs stay loadable by
-// OpenCV 4.6 (no TopK, GridSample or reshapes).
+// descriptors and a global descriptor, and from a LightGlue graph's raw scores to matches. The
+// graph contract (plugins/dnn/README.md) puts all of it in C++, so that one implementation serves
+// every model and the ONNX graphs stay loadable by OpenCV 4.6 (no TopK, GridSample or reshapes).
 //
 // Pixel convention: a keypoint at (x, y) is the centre of pixel (x, y) (OpenCV's). A map of stride
 // s (cell) is sampled at ((x + 0.5) / s - 0.5, (y + 0.5) / s - 0.5), cell centres, as PyTorch's
