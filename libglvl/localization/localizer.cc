@@ -576,8 +576,8 @@ Attempt Localizer::Impl::TryCandidate(const Matcher& with, const FrameSetup& set
 namespace {
 
 // Keeps the better of `best` and `attempt` (a success with more inliers) in `best`; a failure
-// with more inliers than the failures so far gives `best` its reason.
-void KeepBetter(Attempt attempt, Attempt* best, int* best_failed_inliers) {
+// with more inliers than the failures so far (best->failure_inliers) gives `best` its reason.
+void KeepBetter(Attempt attempt, Attempt* best) {
   best->candidates_tried += attempt.candidates_tried;
   const int tried = best->candidates_tried;
   std::vector<Sighting> sightings = std::move(best->sightings);
@@ -587,8 +587,7 @@ void KeepBetter(Attempt attempt, Attempt* best, int* best_failed_inliers) {
     *best = std::move(attempt);
     best->candidates_tried = tried;
   } else if (!best->success && !attempt.success &&
-             attempt.homography.num_inliers > *best_failed_inliers) {
-    *best_failed_inliers = attempt.homography.num_inliers;
+             attempt.homography.num_inliers > best->failure_inliers) {
     best->failure_inliers = attempt.homography.num_inliers;
     best->reason = GLVL_MESSAGE("no candidate patch gave an acceptable homography (best: patch "
                                 << attempt.candidate_patch << ", " << attempt.reason << ")");
@@ -613,10 +612,8 @@ Attempt Localizer::Impl::Match(const FrameSetup& setup, const PreparedFrame& pre
     best.reason = "the map has no patch with data";
     return best;
   }
-  int best_failed_inliers = -1;
   for (const Candidate& candidate : candidates) {
-    KeepBetter(TryCandidate(*matcher, setup, prepared, candidate, meta), &best,
-               &best_failed_inliers);
+    KeepBetter(TryCandidate(*matcher, setup, prepared, candidate, meta), &best);
     if (best.success && options.early_exit_inliers > 0 &&
         best.homography.num_inliers >= options.early_exit_inliers) {
       break;
@@ -702,7 +699,6 @@ Attempt Localizer::Impl::MatchScale(const FrameSetup& setup, double resize, cons
     }
     hypotheses.resize(std::min(hypotheses.size(), static_cast<std::size_t>(options.screen_keep)));
     Attempt group;
-    int best_failed_inliers = -1;
     for (const Hypothesis& hypothesis : hypotheses) {
       // Upright by the screen's homography when it turns the frame away from the screened turn.
       const PreparedFrame* prepared = &turns[hypothesis.turn];
@@ -718,8 +714,7 @@ Attempt Localizer::Impl::MatchScale(const FrameSetup& setup, double resize, cons
           prepared = &*upright;
         }
       }
-      KeepBetter(TryCandidate(*matcher, setup, *prepared, hypothesis.candidate, meta), &group,
-                 &best_failed_inliers);
+      KeepBetter(TryCandidate(*matcher, setup, *prepared, hypothesis.candidate, meta), &group);
       if (group.success && options.early_exit_inliers > 0 &&
           group.homography.num_inliers >= options.early_exit_inliers) {
         break;
