@@ -287,31 +287,29 @@ RowResult RunRow(const SuiteOptions& options, const Scene& scene, const Method& 
   return row;
 }
 
-// Rows travel from the child to the driver as a config file (YAML), read back with Config.
 namespace {
 
 // The per-frame FixEvidence (and tentative matches) as one list per field of the `records` block.
-// Each field: its name, and a getter of a reference into the record.
+// Each field: its name, and a getter of a reference into the record (const for a const record).
 template <typename Visit>
 void ForEachEvidenceField(Visit&& visit) {
-  visit("matches", [](FrameRecord& r) -> int& { return r.matches; });
-  visit("log10_nfa", [](FrameRecord& r) -> double& { return r.evidence.log10_nfa; });
-  visit("inlier_ratio", [](FrameRecord& r) -> double& { return r.evidence.inlier_ratio; });
-  visit("inlier_spread", [](FrameRecord& r) -> double& { return r.evidence.inlier_spread; });
-  visit("anisotropy", [](FrameRecord& r) -> double& { return r.evidence.anisotropy; });
-  visit("scale_ratio", [](FrameRecord& r) -> double& { return r.evidence.scale_ratio; });
-  visit("runner_up_inliers",
-        [](FrameRecord& r) -> int& { return r.evidence.runner_up_inliers; });
-  visit("screen_inliers", [](FrameRecord& r) -> int& { return r.evidence.screen_inliers; });
+  visit("matches", [](auto& r) -> auto& { return r.matches; });
+  visit("log10_nfa", [](auto& r) -> auto& { return r.evidence.log10_nfa; });
+  visit("inlier_ratio", [](auto& r) -> auto& { return r.evidence.inlier_ratio; });
+  visit("inlier_spread", [](auto& r) -> auto& { return r.evidence.inlier_spread; });
+  visit("anisotropy", [](auto& r) -> auto& { return r.evidence.anisotropy; });
+  visit("scale_ratio", [](auto& r) -> auto& { return r.evidence.scale_ratio; });
+  visit("runner_up_inliers", [](auto& r) -> auto& { return r.evidence.runner_up_inliers; });
+  visit("screen_inliers", [](auto& r) -> auto& { return r.evidence.screen_inliers; });
   visit("screen_runner_up_inliers",
-        [](FrameRecord& r) -> int& { return r.evidence.screen_runner_up_inliers; });
+        [](auto& r) -> auto& { return r.evidence.screen_runner_up_inliers; });
 }
 
-void SaveEvidence(std::vector<FrameRecord> records, Config& block) {
+void SaveEvidence(const std::vector<FrameRecord>& records, Config& block) {
   ForEachEvidenceField([&](const char* name, auto field) {
     using T = std::decay_t<std::invoke_result_t<decltype(field), FrameRecord&>>;
     std::vector<T> values;
-    for (FrameRecord& r : records) {
+    for (const FrameRecord& r : records) {
       // YAML has no infinity that yaml-cpp reads back: a log NFA past every bound is 1e9.
       values.push_back(std::isfinite(static_cast<double>(field(r))) ? field(r) : T(1e9));
     }
@@ -331,6 +329,7 @@ void LoadEvidence(Config& block, std::vector<FrameRecord>* records) {
 
 }  // namespace
 
+// Rows travel from the child to the driver as a config file (YAML), read back with Config.
 void RowResult::Save(const std::string& path) const {
   Config config;
   config.Set("scene", scene);
