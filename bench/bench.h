@@ -60,6 +60,10 @@ struct Scene {
   int copies = 0;  // scaling maps: copies of the 1 m/px map (1, 4, 16, 64); else 0
   // Frames rendered from a map of another date than the one searched (the issue-12 scenes).
   bool cross_date = false;
+  // The map's accuracy against the frames (map.accuracy_m; -1: the library's default, 4 map
+  // pixels, as for a user's older map from another sensor): 0 for frames rendered from the very
+  // map searched, brighton's orthophoto of the same flight its own.
+  double map_accuracy_m = -1;
   // Targets hold for the scene (the Joplin tornado pair is reported, not targeted).
   bool targeted = true;
   std::vector<Scene> parts;  // a composite scene: its parts, each with its own map and frames
@@ -94,6 +98,12 @@ struct FrameRecord {
   std::string reason;
   int matches = 0;
   FixEvidence evidence;  // of a fix (rows cached before it was recorded: the defaults)
+  // Integrity (rows cached before it was recorded: confidence -1). A fit the integrity check
+  // rejected has success false, rejected true, and its confidence and fit_error_m.
+  bool rejected = false;
+  double confidence = -1;
+  double pl_m = 0;
+  double fit_error_m = -1;  // error of the fit, reported or rejected; -1 without one
 };
 
 struct RowResult {

@@ -2,12 +2,18 @@
 """Fits the fix-confidence model on the benchmark's cached rows (exact truth).
 
 Reads every row of bench/work/rows (glvl-bench writes them) whose records carry FixEvidence,
-labels each fix right (error <= max(5 m, 3 sigma)) or wrong, and fits a logistic regression
-of P(right) on the evidence features (features() below). Prints the weights, the fit's
-calibration per confidence bin, and the false-fix rate and availability as the threshold moves.
+labels each fix right (error <= 5 m; brighton against truth_centre.csv) or wrong, and fits a
+logistic regression of P(right) on the evidence features (features() below, the same as
+ConfidenceFeatures() in libglvl/localization/integrity.cc). Prints the weights as the C++ table
+of ConfidenceModel::Default(), the fit's calibration per confidence bin, the false-fix rate and
+availability as the threshold moves, and the same out of sample: each scene scored by a model
+fitted on the others (leave one scene out).
 
     bench/fit_confidence.py                       # every cached row
-    bench/fit_confidence.py --rows DIR --only xbd-santa-rosa,joplin
+    bench/fit_confidence.py --rows DIR --only xfeat-lightglue   # the default preset's rows
+
+The label is 5 m rather than the benchmark's max(5 m, 3 sigma) so that the model does not
+depend on the sigma model it is reported with.
 """
 import argparse
 import glob
@@ -49,6 +55,8 @@ def load(rows_dir, only):
     for path in sorted(glob.glob(os.path.join(rows_dir, "*.yaml"))):
         with open(path) as f:
             row = yaml.safe_load(f)
+        if "scene" not in row:
+            continue  # the run's information, not a row
         if only and not any(o in row["scene"] + ":" + row["method"] for o in only):
             continue
         records = row.get("records", {})
@@ -60,7 +68,9 @@ def load(rows_dir, only):
                 continue
             record = {key: values[i] for key, values in records.items()}
             error = record["error_m"]
-            right = error <= max(5.0, 3.0 * record["sigma_m"])
+            if row["scene"] == "brighton" and record.get("error_alt_m", -1) >= 0:
+                error = record["error_alt_m"]  # truth_centre.csv: the ground point, not the camera
+            right = error <= 5.0
             data.append((row["scene"], row["method"], features(record), right, error))
     return data
 
@@ -82,6 +92,21 @@ def fit_logistic(x, y, l2=1e-2, iterations=50):
     return w
 
 
+def fit(x, y):
+    """The logistic model on raw features: (intercept, weights)."""
+    mean, scale = x.mean(axis=0), x.std(axis=0) + 1e-12
+    w = fit_logistic((x - mean) / scale, y)
+    a = w[1:] / scale
+    return w[0] - np.sum(w[1:] * mean / scale), a
+
+
+def report_thresholds(confidence, y, title):
+    print(f"\n{title}: threshold, availability (kept / fixes), wrong kept")
+    for t in [0.0, 0.3, 0.5, 0.7, 0.8, 0.9, 0.95, 0.99]:
+        keep = confidence >= t
+        print(f"  {t:.2f}  {keep.mean() * 100:5.1f}%  {int(((1 - y) * keep).sum())}")
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -96,27 +121,38 @@ def main():
     x = np.array([d[2] for d in data])
     y = np.array([1.0 if d[3] else 0.0 for d in data])
     print(f"{len(data)} fixes, {int(y.sum())} right, {int(len(y) - y.sum())} wrong")
-    mean, scale = x.mean(axis=0), x.std(axis=0) + 1e-12
-    w = fit_logistic((x - mean) / scale, y)
-    # Back to raw features: logit = b + sum(a_i x_i).
-    a = w[1:] / scale
-    b = w[0] - np.sum(w[1:] * mean / scale)
+    b, a = fit(x, y)
     print("intercept", f"{b:.4f}")
     for name, weight in zip(FEATURES, a):
         print(f"  {name:18s} {weight:+.4f}")
+    print("\nC++ (ConfidenceModel::Default() in libglvl/localization/integrity.cc):")
+    print(f"  {{{b:.4f}, {{" + ", ".join(f"{v:.4f}" for v in a) + "}}")
     confidence = 1 / (1 + np.exp(-(b + x @ a)))
-    print("\ncalibration: bin, fixes, mean confidence, share right")
+    print("\ncalibration (in sample): bin, fixes, mean confidence, share right")
     for lo in np.arange(0, 1, 0.1):
         sel = (confidence >= lo) & (confidence < lo + 0.1 + (1e-9 if lo >= 0.9 else 0))
         if sel.any():
             print(f"  [{lo:.1f}, {lo + 0.1:.1f})  {sel.sum():5d}  {confidence[sel].mean():.3f}"
                   f"  {y[sel].mean():.3f}")
-    print("\nthreshold, availability (kept / fixes), wrong kept")
-    for t in [0.0, 0.1, 0.2, 0.3, 0.5, 0.7, 0.8, 0.9, 0.95, 0.99]:
-        keep = confidence >= t
-        print(f"  {t:.2f}  {keep.mean() * 100:5.1f}%  {int(((1 - y) * keep).sum())}")
+    report_thresholds(confidence, y, "in sample")
+    # Leave one scene out: each scene's fixes scored by the model fitted on the other scenes.
+    scenes = np.array([d[0] for d in data])
+    held_out = np.zeros(len(y))
+    for scene in sorted(set(scenes)):
+        test = scenes == scene
+        if (1 - y[~test]).sum() == 0:
+            held_out[test] = confidence[test]  # no wrong fix left to fit on
+            continue
+        b_s, a_s = fit(x[~test], y[~test])
+        held_out[test] = 1 / (1 + np.exp(-(b_s + x[test] @ a_s)))
+    report_thresholds(held_out, y, "leave one scene out")
+    for scene in sorted(set(scenes)):
+        test = scenes == scene
+        keep = held_out[test] >= 0.9
+        print(f"  {scene:16s} at 0.9: kept {keep.sum()}/{test.sum()}, wrong kept "
+              f"{int(((1 - y[test]) * keep).sum())}")
     print("\nwrong fixes: scene, method, confidence, error_m")
-    for d, c in zip(data, confidence):
+    for d, c in zip(data, confidence):  # in sample
         if not d[3]:
             print(f"  {d[0]:16s} {d[1]:28s} {c:.3f} {d[4]:8.1f}")
 

@@ -11,6 +11,7 @@
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
+#include "bench/integrity_report.h"
 #include "libglvl/localization/localizer.h"
 #include "libglvl/localization/presets.h"
 #include "libglvl/util/check.h"
@@ -18,9 +19,6 @@
 #include "libglvl/util/strings.h"
 
 namespace glvl::bench {
-namespace {
-
-namespace fs = std::filesystem;
 
 std::string Fmt(double value, int precision) {
   char buffer[64];
@@ -29,6 +27,10 @@ std::string Fmt(double value, int precision) {
 }
 
 std::string Pct(double value) { return Fmt(value, 1) + "%"; }
+
+namespace {
+
+namespace fs = std::filesystem;
 
 // Seconds with three significant-ish digits: 0.123, 1.23, 12.3, 123.
 std::string Seconds(double s) {
@@ -216,6 +218,29 @@ std::string RowJson(const RowResult& row) {
              return r.correct_rank < 0 ? std::string("null") : JsonNumber(r.correct_rank);
            }))
       .Raw("reason", field([](const FrameRecord& r) { return JsonString(r.reason); }));
+  const IntegrityStats integrity = Integrity(row);
+  if (integrity.measured) {
+    frames
+        .Raw("confidence", field([](const FrameRecord& r) {
+               return r.confidence < 0 ? std::string("null") : JsonNumber(r.confidence);
+             }))
+        .Raw("pl_m", field([](const FrameRecord& r) { return JsonNumber(r.pl_m); }))
+        .Raw("rejected",
+             field([](const FrameRecord& r) { return std::string(r.rejected ? "1" : "0"); }))
+        .Raw("fit_error_m", field([](const FrameRecord& r) {
+               return r.fit_error_m < 0 ? std::string("null") : JsonNumber(r.fit_error_m);
+             }));
+    object.Raw("integrity", JsonObject(4)
+                                .Num("fits", integrity.fits)
+                                .Num("reported", integrity.reported)
+                                .Num("availability_pct", integrity.availability_pct)
+                                .Num("rejected_pct", integrity.rejected_pct)
+                                .Num("false_fixes", integrity.false_fixes)
+                                .Num("within_sigma_pct", integrity.within_sigma_pct)
+                                .Num("within_pl_pct", integrity.within_pl_pct)
+                                .Num("max_error_over_pl", integrity.max_error_over_pl)
+                                .ToString());
+  }
   object.Raw("per_frame", frames.ToString());
   return object.ToString();
 }
@@ -853,7 +878,9 @@ Calibration Calibrate(const std::vector<Scene>& scenes, const std::vector<RowRes
   for (const RowResult& row : rows) {
     const auto scene = std::find_if(scenes.begin(), scenes.end(),
                                     [&](const Scene& s) { return s.name == row.scene; });
-    if (scene == scenes.end() || !scene->simulated || IsScaling(*scene) || row.preset.empty() ||
+    // Same-source scenes only: their map is exact (map accuracy 0), so sigma_m is the fit's.
+    if (scene == scenes.end() || scene->map_accuracy_m != 0 || IsScaling(*scene) ||
+        row.preset.empty() ||
         row.method == "sift-no-altitude" || row.uncertainty_scale <= 0) {
       continue;
     }
@@ -919,7 +946,8 @@ std::string CalibrationSection(const Calibration& c) {
   md << "\n## Uncertainty calibration\n\n"
      << "`sigma_m = hypot(uncertainty_scale * s_cov, uncertainty_floor_px * r)`, s_cov the 68% "
         "radius of the refined homography's covariance at the frame centre, r the index "
-        "resolution. Share of fixes within sigma_m on the simulated scenes (exact truth), as "
+        "resolution. Share of fixes within sigma_m on the same-source scenes (exact truth, map "
+        "accuracy 0), as "
         "each row ran (the default model: scale "
      << Fmt(c.scale, 2) << ", floor " << Fmt(c.floor, 2)
      << " px; a preset may set its own, shown after its name), and with the default-model values "
@@ -1074,6 +1102,7 @@ std::string WriteReport(const SuiteOptions& options, const RunInfo& info,
   }
 
   WriteErrorPlot(stem + "-errors.png", scenes, rows);
+  WriteIntegrityPlot(stem + "-integrity.png", scenes, rows);
   WriteScalingPlot(stem + "-scaling.png", rows);
   WriteMatcherPlot(stem + "-matchers.png", pair_sets, matcher_rows);
 
@@ -1218,6 +1247,7 @@ std::string WriteReport(const SuiteOptions& options, const RunInfo& info,
   }
 
   md << CalibrationSection(calibration);
+  md << IntegritySection(scenes, rows);
 
   md << "\n## Targets\n\n| target | measured | status |\n|---|---|---|\n";
   for (const Target& t : targets) {

@@ -121,8 +121,10 @@ void RunPart(const SuiteOptions& options, const Scene& part, const Method& metho
     row->patches += 1;
   } else {
     ProgressBar bar(std::cerr, label + " index", interactive);
+    Config config = MethodConfig(method);
+    if (part.map_accuracy_m >= 0) config.Block("map").Set("accuracy_m", part.map_accuracy_m);
     localizer = std::make_unique<Localizer>(
-        map, MethodConfig(method), index_path,
+        map, config, index_path,
         [&](std::size_t done, std::size_t total) { bar.Update(done, total); });
     bar.Finish();
     const PatchIndex& index = localizer->index();
@@ -175,12 +177,25 @@ void RunPart(const SuiteOptions& options, const Scene& part, const Method& metho
     record.reason = fix.reason;
     record.matches = fix.matches;
     record.evidence = fix.evidence;
+    record.rejected = fix.rejected;
+    record.confidence = fix.success || fix.rejected ? fix.confidence : -1;
+    record.pl_m = fix.pl_m;
     records.push_back(record);
   }
   std::vector<FrameResult> scored = ToFrameResults(records, fixes);
   ScoreResults(truth, &scored);
   for (std::size_t i = 0; i < scored.size(); ++i) {
-    if (scored[i].fix.success) records[i].error_m = scored[i].error_m;
+    if (scored[i].fix.success) records[i].error_m = records[i].fit_error_m = scored[i].error_m;
+  }
+  // The fits integrity rejected, scored as if reported: what the confidence threshold traded.
+  std::vector<Fix> fits = fixes;
+  for (Fix& fit : fits) fit.success = fit.success || fit.rejected;
+  std::vector<FrameResult> scored_fits = ToFrameResults(records, fits);
+  ScoreResults(truth, &scored_fits);
+  for (std::size_t i = 0; i < scored_fits.size(); ++i) {
+    if (fixes[i].rejected && scored_fits[i].fix.success) {
+      records[i].fit_error_m = scored_fits[i].error_m;
+    }
   }
   if (!truth_alt.empty()) {
     row->has_alt = true;
@@ -303,6 +318,9 @@ void ForEachEvidenceField(Visit&& visit) {
   visit("screen_inliers", [](auto& r) -> auto& { return r.evidence.screen_inliers; });
   visit("screen_runner_up_inliers",
         [](auto& r) -> auto& { return r.evidence.screen_runner_up_inliers; });
+  visit("confidence", [](auto& r) -> auto& { return r.confidence; });
+  visit("pl_m", [](auto& r) -> auto& { return r.pl_m; });
+  visit("fit_error_m", [](auto& r) -> auto& { return r.fit_error_m; });
 }
 
 void SaveEvidence(const std::vector<FrameRecord>& records, Config& block) {
@@ -474,6 +492,7 @@ RowResult RowResult::Load(const std::string& path) {
     row.records.push_back(r);
   }
   LoadEvidence(frames_block, &row.records);
+  for (FrameRecord& r : row.records) r.rejected = !r.success && r.confidence >= 0;
   return row;
 }
 

@@ -343,11 +343,16 @@ std::vector<Scene> Scenes(const SuiteOptions& options) {
   scene.truth = brighton + "/truth.csv";
   scene.truth_alt = brighton + "/truth_centre.csv";
   scene.camera = brighton + "/camera.yaml";
+  // Not a map older than the flight: the orthophoto was made from these very photos, and
+  // truth_centre.csv from the same reconstruction. Its frames' fixes are 2 map pixels off (the
+  // relief the orthophoto's surface smooths, its 0.5 m pixels), not the default 4.
+  scene.map_accuracy_m = 1.0;
   scenes.push_back(scene);
 
   const std::string sim = options.SimDir();
   scene = Scene();
   scene.simulated = true;
+  scene.map_accuracy_m = 0;  // frames rendered from the map searched (and its copies)
   scene.name = "turku-native";
   scene.description =
       "realistic simulated flight over the test tiles 00-05, 100-150 m, tilt <= 5 deg, heading "

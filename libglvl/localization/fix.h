@@ -38,8 +38,12 @@ struct FixEvidence {
 
 struct Fix {
   // False when there is no position; `reason` then says why ("blank frame", "no candidate
-  // patch gave 12 inliers (best: 7 in patch 3)"). An expected outcome, not an error.
+  // patch gave 12 inliers (best: 7 in patch 3)", "not trusted: confidence 0.41 < 0.90 ...").
+  // An expected outcome, not an error. When the integrity check rejected a fit (`rejected`),
+  // the fields below still describe it, for diagnostics and the benchmark; never use them as a
+  // position.
   bool success = false;
+  bool rejected = false;
   std::string reason;
 
   // WGS 84 position of the ground point at the frame centre (the principal point), degrees.
@@ -48,8 +52,15 @@ struct Fix {
   // Camera heading: the direction of the image's up edge, degrees clockwise from north, [0, 360).
   double heading_deg = 0;
   // 1-sigma position uncertainty: the radius in metres within which the true position lies with
-  // 68% probability (from the refined homography's covariance, calibrated; see LocalizerOptions).
+  // 68% probability: the refined homography's covariance (calibrated) and the map's accuracy
+  // (LocalizerOptions, integrity.h).
   double sigma_m = 0;
+  // Protection level: the radius the error exceeds with probability at most
+  // IntegrityOptions::risk (1e-3 by default; ProtectionLevel()).
+  double pl_m = 0;
+  // Probability that the fix is within 5 m of the truth, from its evidence
+  // (ConfidenceModel); fixes below IntegrityOptions::min_confidence are rejected.
+  double confidence = 0;
 
   int inliers = 0;             // homography inliers of the chosen patch
   int matches = 0;             // tentative matches with that patch

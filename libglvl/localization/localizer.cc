@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
@@ -64,7 +65,8 @@ bool LocalizerOptions::IsValid(std::string* error) const {
     *error =
         GLVL_MESSAGE("LocalizerOptions.max_frame_size = " << max_frame_size << ", must be >= 64");
   } else {
-    return index.IsValid(error) && ransac.IsValid(error) && refinement.IsValid(error);
+    return index.IsValid(error) && ransac.IsValid(error) && refinement.IsValid(error) &&
+           integrity.IsValid(error);
   }
   return false;
 }
@@ -94,6 +96,7 @@ LocalizerOptions LocalizerOptions::FromConfig(Config& config) {
   options.ransac = RansacOptions::FromConfig(ransac);
   Config refinement = config.Block("refinement");
   options.refinement = RefinementOptions::FromConfig(refinement);
+  options.integrity = IntegrityOptions::FromConfig(config);
   Config screen = config.Block("screen");
   screen.Read("keep", &options.screen_keep);
   screen.Read("max_features", &options.screen_max_features);
@@ -105,6 +108,18 @@ LocalizerOptions LocalizerOptions::FromConfig(Config& config) {
 }
 
 namespace {
+
+// Why a fit with too little confidence is not reported, with the evidence that weighs most.
+std::string RejectionReason(const Fix& fix, double min_confidence) {
+  const FixEvidence& e = fix.evidence;
+  char text[256];
+  std::snprintf(text, sizeof(text),
+                "not trusted: confidence %.2f < %.2f (integrity.min_confidence): %d inliers of %d "
+                "matches, spread %.2f, anisotropy %.2f",
+                fix.confidence, min_confidence, fix.inliers, fix.matches, e.inlier_spread,
+                e.anisotropy);
+  return text;
+}
 
 // Smallest signed difference between two angles, degrees, in (-180, 180].
 double AngleDifference(double a, double b) {
@@ -821,12 +836,15 @@ Fix Localizer::Localize(const cv::Mat& image, const FrameInput& frame) const {
   const IndexLevel& level = *setup.level;
   const double res = level.index.resolution_m();
   if (refined.success) H = refined.target_from_source;
+  // The covariance's 68% radius (RadialGaussianQuantile): trace = 2 sigma^2 for an isotropic
+  // error; without a covariance, the residual RMS over the inliers' degrees of freedom.
+  const double radial_68 = RadialGaussianQuantile(kOneSigmaProbability);
   if (refined.success && refined.has_covariance) {
     const cv::Matx22d cov = MapPointCovariance(H, refined.covariance, centre);
-    s_cov_m = 1.068 * std::sqrt(std::max(0.0, cov(0, 0) + cov(1, 1))) * res;
+    s_cov_m = radial_68 / std::sqrt(2.0) * std::sqrt(std::max(0.0, cov(0, 0) + cov(1, 1))) * res;
   } else {
     const double rms = refined.success ? refined.final_rms_px : 1.0;
-    s_cov_m = 1.51 * rms * res / std::sqrt(std::max(1, best.homography.num_inliers - 4));
+    s_cov_m = radial_68 * rms * res / std::sqrt(std::max(1, best.homography.num_inliers - 4));
   }
   const cv::Point2d centre_index = ApplyHomography(H, centre);
   if (!std::isfinite(centre_index.x) || !std::isfinite(centre_index.y)) {
@@ -837,12 +855,15 @@ Fix Localizer::Localize(const cv::Mat& image, const FrameInput& frame) const {
   const LatLon north_of = impl.map.PixelToWgs84(centre_map + cv::Point2d(0, -10));
   const double map_up_azimuth = GeodesicAzimuth(position, north_of);
 
-  fix.success = true;
+  const LocalizerOptions& options = impl.options;
   fix.lat = position.lat;
   fix.lon = position.lon;
   fix.heading_deg = std::fmod(map_up_azimuth + ImageRotationDeg(H, centre) + 720.0, 360.0);
-  fix.sigma_m =
-      std::hypot(impl.options.uncertainty_scale * s_cov_m, impl.options.uncertainty_floor_px * res);
+  const double map_accuracy_m = options.integrity.MapAccuracy(impl.map.meters_per_pixel());
+  fix.sigma_m = std::sqrt(std::pow(options.uncertainty_scale * s_cov_m, 2) +
+                          std::pow(options.uncertainty_floor_px * res, 2) +
+                          std::pow(map_accuracy_m, 2));
+  fix.pl_m = ProtectionLevel(fix.sigma_m, options.integrity.risk);
   fix.inliers = best.homography.num_inliers;
   fix.matches = best.matches;
   fix.patch = best.candidate_patch;
@@ -852,6 +873,12 @@ Fix Localizer::Localize(const cv::Mat& image, const FrameInput& frame) const {
   const cv::Matx33d map_from_index(s, 0, 0.5 * s - 0.5, 0, s, 0.5 * s - 0.5, 0, 0, 1);
   fix.map_from_frame = map_from_index * H;
   fix.evidence = impl.Evidence(setup, best, H, centre_index, fix.frame_mpp, sightings);
+  fix.confidence = options.integrity.model.Confidence(fix.evidence, fix.inliers);
+  if (fix.confidence < options.integrity.min_confidence) {
+    fix.rejected = true;
+    return fail(RejectionReason(fix, options.integrity.min_confidence));
+  }
+  fix.success = true;
   fix.time_s = timer.Seconds();
   return fix;
 }

@@ -28,6 +28,7 @@
 #include "libglvl/feature/matcher.h"
 #include "libglvl/georef/geo_map.h"
 #include "libglvl/localization/fix.h"
+#include "libglvl/localization/integrity.h"
 #include "libglvl/retrieval/global_descriptor.h"
 #include "libglvl/retrieval/patch_index.h"
 #include "libglvl/util/config.h"
@@ -72,16 +73,15 @@ struct LocalizerOptions {
   // the right ones). >= 1; 0 disables the check.
   double max_anisotropy = 1.2;
   // Uncertainty model: sigma_m = sqrt((uncertainty_scale * s_cov)^2 + (uncertainty_floor_px *
-  // r)^2), with s_cov the 68% radius in metres of the propagated covariance at the frame centre
-  // and r the index resolution (m/px). The floor is in index pixels because what the covariance
-  // does not know (keypoint localisation limits, resampling of frame and map) scales with the
-  // pixels matched, not with metres. Calibrated on the benchmark's simulated scenes (exact
-  // truth) so that about 68% of errors fall within sigma_m: scale 1 and floor 0.22 px put 58-75%
-  // of each row's fixes within sigma_m, 66% over all (bench/results/, "Uncertainty
-  // calibration"). Real ground relief and map error are not modelled: brighton's errors against
-  // its reconstruction truth are several times larger (README, "Data notes").
-  double uncertainty_scale = 1.0;
-  double uncertainty_floor_px = 0.22;
+  // r)^2 + a^2), with s_cov the 68% radius in metres of the propagated covariance at the frame
+  // centre, r the index resolution (m/px) and a the map's accuracy (integrity.map_accuracy_m).
+  // The floor is in index pixels because what the covariance does not know (keypoint
+  // localisation limits, resampling of frame and map) scales with the pixels matched, not with
+  // metres. Scale and floor are calibrated on the benchmark's same-source scenes (exact truth,
+  // map accuracy 0) so that about 68% of their errors fall within sigma_m (bench/results/,
+  // "Integrity"); the map accuracy carries the cross-date and real-frame error.
+  double uncertainty_scale = 1.2;
+  double uncertainty_floor_px = 0.26;
   // Frames larger than this (pixels, longest side) after scale normalisation are shrunk first.
   int max_frame_size = 1600;
   // Gaussian blur (sigma, in index pixels) of the frame after scaling to the index resolution,
@@ -113,10 +113,11 @@ struct LocalizerOptions {
   IndexOptions index;
   RansacOptions ransac;
   RefinementOptions refinement;
+  IntegrityOptions integrity;
 
   bool IsValid(std::string* error) const;
-  // Reads `localizer`, `index`, `ransac`, `refinement` and `screen` (its `keep`; the Localizer
-  // reads its `matcher`) blocks of a full config.
+  // Reads `localizer`, `index`, `ransac`, `refinement`, `integrity`, `map` and `screen` (its
+  // `keep`; the Localizer reads its `matcher`) blocks of a full config.
   static LocalizerOptions FromConfig(Config& config);
 };
 

@@ -40,16 +40,18 @@ std::ofstream OpenOrThrow(const std::string& path) {
 void WriteFixesCsv(const std::string& path, const std::vector<FrameResult>& results,
                    bool with_truth) {
   std::ofstream out = OpenOrThrow(path);
-  out << "frame,lat,lon,heading_deg,sigma_m,inliers,success,reason,time_s"
+  out << "frame,lat,lon,heading_deg,sigma_m,pl_m,confidence,inliers,success,reason,time_s"
       << (with_truth ? ",error_m" : "") << "\n";
   char buffer[256];
   for (const FrameResult& r : results) {
     const Fix& f = r.fix;
     if (f.success) {
-      std::snprintf(buffer, sizeof(buffer), "%.9f,%.9f,%.2f,%.3f,%d,1,", f.lat, f.lon,
-                    f.heading_deg, f.sigma_m, f.inliers);
+      std::snprintf(buffer, sizeof(buffer), "%.9f,%.9f,%.2f,%.3f,%.3f,%.4f,%d,1,", f.lat, f.lon,
+                    f.heading_deg, f.sigma_m, f.pl_m, f.confidence, f.inliers);
+    } else if (f.rejected) {  // the confidence that rejected it, no position
+      std::snprintf(buffer, sizeof(buffer), ",,,,,%.4f,%d,0,", f.confidence, f.inliers);
     } else {
-      std::snprintf(buffer, sizeof(buffer), ",,,,%d,0,", f.inliers);
+      std::snprintf(buffer, sizeof(buffer), ",,,,,,%d,0,", f.inliers);
     }
     out << CsvField(r.frame) << "," << buffer << CsvField(f.reason) << ",";
     std::snprintf(buffer, sizeof(buffer), "%.4f", f.time_s);
@@ -82,8 +84,9 @@ void WriteTrackGeoJson(const std::string& path, const std::vector<FrameResult>& 
         << "\"coordinates\": " << buffer
         << "}, \"properties\": {\"frame\": " << JsonString(r.frame);
     std::snprintf(buffer, sizeof(buffer),
-                  ", \"heading_deg\": %.2f, \"sigma_m\": %.3f, \"inliers\": %d", r.fix.heading_deg,
-                  r.fix.sigma_m, r.fix.inliers);
+                  ", \"heading_deg\": %.2f, \"sigma_m\": %.3f, \"pl_m\": %.3f, "
+                  "\"confidence\": %.4f, \"inliers\": %d",
+                  r.fix.heading_deg, r.fix.sigma_m, r.fix.pl_m, r.fix.confidence, r.fix.inliers);
     out << buffer;
     if (r.has_truth) {
       std::snprintf(buffer, sizeof(buffer), ", \"error_m\": %.3f", r.error_m);

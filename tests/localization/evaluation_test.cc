@@ -73,32 +73,45 @@ TEST_CASE("Evaluation: truth CSV errors name file and line", "[localization]") {
 TEST_CASE("Outputs: fixes.csv reads back with the same values", "[localization]") {
   test::TempDir dir;
   std::vector<FrameResult> results = {Result("a, b.jpg", true, 60.123456789, 22.5, 0.75, 0.125),
-                                      Result("c.jpg", false, 0, 0, 0, 0.5)};
+                                      Result("c.jpg", false, 0, 0, 0, 0.5),
+                                      Result("d.jpg", false, 60.1, 22.5, 0.75, 0.5)};
   results[0].fix.heading_deg = 123.45;
   results[0].fix.inliers = 42;
+  results[0].fix.pl_m = 4.6;
+  results[0].fix.confidence = 0.9875;
+  results[2].fix.rejected = true;  // an integrity rejection: its confidence, not its position
+  results[2].fix.confidence = 0.25;
   results[0].has_truth = true;
   results[0].error_m = 1.25;
   WriteFixesCsv(dir.File("fixes.csv"), results, true);
   const CsvTable table = CsvTable::Read(dir.File("fixes.csv"));
   CHECK(table.columns() == std::vector<std::string>{"frame", "lat", "lon", "heading_deg", "sigma_m",
-                                                    "inliers", "success", "reason", "time_s",
-                                                    "error_m"});
-  REQUIRE(table.rows() == 2);
+                                                    "pl_m", "confidence", "inliers", "success",
+                                                    "reason", "time_s", "error_m"});
+  REQUIRE(table.rows() == 3);
   CHECK(table.Text(0, 0) == "a, b.jpg");
   CHECK(table.Number(0, 1) == Approx(60.123456789).margin(1e-9));
   CHECK(table.Number(0, 3) == Approx(123.45));
-  CHECK(table.Number(0, 5) == 42);
-  CHECK(table.Text(0, 6) == "1");
-  CHECK(table.Number(0, 9) == Approx(1.25));
-  CHECK(table.Text(1, 6) == "0");
-  CHECK(table.Text(1, 7) == "no match, really");
+  CHECK(table.Number(0, 5) == Approx(4.6));
+  CHECK(table.Number(0, 6) == Approx(0.9875));
+  CHECK(table.Number(0, 7) == 42);
+  CHECK(table.Text(0, 8) == "1");
+  CHECK(table.Number(0, 11) == Approx(1.25));
+  CHECK(table.Text(1, 8) == "0");
+  CHECK(table.Text(1, 9) == "no match, really");
   CHECK(table.Text(1, 1).empty());
+  CHECK(table.Text(1, 6).empty());
+  CHECK(table.Text(2, 1).empty());  // rejected: no position, but the confidence that said no
+  CHECK(table.Text(2, 4).empty());
+  CHECK(table.Number(2, 6) == Approx(0.25));
   WriteTrackGeoJson(dir.File("track.geojson"), results);
   std::ifstream in(dir.File("track.geojson"));
   const std::string geojson((std::istreambuf_iterator<char>(in)), {});
   CHECK(geojson.find("\"coordinates\": [22.500000000, 60.123456789]") != std::string::npos);
   CHECK(geojson.find("\"frame\": \"a, b.jpg\"") != std::string::npos);
+  CHECK(geojson.find("\"pl_m\": 4.600, \"confidence\": 0.9875") != std::string::npos);
   CHECK(geojson.find("c.jpg") == std::string::npos);
+  CHECK(geojson.find("d.jpg") == std::string::npos);
 }
 
 }  // namespace

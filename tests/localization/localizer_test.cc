@@ -7,6 +7,7 @@
 
 #include "libglvl/georef/geodesy.h"
 #include "libglvl/georef/raster_writer.h"
+#include "libglvl/localization/integrity.h"
 #include "libglvl/localization/presets.h"
 #include "libglvl/testing/synthetic_map.h"
 #include "plugins/builtin_plugins.h"
@@ -64,8 +65,12 @@ TEST_CASE("Localizer: a synthetic perspective view is localized within half a ma
   CHECK(std::abs(std::remainder(grid_north, 360.0) + 3.2) < 0.2);
   CHECK(std::abs(std::remainder(fix.heading_deg - (heading + grid_north), 360.0)) < 0.5);
   CHECK(fix.inliers >= 50);
-  CHECK(fix.sigma_m > 0);
-  CHECK(fix.sigma_m < 1.0);
+  // The fit's own uncertainty is small; the map's default accuracy, 4 pixels of 0.5 m, dominates.
+  CHECK(fix.sigma_m >= 2.0);
+  CHECK(fix.sigma_m < 2.1);
+  CHECK(fix.pl_m == Approx(ProtectionLevel(fix.sigma_m, 1e-3)));
+  CHECK(fix.confidence > 0.9);
+  CHECK_FALSE(fix.rejected);
   CHECK(fix.frame_mpp == Approx(frame_mpp).epsilon(0.05));
   CHECK(fix.reason.empty());
   CHECK(fix.time_s > 0);
@@ -108,6 +113,40 @@ TEST_CASE("Localizer: a fix carries its evidence; a map that repeats itself give
   const Fix unscaled = scene.localizer.Localize(frame, unknown);
   REQUIRE(unscaled.success);
   CHECK(unscaled.evidence.scale_ratio == 0);
+}
+
+TEST_CASE("Localizer: sigma_m adds the map's accuracy; a fit below min_confidence is not reported",
+          "[localization]") {
+  Scene scene;
+  const cv::Point2d centre(450.25, 380.75);
+  const cv::Mat frame =
+      RenderView(scene.map, NadirMapFromFrame({640, 480}, centre, 0.2 / 0.5, 30), {640, 480});
+  const auto localize = [&](const std::string& yaml) {
+    Config config = Scene::SceneConfig();
+    config.Merge(Config::Parse(yaml));
+    return Localizer(scene.map, config).Localize(frame, Scene::Frame(0.2));
+  };
+  const Fix exact = localize("map: {accuracy_m: 0}\n");
+  REQUIRE(exact.success);
+  CHECK(exact.sigma_m < 0.3);  // the fit alone: a fraction of the 0.5 m pixel
+  const Fix coarse = localize("map: {accuracy_m: 3}\n");
+  REQUIRE(coarse.success);
+  CHECK(coarse.sigma_m == Approx(std::hypot(exact.sigma_m, 3.0)));
+  CHECK(coarse.pl_m == Approx(ProtectionLevel(coarse.sigma_m, 1e-3)));
+  CHECK(coarse.confidence == exact.confidence);
+  // The same fit, held to a confidence it cannot reach: no fix, and the reason says why.
+  const Fix strict = localize("integrity: {min_confidence: 0.999999}\n");
+  CHECK_FALSE(strict.success);
+  CHECK(strict.rejected);
+  CHECK(strict.confidence == Approx(exact.confidence));
+  CHECK(strict.reason.rfind("not trusted: confidence ", 0) == 0);
+  CHECK(strict.reason.find("< 1.00 (integrity.min_confidence): ") != std::string::npos);
+  CHECK(strict.reason.find(std::to_string(exact.inliers) + " inliers of ") != std::string::npos);
+  // An unmatched frame is not "rejected": there was no fit to weigh.
+  const Fix blank = scene.localizer.Localize(cv::Mat(480, 640, CV_8UC1, cv::Scalar(128)),
+                                             Scene::Frame(0.2));
+  CHECK_FALSE(blank.success);
+  CHECK_FALSE(blank.rejected);
 }
 
 TEST_CASE("Localizer: frame_blur_px smooths the scaled frame before detection", "[localization]") {

@@ -43,10 +43,13 @@ def fixes_csv_fields(fix: glvl.Fix, error_m: float) -> dict:
             lon=f"{fix.lon:.9f}",
             heading_deg=f"{fix.heading_deg:.2f}",
             sigma_m=f"{fix.sigma_m:.3f}",
+            pl_m=f"{fix.pl_m:.3f}",
+            confidence=f"{fix.confidence:.4f}",
             error_m=f"{error_m:.3f}",
         )
     else:
-        values = dict(lat="", lon="", heading_deg="", sigma_m="", error_m="")
+        values = dict(lat="", lon="", heading_deg="", sigma_m="", pl_m="", error_m="")
+        values["confidence"] = f"{fix.confidence:.4f}" if fix.rejected else ""
     return dict(values, inliers=str(fix.inliers), success=str(int(fix.success)), reason=fix.reason)
 
 

@@ -333,11 +333,14 @@ class FixEvidence:
 
 class Fix:
     success: bool
+    rejected: bool
     reason: str
     lat: float
     lon: float
     heading_deg: float
     sigma_m: float
+    pl_m: float
+    confidence: float
     inliers: int
     matches: int
     patch: int

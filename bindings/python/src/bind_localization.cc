@@ -175,8 +175,10 @@ py::dict FixToDict(const Fix& f) {
     rows.append(
         py::make_tuple(f.map_from_frame(r, 0), f.map_from_frame(r, 1), f.map_from_frame(r, 2)));
   }
-  return py::dict("success"_a = f.success, "reason"_a = f.reason, "lat"_a = f.lat, "lon"_a = f.lon,
-                  "heading_deg"_a = f.heading_deg, "sigma_m"_a = f.sigma_m, "inliers"_a = f.inliers,
+  return py::dict("success"_a = f.success, "rejected"_a = f.rejected, "reason"_a = f.reason,
+                  "lat"_a = f.lat, "lon"_a = f.lon, "heading_deg"_a = f.heading_deg,
+                  "sigma_m"_a = f.sigma_m, "pl_m"_a = f.pl_m, "confidence"_a = f.confidence,
+                  "inliers"_a = f.inliers,
                   "matches"_a = f.matches, "patch"_a = f.patch,
                   "retrieval_score"_a = f.retrieval_score,
                   "candidates_tried"_a = f.candidates_tried, "frame_mpp"_a = f.frame_mpp,
@@ -190,7 +192,9 @@ std::string FixRepr(const Fix& f) {
   }
   return "Fix(lat=" + Format("%.9f", f.lat) + ", lon=" + Format("%.9f", f.lon) +
          ", heading_deg=" + Format("%.2f", f.heading_deg) +
-         ", sigma_m=" + Format("%.3f", f.sigma_m) + ", inliers=" + std::to_string(f.inliers) + ")";
+         ", sigma_m=" + Format("%.3f", f.sigma_m) + ", pl_m=" + Format("%.3f", f.pl_m) +
+         ", confidence=" + Format("%.4f", f.confidence) + ", inliers=" + std::to_string(f.inliers) +
+         ")";
 }
 
 py::dict SummaryToDict(const Summary& s) {
@@ -229,6 +233,10 @@ void BindLocalization(py::module_& m) {
                   "there is no position (an expected outcome, not an error).")
       .def(py::init<>())
       .def_readwrite("success", &Fix::success)
+      .def_readwrite("rejected", &Fix::rejected,
+                     "True when the integrity check rejected a fit (confidence below "
+                     "integrity.min_confidence); its fields then describe that fit, not a "
+                     "position to use.")
       .def_readwrite("reason", &Fix::reason, "Why there is no fix, when success is False.")
       .def_readwrite("lat", &Fix::lat,
                      "WGS 84 latitude of the ground point at the frame centre, degrees.")
@@ -236,7 +244,12 @@ void BindLocalization(py::module_& m) {
       .def_readwrite("heading_deg", &Fix::heading_deg,
                      "Direction of the image's up edge, degrees clockwise from north, [0, 360).")
       .def_readwrite("sigma_m", &Fix::sigma_m,
-                     "1-sigma position uncertainty: 68% radius in metres.")
+                     "1-sigma position uncertainty: 68% radius in metres (fit and map accuracy).")
+      .def_readwrite("pl_m", &Fix::pl_m,
+                     "Protection level: the error exceeds it with probability at most "
+                     "integrity.risk (1e-3).")
+      .def_readwrite("confidence", &Fix::confidence,
+                     "Probability that the fix is within 5 m, from its evidence.")
       .def_readwrite("inliers", &Fix::inliers, "Homography inliers of the chosen patch.")
       .def_readwrite("matches", &Fix::matches, "Tentative matches with that patch.")
       .def_readwrite("patch", &Fix::patch, "Index of the chosen patch (Localizer.patches).")
@@ -445,7 +458,8 @@ void BindLocalization(py::module_& m) {
         WriteFixesCsv(path.string(), results, with_truth);
       },
       "path"_a, "results"_a, "with_truth"_a, ReleaseGil(),
-      "fixes.csv: frame,lat,lon,heading_deg,sigma_m,inliers,success,reason,time_s[,error_m].");
+      "fixes.csv: frame,lat,lon,heading_deg,sigma_m,pl_m,confidence,inliers,success,reason,"
+      "time_s[,error_m].");
   m.def(
       "write_track_geojson",
       [](const fs::path& path, const std::vector<FrameResult>& results) {
