@@ -50,13 +50,14 @@ build: configure
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
 
-# The demo: the 18 bundled brighton frames localized on the orthophoto of the same flight.
+# The demo: the 18 bundled brighton frames localized on the orthophoto of the same flight, whose
+# own accuracy against the flight (1 m: README, "Data notes") goes into every sigma_m.
 DEMO_OUT ?= out/demo
 demo: build
 	$(BUILD)/apps/localize/glvl-localize info --map data/brighton/map/odm_orthophoto.tif
 	$(BUILD)/apps/localize/glvl-localize run --map data/brighton/map/odm_orthophoto.tif \
 	  --frames data/brighton/frames --camera data/brighton/camera.yaml \
-	  --truth data/brighton/truth.csv --output $(DEMO_OUT)
+	  --truth data/brighton/truth.csv --map-accuracy 1 --output $(DEMO_OUT)
 	@echo "glvl: the track is plotted in $(DEMO_OUT)/track.png; fixes in $(DEMO_OUT)/fixes.csv"
 
 # The benchmark suite (bench/README.md): tens of minutes; writes bench/results/<date>.md and .json.

@@ -49,8 +49,6 @@ double IntegrityError(const RowResult& row, const FrameRecord& record) {
   return row.has_alt && record.error_alt_m >= 0 ? record.error_alt_m : record.error_m;
 }
 
-bool IsFalseFix(double error_m, double sigma_m) { return error_m > std::max(5.0, 3 * sigma_m); }
-
 IntegrityStats Integrity(const RowResult& row) {
   IntegrityStats s;
   s.frames = static_cast<int>(row.records.size());

@@ -27,8 +27,6 @@ struct IntegrityStats {
 
 // The error integrity is judged by: against the frame-centre truth (brighton: truth_centre.csv).
 double IntegrityError(const RowResult& row, const FrameRecord& record);
-// A fix is false when its error exceeds max(5 m, 3 sigma_m).
-bool IsFalseFix(double error_m, double sigma_m);
 IntegrityStats Integrity(const RowResult& row);
 
 // The Markdown section; empty when no row recorded integrity (all cached before it).

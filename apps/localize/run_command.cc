@@ -6,6 +6,7 @@
 #include <iostream>
 #include <map>
 #include <memory>
+#include <optional>
 
 #include "apps/common/map_args.h"
 #include "apps/localize/commands.h"
@@ -28,6 +29,7 @@ namespace fs = std::filesystem;
 struct RunArgs {
   MapArgs map;
   std::string frames, output, meta, camera, config, preset, truth, index;
+  std::optional<double> map_accuracy, min_confidence;  // over the config's
 };
 
 int Run(const RunArgs& args) {
@@ -39,6 +41,8 @@ int Run(const RunArgs& args) {
   }
   const Config user = args.config.empty() ? Config() : Config::Load(args.config);
   Config config = ResolveConfig(user, args.preset);
+  if (args.map_accuracy) config.Block("map").Set("accuracy_m", *args.map_accuracy);
+  if (args.min_confidence) config.Block("integrity").Set("min_confidence", *args.min_confidence);
   const std::vector<std::string> frames = ListFrames(args.frames);
   const std::optional<Camera> camera =
       args.camera.empty() ? std::nullopt : std::optional<Camera>(Camera::Load(args.camera));
@@ -101,15 +105,29 @@ std::function<int()> AddRunCommand(CLI::App* app) {
       ->excludes(config);
   run->add_option("--truth", args->truth,
                   "CSV frame,lat,lon of the ground point at each frame centre: only to score");
+  run->add_option("--map-accuracy", args->map_accuracy,
+                  "The map's own accuracy in metres (68% radius of its georeference error against "
+                  "the world), added to every fix's sigma_m (map.accuracy_m). Default: 4 map "
+                  "pixels, as for a satellite map older than the flight; 0 for frames rendered "
+                  "from the map itself")
+      ->check(CLI::NonNegativeNumber);
+  run->add_option("--min-confidence", args->min_confidence,
+                  "Report a fix only when its confidence (probability it is within 5 m) is at "
+                  "least this (integrity.min_confidence, default 0.9); 0 reports every fit")
+      ->check(CLI::Range(0.0, 0.999999));
   run->add_option("--index", args->index,
                   "Patch index file: loaded when it matches the map and config, else built and "
                   "saved there");
   run->footer(
       "Outputs: fixes.csv, track.geojson, track.png, config.yaml (resolved), and with --truth\n"
       "summary.json. Exit code 0 when the run completed, even if some frames got no fix.\n"
+      "Each fix has sigma_m (68% radius), pl_m (protection level: exceeded with probability\n"
+      "1e-3) and confidence; a fit below --min-confidence is a \"no fix\" with its reason.\n"
       "Examples:\n"
       "  glvl-localize run --map data/brighton/map/odm_orthophoto.tif \\\n"
       "      --frames data/brighton/frames --truth data/brighton/truth.csv --output out/brighton\n"
+      "  glvl-localize run --map old_satellite.tif --frames flight/ --map-accuracy 3 \\\n"
+      "      --output out/flight   # a map known to 3 m: every sigma_m includes it\n"
       "  glvl-localize run --map tiles/map.csv --frames sim/frames --meta sim/meta.csv \\\n"
       "      --camera sim/camera.yaml --truth sim/truth.csv --preset orb --output out/sim\n");
   return [args]() { return Run(*args); };

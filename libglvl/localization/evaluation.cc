@@ -6,6 +6,7 @@
 #include <numeric>
 #include <sstream>
 
+#include "libglvl/localization/integrity.h"
 #include "libglvl/util/check.h"
 #include "libglvl/util/csv.h"
 
@@ -58,10 +59,11 @@ Summary Summarize(const std::vector<FrameResult>& results, double index_time_s) 
   summary.frames = static_cast<int>(results.size());
   summary.index_time_s = index_time_s;
   std::vector<double> errors, times;
-  int with_truth = 0, within5 = 0, within10 = 0, within_sigma = 0;
+  int with_truth = 0, within5 = 0, within10 = 0, within_sigma = 0, within_pl = 0;
   for (const FrameResult& result : results) {
     times.push_back(result.fix.time_s);
     if (result.fix.success) ++summary.localized;
+    if (result.fix.rejected) ++summary.rejected;
     if (!result.has_truth) continue;
     ++with_truth;
     if (!result.fix.success) continue;
@@ -69,6 +71,8 @@ Summary Summarize(const std::vector<FrameResult>& results, double index_time_s) 
     within5 += result.error_m <= 5;
     within10 += result.error_m <= 10;
     within_sigma += result.error_m <= result.fix.sigma_m;
+    within_pl += result.error_m <= result.fix.pl_m;
+    summary.false_fixes += IsFalseFix(result.error_m, result.fix.sigma_m);
   }
   summary.ale_m = Mean(errors);
   summary.median_m = Percentile(errors, 0.5);
@@ -76,6 +80,7 @@ Summary Summarize(const std::vector<FrameResult>& results, double index_time_s) 
   summary.within_5m_pct = with_truth ? 100.0 * within5 / with_truth : 0;
   summary.within_10m_pct = with_truth ? 100.0 * within10 / with_truth : 0;
   summary.within_sigma_pct = errors.empty() ? 0 : 100.0 * within_sigma / errors.size();
+  summary.within_pl_pct = errors.empty() ? 0 : 100.0 * within_pl / errors.size();
   summary.median_time_s = Percentile(times, 0.5);
   summary.mean_time_s = Mean(times);
   return summary;
@@ -87,10 +92,11 @@ std::string Summary::ToJson() const {
       buffer, sizeof(buffer),
       "{\n  \"frames\": %d,\n  \"localized\": %d,\n  \"ale_m\": %.4f,\n"
       "  \"median_m\": %.4f,\n  \"p90_m\": %.4f,\n  \"within_5m_pct\": %.2f,\n"
-      "  \"within_10m_pct\": %.2f,\n  \"within_sigma_pct\": %.2f,\n"
+      "  \"within_10m_pct\": %.2f,\n  \"within_sigma_pct\": %.2f,\n  \"within_pl_pct\": %.2f,\n"
+      "  \"false_fixes\": %d,\n  \"rejected\": %d,\n"
       "  \"median_time_s\": %.4f,\n  \"mean_time_s\": %.4f,\n  \"index_time_s\": %.3f\n}\n",
       frames, localized, ale_m, median_m, p90_m, within_5m_pct, within_10m_pct, within_sigma_pct,
-      median_time_s, mean_time_s, index_time_s);
+      within_pl_pct, false_fixes, rejected, median_time_s, mean_time_s, index_time_s);
   return buffer;
 }
 
@@ -98,18 +104,20 @@ std::string Summary::ToTable() const {
   char buffer[1024];
   std::snprintf(buffer, sizeof(buffer),
                 "frames            %d\n"
-                "localized         %d (%.1f%%)\n"
+                "localized         %d (%.1f%%), %d more not trusted (confidence)\n"
                 "ALE               %.2f m\n"
                 "median error      %.2f m\n"
                 "p90 error         %.2f m\n"
                 "within 5 m        %.1f%%\n"
                 "within 10 m       %.1f%%\n"
                 "within 1 sigma    %.1f%% (honest uncertainty: about 68%%)\n"
+                "within pl_m       %.1f%% (honest: 100%%)\n"
+                "false fixes       %d (error > max(5 m, 3 sigma))\n"
                 "time per frame    %.3f s median, %.3f s mean\n"
                 "index build       %.2f s\n",
-                frames, localized, frames ? 100.0 * localized / frames : 0.0, ale_m, median_m,
-                p90_m, within_5m_pct, within_10m_pct, within_sigma_pct, median_time_s, mean_time_s,
-                index_time_s);
+                frames, localized, frames ? 100.0 * localized / frames : 0.0, rejected, ale_m,
+                median_m, p90_m, within_5m_pct, within_10m_pct, within_sigma_pct, within_pl_pct,
+                false_fixes, median_time_s, mean_time_s, index_time_s);
   return buffer;
 }
 

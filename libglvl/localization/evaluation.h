@@ -31,6 +31,9 @@ struct Summary {
   double within_5m_pct = 0;  // of all frames with truth (a failed frame is not within 5 m)
   double within_10m_pct = 0;
   double within_sigma_pct = 0;  // of localized frames: error <= sigma_m (honest: about 68)
+  double within_pl_pct = 0;     // of localized frames: error <= pl_m (honest: 100)
+  int false_fixes = 0;          // localized frames off by more than max(5 m, 3 sigma_m)
+  int rejected = 0;             // frames whose fit the integrity check did not trust
   double median_time_s = 0;
   double mean_time_s = 0;
   double index_time_s = 0;

@@ -92,4 +92,6 @@ double ProtectionLevel(double sigma_m, double risk) {
          RadialGaussianQuantile(kOneSigmaProbability);
 }
 
+bool IsFalseFix(double error_m, double sigma_m) { return error_m > std::max(5.0, 3 * sigma_m); }
+
 }  // namespace glvl

@@ -82,4 +82,8 @@ double RadialGaussianQuantile(double probability);
 double ProtectionLevel(double sigma_m, double risk);
 constexpr double kProtectionTailFactor = 2.5;
 
+// A false fix, as the benchmark counts them: a reported fix whose error exceeds max(5 m, 3 sigma):
+// wrong by more than its uncertainty allows and by more than matters.
+bool IsFalseFix(double error_m, double sigma_m);
+
 }  // namespace glvl

@@ -16,7 +16,7 @@ expect() {
   output="$("$@" 2>&1)"; status=$?
   echo "$output" | tail -n 30
   [ "$status" -eq "$code" ] || fail "exit code $status, expected $code: $*"
-  echo "$output" | grep -Eq -- "$pattern" || fail "output does not match /$pattern/: $*"
+  grep -Eq -- "$pattern" <<< "$output" || fail "output does not match /$pattern/: $*"
 }
 
 case "$case_name" in
@@ -53,16 +53,30 @@ case "$case_name" in
       [ -s "$work/out/$file" ] || fail "missing $file"
     done
     [ "$(wc -l < "$work/out/fixes.csv")" -eq 19 ] || fail "fixes.csv should have 18 rows"
-    head -1 "$work/out/fixes.csv" | grep -q "^frame,lat,lon,heading_deg,sigma_m,inliers,success,reason,time_s,error_m$" \
+    head -1 "$work/out/fixes.csv" \
+      | grep -q "^frame,lat,lon,heading_deg,sigma_m,pl_m,confidence,inliers,success,reason,time_s,error_m$" \
       || fail "fixes.csv header"
-    for key in frames localized ale_m median_m p90_m within_5m_pct within_10m_pct median_time_s mean_time_s index_time_s; do
+    for key in frames localized ale_m median_m p90_m within_5m_pct within_10m_pct within_sigma_pct \
+        within_pl_pct false_fixes rejected median_time_s mean_time_s index_time_s; do
       grep -q "\"$key\":" "$work/out/summary.json" || fail "summary.json lacks $key"
     done
     # The resolved config reproduces the run exactly.
     expect 0 "localized" "$localize" run --map "$data/map/odm_orthophoto.tif" --frames "$data/frames" \
       --camera "$data/camera.yaml" --config "$work/out/config.yaml" --output "$work/again"
-    diff <(cut -d, -f1-7 "$work/out/fixes.csv") <(cut -d, -f1-7 "$work/again/fixes.csv") \
+    diff <(cut -d, -f1-9 "$work/out/fixes.csv") <(cut -d, -f1-9 "$work/again/fixes.csv") \
       || fail "a run from the written config.yaml differs"
+    # The map's stated accuracy is in every sigma_m (>= 3 m), and a strict threshold turns fits
+    # into "no fix" with the reason, keeping their confidence.
+    expect 0 "localized" "$localize" run --map "$data/map/odm_orthophoto.tif" --frames "$data/frames" \
+      --camera "$data/camera.yaml" --map-accuracy 3 --min-confidence 0.99999 --output "$work/strict"
+    grep -q "not trusted: confidence 0\.[0-9]* < 1\.00 (integrity.min_confidence)" "$work/strict/fixes.csv" \
+      || fail "a fit below --min-confidence should say why"
+    awk -F, 'NR > 1 && $9 == 1 && $5 < 3 { bad = 1 } END { exit bad }' "$work/strict/fixes.csv" \
+      || fail "--map-accuracy 3 should put every sigma_m at 3 m or more"
+    grep -q "^map:$" "$work/strict/config.yaml" && grep -q "accuracy_m: 3" "$work/strict/config.yaml" \
+      || fail "config.yaml should record map.accuracy_m"
+    expect 105 "min-confidence: Value 2 not in range" "$localize" run --map "$data/map/odm_orthophoto.tif" \
+      --frames "$data/frames" --min-confidence 2 --output "$work/o6"
     ;;
   run_bad_frames)
     mkdir -p "$work/frames"
@@ -72,7 +86,7 @@ case "$case_name" in
     expect 0 "no fix  broken.jpg: cannot read the image" "$localize" run --map "$data/map/odm_orthophoto.tif" \
       --frames "$work/frames" --output "$work/out"
     grep -q "^DJI_0031.JPG,[0-9.-]*,[0-9.-]*,.*,1," "$work/out/fixes.csv" || fail "DJI_0031 should be localized"
-    grep -q "^broken.jpg,,,,,0,0," "$work/out/fixes.csv" || fail "broken.jpg should have no fix"
+    grep -q "^broken.jpg,,,,,,,0,0," "$work/out/fixes.csv" || fail "broken.jpg should have no fix"
     grep -q "^truncated.jpg," "$work/out/fixes.csv" || fail "truncated.jpg should have a row"
     ;;
   run_bad_input)

@@ -18,6 +18,7 @@ FrameResult Result(const std::string& frame, bool success, double lat, double lo
   result.fix.lat = lat;
   result.fix.lon = lon;
   result.fix.sigma_m = sigma;
+  result.fix.pl_m = 4 * sigma;
   result.fix.time_s = time;
   if (!success) result.fix.reason = "no match, really";
   return result;
@@ -38,11 +39,13 @@ TEST_CASE("Evaluation: errors and summary statistics are known answers", "[local
   truth["f5"] = origin;
   results.push_back(Result("f5", false, 0, 0, 0, 0.6));
   results.push_back(Result("no_truth", true, 1, 1, 1, 0.7));
+  results.push_back(Result("not_trusted", false, 0, 0, 0, 0.8));
+  results.back().fix.rejected = true;
   ScoreResults(truth, &results);
   CHECK(results[2].error_m == Approx(3.0).margin(1e-6));
   CHECK_FALSE(results[6].has_truth);
   const Summary summary = Summarize(results, 1.5);
-  CHECK(summary.frames == 7);
+  CHECK(summary.frames == 8);
   CHECK(summary.localized == 6);
   CHECK(summary.ale_m == Approx(6.0).margin(1e-6));
   CHECK(summary.median_m == Approx(3.0).margin(1e-6));
@@ -50,12 +53,16 @@ TEST_CASE("Evaluation: errors and summary statistics are known answers", "[local
   CHECK(summary.within_5m_pct == Approx(100.0 * 4 / 6));  // the failure counts against
   CHECK(summary.within_10m_pct == Approx(100.0 * 4 / 6));
   CHECK(summary.within_sigma_pct == Approx(100.0 * 2 / 5));
-  CHECK(summary.median_time_s == Approx(0.4));
-  CHECK(summary.mean_time_s == Approx(0.4));
+  CHECK(summary.within_pl_pct == Approx(100.0 * 4 / 5));  // pl 10 m: all but the 20 m one
+  CHECK(summary.false_fixes == 1);                         // 20 m > max(5 m, 3 * 2.5 m)
+  CHECK(summary.rejected == 1);
+  CHECK(summary.median_time_s == Approx(0.45));
+  CHECK(summary.mean_time_s == Approx(0.45));
   CHECK(summary.index_time_s == 1.5);
   const std::string json = summary.ToJson();
-  for (const char* key : {"\"frames\": 7", "\"localized\": 6", "\"ale_m\": 6.0000", "\"median_m\"",
+  for (const char* key : {"\"frames\": 8", "\"localized\": 6", "\"ale_m\": 6.0000", "\"median_m\"",
                           "\"p90_m\"", "\"within_5m_pct\"", "\"within_10m_pct\"",
+                          "\"within_pl_pct\": 80.00", "\"false_fixes\": 1", "\"rejected\": 1",
                           "\"median_time_s\"", "\"mean_time_s\"", "\"index_time_s\": 1.500"}) {
     CHECK(json.find(key) != std::string::npos);
   }

@@ -23,8 +23,10 @@ pytestmark = pytest.mark.skipif(
     not os.access(TOOL, os.X_OK), reason="GLVL_LOCALIZE does not name the glvl-localize tool"
 )
 
-# A frame that gets no fix (too few inliers) and two that localize.
+# A frame that gets no fix (too few inliers) and two that localize; with ORB the integrity check
+# does not trust DJI_0024's fit (26 inliers bunched together), which is compared too.
 FRAME_NAMES = ["DJI_0018.JPG", "DJI_0024.JPG", "DJI_0031.JPG"]
+SUCCESS = {"preset-sift": ["0", "1", "1"], "orb-dict": ["0", "0", "1"]}
 # The CLI's --config file and the same config as a Python dict.
 CONFIGS: Dict[str, Tuple[Optional[Dict[str, object]], Optional[str]]] = {
     "preset-sift": (None, "sift"),
@@ -79,7 +81,10 @@ def cli_run(request, tmp_path_factory):
     subprocess.run(command, check=True, capture_output=True)
     rows = read_fixes(work / "cli" / "fixes.csv")
     assert sorted(rows) == FRAME_NAMES
-    assert [rows[name]["success"] for name in FRAME_NAMES] == ["0", "1", "1"]
+    assert [rows[name]["success"] for name in FRAME_NAMES] == SUCCESS[request.param]
+    if request.param == "orb-dict":
+        assert rows["DJI_0024.JPG"]["reason"].startswith("not trusted: confidence 0.")
+        assert 0 < float(rows["DJI_0024.JPG"]["confidence"]) < 0.9
     return request.param, frames, work / "cli", rows
 
 
@@ -103,8 +108,11 @@ def test_localize_equals_the_cli_frame_by_frame(cli_run):
         # localize_file does the reading itself.
         again = localizer.localize_file(path, camera=glvl.Camera.load(CAMERA_PATH))
         assert fixes_csv_fields(again, error_m) == expected, name
+        assert fix.rejected == rows[name]["reason"].startswith("not trusted"), name
         # The evidence comes along, as a class and in to_dict().
         if fix.success:
+            assert 0.9 <= fix.confidence <= 1 and fix.pl_m > fix.sigma_m > 0, name
+            assert fix.to_dict()["pl_m"] == fix.pl_m, name
             assert fix.evidence.log10_nfa < 0, name
             assert 0 < fix.evidence.inlier_ratio <= 1, name
             assert fix.to_dict()["evidence"] == fix.evidence.to_dict(), name
@@ -143,5 +151,6 @@ def test_localize_many_writes_what_the_cli_writes(cli_run, tmp_path):
             del summary[key]
     assert python_summary == cli_summary
     summary = glvl.summarize(results)
-    assert (summary.frames, summary.localized) == (3, 2)
+    assert (summary.frames, summary.localized) == (3, SUCCESS[config_name].count("1"))
+    assert summary.rejected == cli_summary["rejected"] == SUCCESS[config_name].count("0") - 1
     assert f"{summary.ale_m:.4f}" == f"{cli_summary['ale_m']:.4f}"

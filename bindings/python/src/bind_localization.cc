@@ -201,7 +201,9 @@ py::dict SummaryToDict(const Summary& s) {
   return py::dict("frames"_a = s.frames, "localized"_a = s.localized, "ale_m"_a = s.ale_m,
                   "median_m"_a = s.median_m, "p90_m"_a = s.p90_m,
                   "within_5m_pct"_a = s.within_5m_pct, "within_10m_pct"_a = s.within_10m_pct,
-                  "within_sigma_pct"_a = s.within_sigma_pct, "median_time_s"_a = s.median_time_s,
+                  "within_sigma_pct"_a = s.within_sigma_pct, "within_pl_pct"_a = s.within_pl_pct,
+                  "false_fixes"_a = s.false_fixes, "rejected"_a = s.rejected,
+                  "median_time_s"_a = s.median_time_s,
                   "mean_time_s"_a = s.mean_time_s, "index_time_s"_a = s.index_time_s);
 }
 
@@ -314,6 +316,12 @@ void BindLocalization(py::module_& m) {
       .def_readonly("within_10m_pct", &Summary::within_10m_pct)
       .def_readonly("within_sigma_pct", &Summary::within_sigma_pct,
                     "Of localized frames: error <= sigma_m (honest: about 68).")
+      .def_readonly("within_pl_pct", &Summary::within_pl_pct,
+                    "Of localized frames: error <= pl_m (honest: 100).")
+      .def_readonly("false_fixes", &Summary::false_fixes,
+                    "Localized frames off by more than max(5 m, 3 sigma_m).")
+      .def_readonly("rejected", &Summary::rejected,
+                    "Frames whose fit the integrity check did not trust.")
       .def_readonly("median_time_s", &Summary::median_time_s)
       .def_readonly("mean_time_s", &Summary::mean_time_s)
       .def_readonly("index_time_s", &Summary::index_time_s)
