@@ -64,14 +64,17 @@ def load(rows_dir, only):
             continue  # cached before evidence was recorded
         n = len(records["frame"])
         for i in range(n):
-            if not records["success"][i] or records["error_m"][i] < 0:
-                continue
             record = {key: values[i] for key, values in records.items()}
-            error = record["error_m"]
+            # Every fit: the reported fixes and, in rows that record integrity, the fits the
+            # confidence check rejected (scored as fit_error_m).
+            error = record["error_m"] if record["success"] else record.get("fit_error_m", -1)
+            if error < 0:
+                continue
             if row["scene"] == "brighton" and record.get("error_alt_m", -1) >= 0:
                 error = record["error_alt_m"]  # truth_centre.csv: the ground point, not the camera
             right = error <= 5.0
-            data.append((row["scene"], row["method"], features(record), right, error))
+            false_fix = error > max(5.0, 3.0 * record["sigma_m"])  # the benchmark's measure
+            data.append((row["scene"], row["method"], features(record), right, error, false_fix))
     return data
 
 
@@ -149,8 +152,11 @@ def main():
     for scene in sorted(set(scenes)):
         test = scenes == scene
         keep = held_out[test] >= 0.9
-        print(f"  {scene:16s} at 0.9: kept {keep.sum()}/{test.sum()}, wrong kept "
-              f"{int(((1 - y[test]) * keep).sum())}")
+        false_kept = sum(1 for d, k in zip(np.array(data, dtype=object)[test], keep)
+                         if k and d[5])
+        print(f"  {scene:16s} at 0.9: kept {keep.sum()}/{test.sum()}, wrong (> 5 m) kept "
+              f"{int(((1 - y[test]) * keep).sum())}, false (> max(5 m, 3 sigma)) kept "
+              f"{false_kept}")
     print("\nwrong fixes: scene, method, confidence, error_m")
     for d, c in zip(data, confidence):  # in sample
         if not d[3]:
