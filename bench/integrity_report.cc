@@ -52,6 +52,7 @@ double IntegrityError(const RowResult& row, const FrameRecord& record) {
 IntegrityStats Integrity(const RowResult& row) {
   IntegrityStats s;
   s.frames = static_cast<int>(row.records.size());
+  if (row.preset.empty()) return s;  // the naive baseline has no integrity check
   int within_sigma = 0, within_pl = 0, rejected = 0;
   for (const FrameRecord& r : row.records) {
     if (r.confidence < 0) continue;
@@ -133,12 +134,28 @@ std::string IntegritySection(const std::vector<Scene>& scenes,
         "| class | frames | fixes | false fixes | within sigma (55-80%) | rows with an error "
         "beyond pl | most availability lost to the check in a row |\n|---|--:|--:|--:|--:|--:|--:|"
         "\n";
+  int false_fixes = 0, beyond_pl = 0;
+  double lost = 0;
+  std::string bands;
+  bool in_band = true;
   for (const auto& [name, c] : classes) {
+    const double within = c.reported > 0 ? 100.0 * c.within_sigma / c.reported : 0;
     md << "| " << name << " | " << c.frames << " | " << c.reported << " | " << c.false_fixes
-       << " | " << Pct(c.reported > 0 ? 100.0 * c.within_sigma / c.reported : 0) << " | "
-       << c.beyond_pl << " | "
+       << " | " << Pct(within) << " | " << c.beyond_pl << " | "
        << (name == "same-source" ? Pct(c.rejected_pct_max) : std::string("-")) << " |\n";
+    false_fixes += c.false_fixes;
+    beyond_pl += c.beyond_pl;
+    lost = std::max(lost, c.rejected_pct_max);
+    bands += (bands.empty() ? "" : ", ") + name + " " + Pct(within);
+    in_band = in_band && within >= 55 && within <= 80;
   }
+  const auto status = [](bool met) { return met ? std::string("met") : "**missed**"; };
+  md << "\nTargets (issue 13, the default preset): zero false fixes over every scene: "
+     << false_fixes << ", " << status(false_fixes == 0)
+     << "; at most 5 points of availability lost on a same-source scene: " << Fmt(lost, 1)
+     << " points, " << status(lost <= 5) << "; within sigma 55-80% per class: " << bands << ", "
+     << status(in_band) << "; no error beyond pl_m: " << beyond_pl << " rows, "
+     << status(beyond_pl == 0) << ".\n";
   // The threshold curve: availability and false-fix rate over every default-preset fit.
   md << "\nAs the threshold moves (default preset, every scene; availability: reported / "
         "frames; `"

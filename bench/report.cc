@@ -1268,6 +1268,9 @@ std::string WriteReport(const SuiteOptions& options, const RunInfo& info,
   if (!matcher_rows.empty()) {
     md << "\n![matcher level: corner error](" << stem_name << "-matchers.png)\n";
   }
+  if (fs::exists(stem + "-integrity.png")) {
+    md << "\n![false fixes against availability](" << stem_name << "-integrity.png)\n";
+  }
 
   if (!options.notes.empty() && fs::exists(options.notes)) {
     std::ifstream in(options.notes);

@@ -178,7 +178,7 @@ void RunPart(const SuiteOptions& options, const Scene& part, const Method& metho
     record.matches = fix.matches;
     record.evidence = fix.evidence;
     record.rejected = fix.rejected;
-    record.confidence = fix.success || fix.rejected ? fix.confidence : -1;
+    record.confidence = !method.naive && (fix.success || fix.rejected) ? fix.confidence : -1;
     record.pl_m = fix.pl_m;
     records.push_back(record);
   }

@@ -109,7 +109,7 @@ LocalizerOptions LocalizerOptions::FromConfig(Config& config) {
 
 namespace {
 
-// Why a fit with too little confidence is not reported, with the evidence that weighs most.
+// Why a fit with too little confidence is not reported, with the evidence behind the number.
 std::string RejectionReason(const Fix& fix, double min_confidence) {
   const FixEvidence& e = fix.evidence;
   char text[256];

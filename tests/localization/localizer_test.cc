@@ -29,6 +29,13 @@ struct Scene {
   }
   Localizer localizer{(RegisterBuiltinPlugins(), map), SceneConfig()};
 
+  // A nadir view of 640 x 480 px at 0.2 m/px (Frame(0.2)) centred on map pixel (450.25, 380.75),
+  // turned 30 degrees.
+  cv::Mat View() const {
+    return RenderView(map, NadirMapFromFrame({640, 480}, {450.25, 380.75}, 0.2 / 0.5, 30),
+                      {640, 480});
+  }
+
   // A nadir camera whose frame pixel covers `mpp` metres, 640 x 480, at 100 m.
   static FrameInput Frame(double mpp) {
     FrameInput frame;
@@ -79,9 +86,7 @@ TEST_CASE("Localizer: a synthetic perspective view is localized within half a ma
 TEST_CASE("Localizer: a fix carries its evidence; a map that repeats itself gives a runner-up",
           "[localization]") {
   Scene scene;
-  const cv::Point2d centre(450.25, 380.75);
-  const cv::Mat frame =
-      RenderView(scene.map, NadirMapFromFrame({640, 480}, centre, 0.2 / 0.5, 30), {640, 480});
+  const cv::Mat frame = scene.View();
   const Fix fix = scene.localizer.Localize(frame, Scene::Frame(0.2));
   REQUIRE(fix.success);
   const FixEvidence& evidence = fix.evidence;
@@ -118,9 +123,7 @@ TEST_CASE("Localizer: a fix carries its evidence; a map that repeats itself give
 TEST_CASE("Localizer: sigma_m adds the map's accuracy; a fit below min_confidence is not reported",
           "[localization]") {
   Scene scene;
-  const cv::Point2d centre(450.25, 380.75);
-  const cv::Mat frame =
-      RenderView(scene.map, NadirMapFromFrame({640, 480}, centre, 0.2 / 0.5, 30), {640, 480});
+  const cv::Mat frame = scene.View();
   const auto localize = [&](const std::string& yaml) {
     Config config = Scene::SceneConfig();
     config.Merge(Config::Parse(yaml));
