@@ -57,7 +57,7 @@ demo: build
 	$(BUILD)/apps/localize/glvl-localize info --map data/brighton/map/odm_orthophoto.tif
 	$(BUILD)/apps/localize/glvl-localize run --map data/brighton/map/odm_orthophoto.tif \
 	  --frames data/brighton/frames --camera data/brighton/camera.yaml \
-	  --truth data/brighton/truth.csv --map-accuracy 1 --output $(DEMO_OUT)
+	  --truth data/brighton/truth_centre.csv --map-accuracy 1 --output $(DEMO_OUT)
 	@echo "glvl: the track is plotted in $(DEMO_OUT)/track.png; fixes in $(DEMO_OUT)/fixes.csv"
 
 # The benchmark suite (bench/README.md): tens of minutes; writes bench/results/<date>.md and .json.
