@@ -7,6 +7,7 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <sstream>
 
 #include "apps/common/map_args.h"
 #include "apps/localize/commands.h"
@@ -30,7 +31,30 @@ struct RunArgs {
   MapArgs map;
   std::string frames, output, meta, camera, config, preset, truth, index;
   std::optional<double> map_accuracy, min_confidence;  // over the config's
+  std::string prior;                                    // LAT,LON[,RADIUS_M]
 };
+
+// --prior LAT,LON[,RADIUS_M] as the FrameMeta fields every frame starts from.
+FrameMeta ParsePrior(const std::string& text) {
+  FrameMeta meta;
+  std::vector<double> values;
+  std::istringstream parts(text);
+  for (std::string part; std::getline(parts, part, ',');) {
+    double value = 0;
+    GLVL_CHECK_ARG(ParseDouble(part, &value),
+                   "--prior '" << text << "': '" << part << "' is not a number");
+    values.push_back(value);
+  }
+  GLVL_CHECK_ARG(values.size() == 2 || values.size() == 3,
+                 "--prior '" << text << "': expected LAT,LON or LAT,LON,RADIUS_M");
+  const double radius = values.size() == 3 ? values[2] : kDefaultPriorRadiusM;
+  GLVL_CHECK_ARG(std::abs(values[0]) <= 90 && std::abs(values[1]) <= 180 && radius > 0,
+                 "--prior '" << text << "': need |lat| <= 90, |lon| <= 180 and a radius > 0");
+  meta.prior_lat = values[0];
+  meta.prior_lon = values[1];
+  meta.prior_radius_m = radius;
+  return meta;
+}
 
 int Run(const RunArgs& args) {
   RegisterBuiltinPlugins();
@@ -48,6 +72,8 @@ int Run(const RunArgs& args) {
       args.camera.empty() ? std::nullopt : std::optional<Camera>(Camera::Load(args.camera));
   const std::map<std::string, FrameMeta> metas =
       args.meta.empty() ? std::map<std::string, FrameMeta>() : ReadFrameMetaCsv(args.meta);
+  const std::optional<FrameMeta> prior =
+      args.prior.empty() ? std::nullopt : std::optional<FrameMeta>(ParsePrior(args.prior));
   const std::map<std::string, LatLon> truth =
       args.truth.empty() ? std::map<std::string, LatLon>() : ReadTruthCsv(args.truth);
   fs::create_directories(args.output);
@@ -66,9 +92,13 @@ int Run(const RunArgs& args) {
   for (std::size_t i = 0; i < frames.size(); ++i) {
     const std::string name = fs::path(frames[i]).filename().string();
     bar.Update(i, frames.size(), name);
-    const auto meta = metas.find(name);
-    results.push_back(
-        LocalizeFile(localizer, frames[i], camera, meta == metas.end() ? nullptr : &meta->second));
+    // The frame's own row of --meta first, --prior where it has no prior of its own.
+    std::optional<FrameMeta> meta = prior;
+    if (const auto row = metas.find(name); row != metas.end()) {
+      if (!meta) meta = FrameMeta();
+      meta->Update(row->second);
+    }
+    results.push_back(LocalizeFile(localizer, frames[i], camera, meta ? &*meta : nullptr));
   }
   bar.Update(frames.size(), frames.size());
   bar.Finish();
@@ -115,6 +145,11 @@ std::function<int()> AddRunCommand(CLI::App* app) {
                   "Report a fix only when its confidence (probability it is within 5 m) is at "
                   "least this (integrity.min_confidence, default 0.9); 0 reports every fit")
       ->check(CLI::Range(0.0, 0.999999));
+  run->add_option("--prior", args->prior,
+                  "LAT,LON[,RADIUS_M]: a known position (the last GNSS fix before jamming): only "
+                  "patches reaching within RADIUS_M (default 1000) of it are searched, and a fit "
+                  "outside it is rejected. Per-frame priors: meta.csv columns prior_lat, "
+                  "prior_lon, prior_sigma_m (radius 3 sigma), which take precedence");
   run->add_option("--index", args->index,
                   "Patch index file: loaded when it matches the map and config, else built and "
                   "saved there");
@@ -128,6 +163,8 @@ std::function<int()> AddRunCommand(CLI::App* app) {
       "      --frames data/brighton/frames --truth data/brighton/truth.csv --output out/brighton\n"
       "  glvl-localize run --map old_satellite.tif --frames flight/ --map-accuracy 3 \\\n"
       "      --output out/flight   # a map known to 3 m: every sigma_m includes it\n"
+      "  glvl-localize run --map region.tif --frames flight/ --prior 60.45,22.27,500 \\\n"
+      "      --output out/flight   # search only within 500 m of the last GNSS fix\n"
       "  glvl-localize run --map tiles/map.csv --frames sim/frames --meta sim/meta.csv \\\n"
       "      --camera sim/camera.yaml --truth sim/truth.csv --preset orb --output out/sim\n");
   return [args]() { return Run(*args); };

@@ -1,5 +1,6 @@
 #include "libglvl/camera/frame_meta.h"
 
+#include <cmath>
 #include <cpl_minixml.h>
 #include <gdal_priv.h>
 
@@ -41,6 +42,11 @@ void FrameMeta::Update(const FrameMeta& other) {
   if (other.pitch_deg) pitch_deg = other.pitch_deg;
   if (other.roll_deg) roll_deg = other.roll_deg;
   if (other.focal_35mm) focal_35mm = other.focal_35mm;
+  if (other.prior_lat) {
+    prior_lat = other.prior_lat;
+    prior_lon = other.prior_lon;
+    prior_radius_m = other.prior_radius_m;
+  }
 }
 
 std::string FrameMeta::ToString() const {
@@ -53,6 +59,9 @@ std::string FrameMeta::ToString() const {
   add("pitch_deg", pitch_deg);
   add("roll_deg", roll_deg);
   add("focal_35mm", focal_35mm);
+  add("prior_lat", prior_lat);
+  add("prior_lon", prior_lon);
+  add("prior_radius_m", prior_radius_m);
   return out.tellp() > 0 ? out.str() : "none";
 }
 
@@ -91,9 +100,15 @@ std::map<std::string, FrameMeta> ReadFrameMetaCsv(const std::string& csv_path) {
   const int yaw = table.FindColumn({"yaw_deg", "yaw", "heading"});
   const int pitch = table.FindColumn({"pitch_deg", "pitch"});
   const int roll = table.FindColumn({"roll_deg", "roll"});
-  GLVL_CHECK_ARG(alt >= 0 || yaw >= 0 || pitch >= 0 || roll >= 0,
+  const int prior_lat = table.FindColumn({"prior_lat"});
+  const int prior_lon = table.FindColumn({"prior_lon"});
+  const int prior_sigma = table.FindColumn({"prior_sigma_m"});
+  GLVL_CHECK_ARG(alt >= 0 || yaw >= 0 || pitch >= 0 || roll >= 0 || prior_lat >= 0,
                  csv_path << ": no metadata column; expected any of rel_alt_m, yaw_deg, pitch_deg, "
-                          << "roll_deg; the header has: " << Join(table.columns()));
+                          << "roll_deg, prior_lat; the header has: " << Join(table.columns()));
+  GLVL_CHECK_ARG((prior_lat >= 0) == (prior_lon >= 0) && (prior_lat >= 0) == (prior_sigma >= 0),
+                 csv_path << ": a prior needs the three columns prior_lat, prior_lon and "
+                          << "prior_sigma_m; the header has: " << Join(table.columns()));
   std::map<std::string, FrameMeta> metas;
   for (std::size_t row = 0; row < table.rows(); ++row) {
     const auto read = [&](int column) -> std::optional<double> {
@@ -105,6 +120,22 @@ std::map<std::string, FrameMeta> ReadFrameMetaCsv(const std::string& csv_path) {
     meta.yaw_deg = read(yaw);
     meta.pitch_deg = read(pitch);
     meta.roll_deg = read(roll);
+    meta.prior_lat = read(prior_lat);
+    meta.prior_lon = read(prior_lon);
+    const std::optional<double> sigma = read(prior_sigma);
+    GLVL_CHECK_ARG(meta.prior_lat.has_value() == meta.prior_lon.has_value() &&
+                       meta.prior_lat.has_value() == sigma.has_value(),
+                   csv_path << ":" << table.Line(row)
+                            << ": prior_lat, prior_lon and prior_sigma_m are set together or not "
+                               "at all");
+    if (sigma) {
+      GLVL_CHECK_ARG(std::abs(*meta.prior_lat) <= 90 && std::abs(*meta.prior_lon) <= 180 &&
+                         *sigma > 0,
+                     csv_path << ":" << table.Line(row) << ": prior " << *meta.prior_lat << ", "
+                              << *meta.prior_lon << " +- " << *sigma
+                              << " m: need |lat| <= 90, |lon| <= 180 and sigma > 0");
+      meta.prior_radius_m = kPriorSigmas * *sigma;
+    }
     const std::string& name = table.Text(row, frame);
     GLVL_CHECK_ARG(!name.empty(), csv_path << ":" << table.Line(row) << ": empty frame name");
     metas[name] = meta;

@@ -121,6 +121,23 @@ std::string RejectionReason(const Fix& fix, double min_confidence) {
   return text;
 }
 
+// One flag per patch of `index`: its footprint reaches into the circle of the frame's position
+// prior (its centre closer than the prior's radius plus the patch's own centre-corner radius).
+std::vector<char> PriorPatches(const PatchIndex& index, const FrameMeta& meta) {
+  GLVL_CHECK_ARG(meta.prior_lon && meta.prior_radius_m && *meta.prior_radius_m > 0,
+                 "a position prior needs prior_lat, prior_lon and a radius > 0");
+  const LatLon prior{*meta.prior_lat, *meta.prior_lon};
+  std::vector<char> allowed;
+  for (const PatchIndex::Entry& entry : index.entries()) {
+    double reach = 0;
+    for (const LatLon& corner : entry.patch.corners) {
+      reach = std::max(reach, GeodesicDistance(entry.patch.centre, corner));
+    }
+    allowed.push_back(GeodesicDistance(prior, entry.patch.centre) <= *meta.prior_radius_m + reach);
+  }
+  return allowed;
+}
+
 // Smallest signed difference between two angles, degrees, in (-180, 180].
 double AngleDifference(double a, double b) {
   double d = std::fmod(a - b, 360.0);
@@ -164,6 +181,9 @@ struct FrameSetup {
   std::size_t searched = 1;
   // The index level the frame is matched at: the main one, or the fine one (IndexOptions).
   const struct IndexLevel* level = nullptr;
+  // With a position prior (FrameMeta::prior_*), one flag per patch of the level: it reaches into
+  // the prior's circle. Empty: every patch.
+  std::vector<char> allowed;
 };
 
 // The frame's features at one scale: keypoints in (undistorted) frame pixels and its global
@@ -391,6 +411,16 @@ FrameSetup Localizer::Impl::Setup(const cv::Mat& image, const FrameInput& frame)
     if (shorter < options.index.fine_frame_px) setup.level = &levels[1];
   }
   const PatchIndex& index = setup.level->index;
+  if (frame.meta.prior_lat) {
+    setup.allowed = PriorPatches(index, frame.meta);
+    if (std::find(setup.allowed.begin(), setup.allowed.end(), 1) == setup.allowed.end()) {
+      setup.failure = GLVL_MESSAGE("the prior " << frame.meta.prior_lat.value() << ", "
+                                                << frame.meta.prior_lon.value() << " (radius "
+                                                << frame.meta.prior_radius_m.value()
+                                                << " m) reaches no patch of the map");
+      return setup;
+    }
+  }
   const double longest = std::max(gray.cols, gray.rows);
   for (double mpp : hypotheses) {
     double resize = std::min(1.0, mpp / index.resolution_m());
@@ -622,7 +652,7 @@ Attempt Localizer::Impl::Match(const FrameSetup& setup, const PreparedFrame& pre
     return best;
   }
   const std::vector<Candidate> candidates =
-      setup.level->index.TopK(prepared.descriptor, options.top_k);
+      setup.level->index.TopK(prepared.descriptor, options.top_k, setup.allowed);
   if (candidates.empty()) {
     best.reason = "the map has no patch with data";
     return best;
@@ -687,7 +717,7 @@ Attempt Localizer::Impl::MatchScale(const FrameSetup& setup, double resize, cons
         continue;
       }
       for (const Candidate& candidate :
-           setup.level->index.TopK(prepared.descriptor, options.top_k)) {
+           setup.level->index.TopK(prepared.descriptor, options.top_k, setup.allowed)) {
         Attempt screened = TryCandidate(*screen_matcher, setup, prepared, candidate, meta,
                                         options.screen_max_features);
         ++*candidates_tried;
@@ -854,6 +884,14 @@ Fix Localizer::Localize(const cv::Mat& image, const FrameInput& frame) const {
   const LatLon position = impl.map.PixelToWgs84(centre_map);
   const LatLon north_of = impl.map.PixelToWgs84(centre_map + cv::Point2d(0, -10));
   const double map_up_azimuth = GeodesicAzimuth(position, north_of);
+  if (frame.meta.prior_lat) {  // a patch can reach into the prior's circle, the fit still not
+    const double off = GeodesicDistance({*frame.meta.prior_lat, *frame.meta.prior_lon}, position);
+    if (off > *frame.meta.prior_radius_m) {
+      return fail(GLVL_MESSAGE("the fit puts the frame " << std::lround(off)
+                                                         << " m from its prior, outside its radius "
+                                                         << *frame.meta.prior_radius_m << " m"));
+    }
+  }
 
   const LocalizerOptions& options = impl.options;
   fix.lat = position.lat;
@@ -888,7 +926,8 @@ std::vector<Candidate> Localizer::Retrieve(const cv::Mat& image, const FrameInpu
   const FrameSetup setup = impl_->Setup(image, frame);
   if (!setup.failure.empty()) return {};
   return setup.level->index.TopK(
-      impl_->Prepare(setup, setup.resizes.front(), setup.rotations.front()).descriptor, k);
+      impl_->Prepare(setup, setup.resizes.front(), setup.rotations.front()).descriptor, k,
+      setup.allowed);
 }
 
 }  // namespace glvl

@@ -280,11 +280,17 @@ PatchIndex PatchIndex::Load(const std::string& path, const GeoMap& map, const In
   return index;
 }
 
-std::vector<Candidate> PatchIndex::TopK(const cv::Mat& descriptor, int k) const {
+std::vector<Candidate> PatchIndex::TopK(const cv::Mat& descriptor, int k,
+                                        const std::vector<char>& allowed) const {
+  GLVL_CHECK_ARG(allowed.empty() || allowed.size() == entries_.size(),
+                 "TopK: " << allowed.size() << " flags for " << entries_.size() << " patches");
+  const auto candidate = [&](std::size_t i) {
+    return !entries_[i].empty && (allowed.empty() || allowed[i]);
+  };
   std::vector<Candidate> candidates;
   if (descriptor.empty() || descriptors_.empty()) {
     for (std::size_t i = 0; i < entries_.size(); ++i) {
-      if (!entries_[i].empty) candidates.push_back({static_cast<int>(i), 0.0});
+      if (candidate(i)) candidates.push_back({static_cast<int>(i), 0.0});
     }
     return candidates;
   }
@@ -293,8 +299,9 @@ std::vector<Candidate> PatchIndex::TopK(const cv::Mat& descriptor, int k) const 
       "global descriptor of " << descriptor.cols << " values, the index has " << descriptors_.cols);
   const cv::Mat scores = descriptors_ * descriptor.t();
   for (std::size_t i = 0; i < entries_.size(); ++i) {
-    if (!entries_[i].empty)
+    if (candidate(i)) {
       candidates.push_back({static_cast<int>(i), scores.at<float>(static_cast<int>(i))});
+    }
   }
   std::stable_sort(candidates.begin(), candidates.end(),
                    [](const Candidate& a, const Candidate& b) { return a.score > b.score; });

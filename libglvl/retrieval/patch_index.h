@@ -82,8 +82,10 @@ class PatchIndex {
                                const std::string& detector_yaml, const std::string& retriever_yaml);
 
   // The `k` best patches for a frame's global descriptor, best first. With an empty descriptor
-  // (exhaustive retrieval) or k <= 0, every non-empty patch, in patch order.
-  std::vector<Candidate> TopK(const cv::Mat& descriptor, int k) const;
+  // (exhaustive retrieval) or k <= 0, every non-empty patch, in patch order. With `allowed` (one
+  // flag per entry; empty: all), only the flagged patches (a position prior's).
+  std::vector<Candidate> TopK(const cv::Mat& descriptor, int k,
+                              const std::vector<char>& allowed = {}) const;
 
   const std::vector<Entry>& entries() const { return entries_; }
   // Metres per pixel the patches were read at, and its ratio to the map's pixels.

@@ -75,6 +75,12 @@ case "$case_name" in
       || fail "--map-accuracy 3 should put every sigma_m at 3 m or more"
     grep -q "^map:$" "$work/strict/config.yaml" && grep -q "accuracy_m: 3" "$work/strict/config.yaml" \
       || fail "config.yaml should record map.accuracy_m"
+    # A prior 50 km away: no patch to search, every frame says so; a bad prior is an error.
+    expect 0 "no fix  DJI_0031.JPG: the prior 47.3, -92 \(radius 500 m\) reaches no patch" \
+      "$localize" run --map "$data/map/odm_orthophoto.tif" --frames "$data/frames" \
+      --prior 47.3,-92,500 --output "$work/far"
+    expect 2 "--prior '47.3,x': 'x' is not a number" "$localize" run \
+      --map "$data/map/odm_orthophoto.tif" --frames "$data/frames" --prior 47.3,x --output "$work/o7"
     expect 105 "min-confidence: Value 2 not in range" "$localize" run --map "$data/map/odm_orthophoto.tif" \
       --frames "$data/frames" --min-confidence 2 --output "$work/o6"
     ;;

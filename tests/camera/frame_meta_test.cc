@@ -51,5 +51,34 @@ TEST_CASE("FrameMeta: meta CSV with partial columns, empty cells and errors", "[
                     "no column frame");
 }
 
+TEST_CASE("FrameMeta: a per-frame position prior from the meta CSV", "[camera]") {
+  test::TempDir dir;
+  test::WriteText(dir.File("meta.csv"),
+                  "frame,rel_alt_m,prior_lat,prior_lon,prior_sigma_m\n"
+                  "A.jpg,100,60.45,22.27,20\nB.jpg,100,,,\n");
+  const auto metas = ReadFrameMetaCsv(dir.File("meta.csv"));
+  const FrameMeta& a = metas.at("A.jpg");
+  CHECK(*a.prior_lat == 60.45);
+  CHECK(*a.prior_lon == 22.27);
+  CHECK(*a.prior_radius_m == kPriorSigmas * 20);  // 3 sigma
+  CHECK_FALSE(metas.at("B.jpg").prior_lat);
+  CHECK(a.ToString() == "rel_alt_m=100 prior_lat=60.45 prior_lon=22.27 prior_radius_m=60");
+  FrameMeta merged = metas.at("B.jpg");
+  merged.Update(a);  // the prior travels as one
+  CHECK(*merged.prior_radius_m == 60);
+
+  test::WriteText(dir.File("half.csv"), "frame,prior_lat,prior_lon\nA.jpg,60,22\n");
+  GLVL_CHECK_THROWS(ReadFrameMetaCsv(dir.File("half.csv")), std::invalid_argument,
+                    "a prior needs the three columns prior_lat, prior_lon and prior_sigma_m");
+  test::WriteText(dir.File("cell.csv"),
+                  "frame,prior_lat,prior_lon,prior_sigma_m\nA.jpg,60,,5\n");
+  GLVL_CHECK_THROWS(ReadFrameMetaCsv(dir.File("cell.csv")), std::invalid_argument,
+                    "cell.csv:2: prior_lat, prior_lon and prior_sigma_m are set together");
+  test::WriteText(dir.File("range.csv"),
+                  "frame,prior_lat,prior_lon,prior_sigma_m\nA.jpg,95,22,5\n");
+  GLVL_CHECK_THROWS(ReadFrameMetaCsv(dir.File("range.csv")), std::invalid_argument,
+                    "range.csv:2: prior 95, 22 +- 5 m: need |lat| <= 90");
+}
+
 }  // namespace
 }  // namespace glvl

@@ -152,6 +152,40 @@ TEST_CASE("Localizer: sigma_m adds the map's accuracy; a fit below min_confidenc
   CHECK_FALSE(blank.rejected);
 }
 
+TEST_CASE("Localizer: a position prior limits the search; a fit outside it is rejected",
+          "[localization]") {
+  Scene scene;
+  const cv::Mat frame = scene.View();
+  const LatLon truth = scene.map.PixelToWgs84({450.25, 380.75});
+  const auto with_prior = [&](const LatLon& prior, double radius_m) {
+    FrameInput input = Scene::Frame(0.2);
+    input.meta.prior_lat = prior.lat;
+    input.meta.prior_lon = prior.lon;
+    input.meta.prior_radius_m = radius_m;
+    return input;
+  };
+  const Fix cold = scene.localizer.Localize(frame, Scene::Frame(0.2));
+  REQUIRE(cold.success);
+  // Near the truth: the same fix, from fewer candidates at most.
+  const Fix near =
+      scene.localizer.Localize(frame, with_prior(GeodesicDestination(truth, 45, 20), 50));
+  REQUIRE(near.success);
+  CHECK(near.lat == cold.lat);
+  CHECK(near.lon == cold.lon);
+  CHECK(near.candidates_tried <= cold.candidates_tried);
+  // The prior's circle misses the map: no candidate at all.
+  const Fix far =
+      scene.localizer.Localize(frame, with_prior(GeodesicDestination(truth, 0, 5000), 100));
+  CHECK_FALSE(far.success);
+  CHECK(far.reason.find("reaches no patch of the map") != std::string::npos);
+  CHECK(far.reason.find("(radius 100 m)") != std::string::npos);
+  // Patches reach into the circle, but the fit puts the frame 60 m from a prior of radius 40 m.
+  const Fix outside =
+      scene.localizer.Localize(frame, with_prior(GeodesicDestination(truth, 90, 60), 40));
+  CHECK_FALSE(outside.success);
+  CHECK(outside.reason == "the fit puts the frame 60 m from its prior, outside its radius 40 m");
+}
+
 TEST_CASE("Localizer: frame_blur_px smooths the scaled frame before detection", "[localization]") {
   Scene scene;
   const cv::Point2d centre(510.25, 420.75);

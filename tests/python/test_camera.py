@@ -30,8 +30,15 @@ def test_frame_meta_fields_dicts_and_update():
         "pitch_deg": -90.0,
         "roll_deg": None,
         "focal_35mm": None,
+        "prior_lat": None,
+        "prior_lon": None,
+        "prior_radius_m": None,
     }
     assert repr(meta) == "FrameMeta(rel_alt_m=40.0, yaw_deg=10.0, pitch_deg=-90.0)"
+    # A position prior travels in the same object (and dict).
+    prior = glvl.FrameMeta(prior_lat=60.45, prior_lon=22.27, prior_radius_m=500)
+    assert prior == glvl.FrameMeta({"prior_lat": 60.45, "prior_lon": 22.27, "prior_radius_m": 500})
+    assert prior.to_dict()["prior_radius_m"] == 500
     meta.yaw_deg = None
     assert meta.yaw_deg is None
 

@@ -191,6 +191,9 @@ class FrameMeta:
     pitch_deg: Optional[float]
     roll_deg: Optional[float]
     focal_35mm: Optional[float]
+    prior_lat: Optional[float]
+    prior_lon: Optional[float]
+    prior_radius_m: Optional[float]
     @overload
     def __init__(
         self,
@@ -199,6 +202,9 @@ class FrameMeta:
         pitch_deg: Optional[float] = None,
         roll_deg: Optional[float] = None,
         focal_35mm: Optional[float] = None,
+        prior_lat: Optional[float] = None,
+        prior_lon: Optional[float] = None,
+        prior_radius_m: Optional[float] = None,
     ) -> None: ...
     @overload
     def __init__(self, meta: Dict[str, Optional[float]]) -> None: ...

@@ -31,7 +31,8 @@ struct MetaField {
 const MetaField kMetaFields[] = {
     {"rel_alt_m", &FrameMeta::rel_alt_m},   {"yaw_deg", &FrameMeta::yaw_deg},
     {"pitch_deg", &FrameMeta::pitch_deg},   {"roll_deg", &FrameMeta::roll_deg},
-    {"focal_35mm", &FrameMeta::focal_35mm},
+    {"focal_35mm", &FrameMeta::focal_35mm}, {"prior_lat", &FrameMeta::prior_lat},
+    {"prior_lon", &FrameMeta::prior_lon},   {"prior_radius_m", &FrameMeta::prior_radius_m},
 };
 
 FrameMeta FrameMetaFromDict(const py::dict& dict) {
@@ -162,11 +163,14 @@ void BindCamera(py::module_& m) {
                         "dict. Wherever glvl takes a FrameMeta, a dict will do.")
       .def(py::init([](std::optional<double> rel_alt_m, std::optional<double> yaw_deg,
                        std::optional<double> pitch_deg, std::optional<double> roll_deg,
-                       std::optional<double> focal_35mm) {
-             return FrameMeta{rel_alt_m, yaw_deg, pitch_deg, roll_deg, focal_35mm};
+                       std::optional<double> focal_35mm, std::optional<double> prior_lat,
+                       std::optional<double> prior_lon, std::optional<double> prior_radius_m) {
+             return FrameMeta{rel_alt_m, yaw_deg,   pitch_deg, roll_deg,
+                              focal_35mm, prior_lat, prior_lon, prior_radius_m};
            }),
            "rel_alt_m"_a = py::none(), "yaw_deg"_a = py::none(), "pitch_deg"_a = py::none(),
-           "roll_deg"_a = py::none(), "focal_35mm"_a = py::none())
+           "roll_deg"_a = py::none(), "focal_35mm"_a = py::none(), "prior_lat"_a = py::none(),
+           "prior_lon"_a = py::none(), "prior_radius_m"_a = py::none())
       .def(py::init(&FrameMetaFromDict), "meta"_a)
       .def_static("from_dict", &FrameMetaFromDict, "meta"_a,
                   "ValueError on an unknown key or a value that is not a number or None.")
@@ -179,6 +183,12 @@ void BindCamera(py::module_& m) {
       .def_readwrite("roll_deg", &FrameMeta::roll_deg, "Camera roll, degrees.")
       .def_readwrite("focal_35mm", &FrameMeta::focal_35mm,
                      "EXIF FocalLengthIn35mmFilm (used without a camera).")
+      .def_readwrite("prior_lat", &FrameMeta::prior_lat,
+                     "Position prior (INS, last GNSS fix): WGS 84 latitude, degrees.")
+      .def_readwrite("prior_lon", &FrameMeta::prior_lon, "Its longitude, degrees.")
+      .def_readwrite("prior_radius_m", &FrameMeta::prior_radius_m,
+                     "The radius in metres the frame centre lies within: only patches reaching "
+                     "into it are matched.")
       .def(
           "update",
           [](FrameMeta& meta, const py::object& other) { meta.Update(FrameMetaFromPython(other)); },
