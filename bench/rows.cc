@@ -14,6 +14,7 @@
 #include "bench/naive_baseline.h"
 #include "libglvl/camera/camera.h"
 #include "libglvl/camera/frame_meta.h"
+#include "libglvl/localization/frames.h"
 #include "libglvl/localization/localizer.h"
 #include "libglvl/localization/presets.h"
 #include "libglvl/util/check.h"
@@ -28,15 +29,12 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::vector<std::string> ListFrames(const std::string& folder) {
-  GLVL_CHECK_IO(fs::is_directory(folder), "frames folder '" << folder << "' is missing");
+// The frame file names of `folder`, in the order LocalizeFlight takes them (ListFrames()).
+std::vector<std::string> FrameNames(const std::string& folder) {
   std::vector<std::string> names;
-  for (const auto& entry : fs::directory_iterator(folder)) {
-    const std::string name = entry.path().filename().string();
-    if (EndsWithNoCase(name, ".jpg") || EndsWithNoCase(name, ".png")) names.push_back(name);
+  for (const std::string& path : ListFrames(folder)) {
+    names.push_back(fs::path(path).filename().string());
   }
-  std::sort(names.begin(), names.end());
-  GLVL_CHECK_IO(!names.empty(), "no frames in '" << folder << "'");
   return names;
 }
 
@@ -137,31 +135,33 @@ void RunPart(const SuiteOptions& options, const Scene& part, const Method& metho
     for (const PatchIndex::Entry& entry : index.entries()) row->patches += entry.empty ? 0 : 1;
   }
 
-  const auto input_for = [&](const std::string& name) {
-    FrameInput input;
-    input.name = name;
-    input.camera = camera;
-    if (part.meta.empty()) {
-      input.meta = ReadImageMeta(part.frames + "/" + name);
-    } else {
-      const auto meta = metas.find(name);
-      if (meta != metas.end()) input.meta = meta->second;
-    }
-    if (!method.altitude) input.meta.rel_alt_m.reset();
-    if (!method.heading) input.meta.yaw_deg.reset();
-    return input;
-  };
+  // The flight as glvl-localize and Python run it (LocalizeFlight), less what the method ignores.
+  Flight flight;
+  for (const std::string& name : frames) flight.frames.push_back(part.frames + "/" + name);
+  flight.camera = camera;
+  flight.metas = metas;
+  flight.use_altitude = method.altitude;
+  flight.use_heading = method.heading;
 
   std::vector<Fix> fixes;
   ProgressBar bar(std::cerr, label, interactive);
-  for (std::size_t i = 0; i < frames.size(); ++i) {
-    bar.Update(i, frames.size(), frames[i]);
-    const cv::Mat image = cv::imread(part.frames + "/" + frames[i], cv::IMREAD_COLOR);
-    GLVL_CHECK_IO(!image.empty(), "cannot read frame " << frames[i]);
-    const FrameInput input = input_for(frames[i]);
-    fixes.push_back(naive ? naive->Localize(image, input) : localizer->Localize(image, input));
+  const auto progress = [&](std::size_t done, std::size_t total) {
+    bar.Update(done, total, done < total ? frames[done] : std::string());
+  };
+  if (naive) {  // not a Localizer: the same frames and inputs, its own Localize()
+    for (std::size_t i = 0; i < frames.size(); ++i) {
+      progress(i, frames.size());
+      Fix fix;
+      const cv::Mat image = ReadFrameImage(flight.frames[i], &fix.reason);
+      if (!image.empty()) fix = naive->Localize(image, FlightFrame(flight, i));
+      fixes.push_back(fix);
+    }
+    progress(frames.size(), frames.size());
+  } else {
+    for (const FrameResult& result : LocalizeFlight(*localizer, flight, progress)) {
+      fixes.push_back(result.fix);
+    }
   }
-  bar.Update(frames.size(), frames.size());
   bar.Finish();
 
   std::vector<FrameRecord> records;
@@ -214,8 +214,10 @@ void RunPart(const SuiteOptions& options, const Scene& part, const Method& metho
     ProgressBar recall_bar(std::cerr, label + " recall", interactive);
     for (std::size_t i = 0; i < frames.size(); ++i) {
       recall_bar.Update(i, frames.size());
-      const cv::Mat image = cv::imread(part.frames + "/" + frames[i], cv::IMREAD_COLOR);
-      const std::vector<Candidate> candidates = localizer->Retrieve(image, input_for(frames[i]), k);
+      std::string reason;
+      const cv::Mat image = ReadFrameImage(flight.frames[i], &reason);
+      const std::vector<Candidate> candidates =
+          localizer->Retrieve(image, FlightFrame(flight, i), k);
       const cv::Point2d truth_pixel = map.Wgs84ToPixel(truth.at(frames[i]));
       int rank = 0;
       for (std::size_t c = 0; c < candidates.size(); ++c) {
@@ -256,7 +258,7 @@ RowResult RunRow(const SuiteOptions& options, const Scene& scene, const Method& 
   const std::vector<Scene> parts = scene.parts.empty() ? std::vector<Scene>{scene} : scene.parts;
   std::vector<RowFrame> all;
   for (std::size_t p = 0; p < parts.size(); ++p) {
-    for (const std::string& name : ListFrames(parts[p].frames)) all.push_back({p, name});
+    for (const std::string& name : FrameNames(parts[p].frames)) all.push_back({p, name});
   }
   row.scene_frames = static_cast<int>(all.size());
   int count = 0;

@@ -67,13 +67,11 @@ int Run(const RunArgs& args) {
   Config config = ResolveConfig(user, args.preset);
   if (args.map_accuracy) config.Block("map").Set("accuracy_m", *args.map_accuracy);
   if (args.min_confidence) config.Block("integrity").Set("min_confidence", *args.min_confidence);
-  const std::vector<std::string> frames = ListFrames(args.frames);
-  const std::optional<Camera> camera =
-      args.camera.empty() ? std::nullopt : std::optional<Camera>(Camera::Load(args.camera));
-  const std::map<std::string, FrameMeta> metas =
-      args.meta.empty() ? std::map<std::string, FrameMeta>() : ReadFrameMetaCsv(args.meta);
-  const std::optional<FrameMeta> prior =
-      args.prior.empty() ? std::nullopt : std::optional<FrameMeta>(ParsePrior(args.prior));
+  Flight flight;
+  flight.frames = ListFrames(args.frames);
+  if (!args.camera.empty()) flight.camera = Camera::Load(args.camera);
+  if (!args.meta.empty()) flight.metas = ReadFrameMetaCsv(args.meta);
+  if (!args.prior.empty()) flight.defaults = ParsePrior(args.prior);
   const std::map<std::string, LatLon> truth =
       args.truth.empty() ? std::map<std::string, LatLon>() : ReadTruthCsv(args.truth);
   fs::create_directories(args.output);
@@ -87,20 +85,12 @@ int Run(const RunArgs& args) {
   if (localizer.index_loaded())
     std::cerr << "glvl-localize: index loaded from " << args.index << "\n";
 
-  std::vector<FrameResult> results;
   ProgressBar bar(std::cerr, "frames", interactive);
-  for (std::size_t i = 0; i < frames.size(); ++i) {
-    const std::string name = fs::path(frames[i]).filename().string();
-    bar.Update(i, frames.size(), name);
-    // The frame's own row of --meta first, --prior where it has no prior of its own.
-    std::optional<FrameMeta> meta = prior;
-    if (const auto row = metas.find(name); row != metas.end()) {
-      if (!meta) meta = FrameMeta();
-      meta->Update(row->second);
-    }
-    results.push_back(LocalizeFile(localizer, frames[i], camera, meta ? &*meta : nullptr));
-  }
-  bar.Update(frames.size(), frames.size());
+  std::vector<FrameResult> results =
+      LocalizeFlight(localizer, flight, [&](std::size_t done, std::size_t total) {
+        bar.Update(done, total, done < total ? fs::path(flight.frames[done]).filename().string()
+                                             : std::string());
+      });
   bar.Finish();
   const Summary summary = WriteRunOutputs(args.output, localizer, truth, &results);
   std::printf("%s", summary.ToTable().c_str());

@@ -31,26 +31,59 @@ std::vector<std::string> ListFrames(const std::string& folder) {
   return frames;
 }
 
-FrameResult LocalizeFile(const Localizer& localizer, const std::string& path,
-                         const std::optional<Camera>& camera, const FrameMeta* meta) {
-  FrameResult result;
-  result.frame = fs::path(path).filename().string();
-  FrameInput input;
-  input.name = result.frame;
-  input.camera = camera;
-  const cv::Mat image = cv::imread(path, cv::IMREAD_COLOR);
-  if (image.empty()) {
-    result.fix.reason = "cannot read the image (corrupt or not an image)";
-    return result;
+cv::Mat ReadFrameImage(const std::string& path, std::string* reason) {
+  cv::Mat image;
+  try {
+    image = cv::imread(path, cv::IMREAD_COLOR);
+  } catch (const cv::Exception& e) {  // OpenCV refuses some files by throwing (an absurd size)
+    *reason = "cannot read the image: " + Trim(e.err);
+    return {};
   }
+  if (image.empty()) *reason = "cannot read the image (corrupt or not an image)";
+  return image;
+}
+
+FrameInput FlightFrame(const Flight& flight, std::size_t i) {
+  const std::string& path = flight.frames.at(i);
+  FrameInput input;
+  input.name = fs::path(path).filename().string();
+  input.camera = flight.camera;
   try {
     input.meta = ReadImageMeta(path);
   } catch (const std::exception&) {
     // A format GDAL cannot open for metadata: localize without it.
   }
-  if (meta != nullptr) input.meta.Update(*meta);
-  result.fix = localizer.Localize(image, input);
-  return result;
+  input.meta.Update(flight.defaults);
+  const auto row = flight.metas.find(input.name);
+  if (row != flight.metas.end()) input.meta.Update(row->second);
+  if (!flight.use_altitude) input.meta.rel_alt_m.reset();
+  if (!flight.use_heading) input.meta.yaw_deg.reset();
+  return input;
+}
+
+std::vector<FrameResult> LocalizeFlight(const Localizer& localizer, const Flight& flight,
+                                        const ProgressCallback& progress) {
+  std::vector<FrameResult> results;
+  const std::size_t n = flight.frames.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    if (progress) progress(i, n);
+    FrameResult result;
+    result.frame = fs::path(flight.frames[i]).filename().string();
+    const cv::Mat image = ReadFrameImage(flight.frames[i], &result.fix.reason);
+    if (!image.empty()) result.fix = localizer.Localize(image, FlightFrame(flight, i));
+    results.push_back(std::move(result));
+  }
+  if (progress) progress(n, n);
+  return results;
+}
+
+FrameResult LocalizeFile(const Localizer& localizer, const std::string& path,
+                         const std::optional<Camera>& camera, const FrameMeta* meta) {
+  Flight flight;
+  flight.frames = {path};
+  flight.camera = camera;
+  if (meta != nullptr) flight.metas[fs::path(path).filename().string()] = *meta;
+  return LocalizeFlight(localizer, flight).front();
 }
 
 Summary WriteRunOutputs(const std::string& folder, const Localizer& localizer,

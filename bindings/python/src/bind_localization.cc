@@ -111,22 +111,21 @@ std::vector<FrameResult> LocalizeMany(const Localizer& localizer, const py::obje
                                       const py::object& truth_csv, const py::object& output,
                                       const py::object& progress) {
   // Everything that touches Python first; then the frames with the GIL released.
-  std::vector<std::string> paths;
+  Flight flight;
   std::optional<std::string> folder;
   if (py::isinstance<py::str>(frames) || IsPathLike(frames)) {
     folder = PathString(frames);
   } else {
-    for (const py::handle item : frames) paths.push_back(PathString(item));
-    GLVL_CHECK_ARG(!paths.empty(), "frames: an empty list");
+    for (const py::handle item : frames) flight.frames.push_back(PathString(item));
+    GLVL_CHECK_ARG(!flight.frames.empty(), "frames: an empty list");
   }
-  const std::optional<Camera> frame_camera = OptionalCamera(camera);
-  std::map<std::string, FrameMeta> metas;
+  flight.camera = OptionalCamera(camera);
   if (py::isinstance<py::dict>(meta_csv)) {
     for (const auto& [name, meta] : py::reinterpret_borrow<py::dict>(meta_csv)) {
-      metas[py::str(name)] = FrameMetaFromPython(meta);
+      flight.metas[py::str(name)] = FrameMetaFromPython(meta);
     }
   } else if (!meta_csv.is_none()) {
-    metas = ReadFrameMetaCsv(PathString(meta_csv));
+    flight.metas = ReadFrameMetaCsv(PathString(meta_csv));
   }
   const std::map<std::string, LatLon> truth = TruthFromPython(truth_csv);
   const std::optional<fs::path> out =
@@ -134,19 +133,12 @@ std::vector<FrameResult> LocalizeMany(const Localizer& localizer, const py::obje
   const ProgressCallback report = PythonProgress(progress);
 
   py::gil_scoped_release release;
-  if (folder) paths = ListFrames(*folder);
+  if (folder) flight.frames = ListFrames(*folder);
   if (out) {
     fs::create_directories(*out);
     localizer.config().Save((*out / "config.yaml").string());
   }
-  std::vector<FrameResult> results;
-  for (std::size_t i = 0; i < paths.size(); ++i) {
-    if (report) report(i, paths.size());
-    const auto meta = metas.find(fs::path(paths[i]).filename().string());
-    results.push_back(LocalizeFile(localizer, paths[i], frame_camera,
-                                   meta == metas.end() ? nullptr : &meta->second));
-  }
-  if (report) report(paths.size(), paths.size());
+  std::vector<FrameResult> results = LocalizeFlight(localizer, flight, report);
   if (out) {
     WriteRunOutputs(out->string(), localizer, truth, &results);
   } else {
