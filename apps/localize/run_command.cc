@@ -82,6 +82,10 @@ int Run(const RunArgs& args) {
                       [&](std::size_t done, std::size_t total) { index_bar.Update(done, total); });
   index_bar.Finish();
   localizer.config().Save((fs::path(args.output) / "config.yaml").string());
+  if (!localizer.index_rebuild_reason().empty()) {
+    std::cerr << "glvl-localize: index rebuilt, the file could not be used: "
+              << localizer.index_rebuild_reason() << "\n";
+  }
   if (localizer.index_loaded())
     std::cerr << "glvl-localize: index loaded from " << args.index << "\n";
 

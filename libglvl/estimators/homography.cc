@@ -74,12 +74,6 @@ cv::UsacParams MakeUsacParams(const RansacOptions& options) {
   return params;
 }
 
-bool IsFinite(const cv::Matx33d& h) {
-  for (int i = 0; i < 9; ++i) {
-    if (!std::isfinite(h.val[i])) return false;
-  }
-  return true;
-}
 
 // The reason why `h` is not a plausible view of a nadir camera over the inliers, or "".
 std::string CheckGeometry(const cv::Matx33d& h, const std::vector<cv::Point2d>& source,
@@ -120,6 +114,13 @@ std::string CheckGeometry(const cv::Matx33d& h, const std::vector<cv::Point2d>& 
 }
 
 }  // namespace
+
+bool IsFiniteHomography(const cv::Matx33d& h) {
+  for (int i = 0; i < 9; ++i) {
+    if (!std::isfinite(h.val[i])) return false;
+  }
+  return true;
+}
 
 bool RansacOptions::IsValid(std::string* error) const {
   return Validate(
@@ -213,7 +214,7 @@ HomographyReport EstimateHomography(const std::vector<cv::Point2d>& source,
     report.num_inliers += report.inlier_mask[i];
   }
 
-  if (!IsFinite(model)) {
+  if (!IsFiniteHomography(model)) {
     report.reason = GLVL_MESSAGE(name << " returned a homography that is not finite");
   } else if (report.num_inliers < options.min_inliers) {
     report.reason = GLVL_MESSAGE(report.num_inliers << " inliers of " << n << " after " << name

@@ -98,6 +98,9 @@ cv::Matx22d HomographyJacobian(const cv::Matx33d& target_from_source,
 // ground about 1, a camera tilted t from nadir about 1 / cos t).
 double HomographyAnisotropy(const cv::Matx33d& target_from_source, const cv::Point2d& source_point);
 
+// True when every entry of `h` is finite.
+bool IsFiniteHomography(const cv::Matx33d& h);
+
 // The a-contrario significance of a homography (Moisan and Stival 2004, as in OpenMVG's
 // AC-RANSAC): log10 of the number of false alarms (NFA) of its most significant inlier set.
 // With the residuals e_(1) <= ... <= e_(n) of all n correspondences under H, the k closest as

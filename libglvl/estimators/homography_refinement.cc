@@ -18,8 +18,6 @@ namespace {
 // reported as "no covariance" before Ceres sees it.
 constexpr double kMinReciprocalCondition = 1e-12;
 
-constexpr double kPi = 3.14159265358979323846;
-
 using Matrix8d = Eigen::Matrix<double, 8, 8>;
 
 bool Validate(const RefinementOptions& options, const std::function<std::string(const char*)>& name,
@@ -108,12 +106,6 @@ double RmsError(const cv::Matx33d& h, const std::vector<cv::Point2d>& source,
   return std::sqrt(sum / static_cast<double>(source.size()));
 }
 
-bool IsFinite(const cv::Matx33d& h) {
-  for (int i = 0; i < 9; ++i) {
-    if (!std::isfinite(h.val[i])) return false;
-  }
-  return true;
-}
 
 // The Jacobian of the 8 parameters of H = normalise(t_inverse * H_n * s) (normalise: divide by
 // the (2, 2) entry) with respect to the 8 parameters of H_n, where `full` = t_inverse * H_n * s
@@ -176,7 +168,7 @@ RefinementReport RefineHomography(const std::vector<cv::Point2d>& source,
   GLVL_CHECK_ARG(inlier_mask.empty() || inlier_mask.size() == source.size(),
                  "RefineHomography: inlier_mask has " << inlier_mask.size() << " entries for "
                                                       << source.size() << " correspondences");
-  GLVL_CHECK_ARG(IsFinite(initial), "RefineHomography: the initial homography is not finite");
+  GLVL_CHECK_ARG(IsFiniteHomography(initial), "RefineHomography: the initial homography is not finite");
   ThrowIfInvalid(options);
 
   std::vector<cv::Point2d> inlier_source;
@@ -255,7 +247,7 @@ RefinementReport RefineHomography(const std::vector<cv::Point2d>& source,
   for (int k = 0; k < 8; ++k) refined_normalised.val[k] = parameters[k];
   refined_normalised.val[8] = 1;
   const cv::Matx33d full = t_inverse * refined_normalised * s;
-  if (!IsFinite(full) || !(std::abs(full(2, 2)) > 1e-12 * cv::norm(full))) {
+  if (!IsFiniteHomography(full) || !(std::abs(full(2, 2)) > 1e-12 * cv::norm(full))) {
     report.reason = "the refined homography sends the source origin (0, 0) to infinity";
     return report;
   }
@@ -325,7 +317,7 @@ RefinementReport RefineHomography(const std::vector<cv::Point2d>& source,
 
 cv::Matx22d MapPointCovariance(const cv::Matx33d& target_from_source, const Matrix8d& covariance,
                                const cv::Point2d& source_point) {
-  GLVL_CHECK_ARG(IsFinite(target_from_source) && target_from_source(2, 2) != 0,
+  GLVL_CHECK_ARG(IsFiniteHomography(target_from_source) && target_from_source(2, 2) != 0,
                  "MapPointCovariance: the homography must be finite with H(2, 2) != 0, got "
                      << target_from_source);
   const cv::Matx33d h = target_from_source * (1.0 / target_from_source(2, 2));
@@ -348,7 +340,7 @@ double ImageRotationDeg(const cv::Matx33d& target_from_source, const cv::Point2d
   // a vector at clockwise angle theta from up is (sin theta, -cos theta) when y points down.
   const double up_x = -jacobian(0, 1);
   const double up_y = -jacobian(1, 1);
-  const double degrees = std::atan2(up_x, -up_y) * (180.0 / kPi);
+  const double degrees = std::atan2(up_x, -up_y) * (180.0 / CV_PI);
   return degrees <= -180.0 ? degrees + 360.0 : degrees;
 }
 

@@ -231,6 +231,7 @@ struct Localizer::Impl {
   std::unique_ptr<GlobalDescriptor> retriever;  // the main level's; decides rotation invariance
   std::vector<IndexLevel> levels;               // [0] the main index, [1] the fine one if any
   bool index_loaded = false;
+  std::string index_rebuild_reason;  // why an index file was not used (Localizer's accessor)
   // Azimuth of the map's up direction at its centre, degrees clockwise from north (the meridian
   // convergence of a projected map; 0 for a north-up geographic one).
   double map_up_deg = 0;
@@ -332,9 +333,11 @@ Localizer::Localizer(const GeoMap& map, Config config, const std::string& index_
         level.index =
             PatchIndex::Load(path, map, level_options[l], level.retriever, signature);
         loaded = true;
-      } catch (const std::exception&) {
+      } catch (const std::exception& e) {
         // Built for another map or configuration, by another glvl version, or damaged: the file
-        // is a cache, so it is rebuilt below and overwritten.
+        // is a cache, so it is rebuilt below and overwritten, and the reason kept for the caller.
+        impl.index_rebuild_reason += (impl.index_rebuild_reason.empty() ? "" : "; ") +
+                                     std::string(e.what());
       }
     }
     if (!loaded) {
@@ -357,6 +360,8 @@ const PatchIndex* Localizer::fine_index() const {
 const LocalizerOptions& Localizer::options() const { return impl_->options; }
 const Config& Localizer::config() const { return impl_->config; }
 bool Localizer::index_loaded() const { return impl_->index_loaded; }
+
+const std::string& Localizer::index_rebuild_reason() const { return impl_->index_rebuild_reason; }
 
 FrameSetup Localizer::Impl::Setup(const cv::Mat& image, const FrameInput& frame) const {
   FrameSetup setup;

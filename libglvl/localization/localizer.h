@@ -158,6 +158,9 @@ class Localizer {
   const Config& config() const;
   // True when the index was loaded from `index_path` rather than built.
   bool index_loaded() const;
+  // Why an existing index file was not loaded but rebuilt and replaced (it was made for another
+  // map or config, by another format version, or is damaged); empty when none was.
+  const std::string& index_rebuild_reason() const;
 
  private:
   struct Impl;

@@ -243,7 +243,8 @@ PatchIndex PatchIndex::Load(const std::string& path, const GeoMap& map, const In
   GLVL_CHECK_ARG(index.signature_ == signature,
                  "index '" << path << "' was built for another map or configuration: "
                            << FirstDifference(index.signature_, signature)
-                           << "; rebuild it (delete the file or use --rebuild-index)");
+                           << "; rebuild it (a Localizer given this path rebuilds and replaces "
+                              "it)");
   index.resolution_m_ = in.ReadF64();
   index.scale_ = in.ReadF64();
   index.build_seconds_ = in.ReadF64();

@@ -13,7 +13,6 @@ using simulation_internal::Stream;
 using simulation_internal::StreamRng;
 
 constexpr double kCellM = 100;
-constexpr double kPi = 3.14159265358979323846;
 constexpr int kShift = 4;  // sub-pixel bits for cv::fillPoly
 
 // Roof and car colours, BGR.
@@ -32,7 +31,7 @@ ChangeRegion MakeRegion(const cv::Point2d& centre, const ChangeOptions& options,
   ChangeRegion region;
   const double size =
       std::exp(rng.uniform(std::log(options.region_min_m), std::log(options.region_max_m) + 1e-12));
-  const double angle = rng.uniform(0.0, kPi);
+  const double angle = rng.uniform(0.0, CV_PI);
   const cv::Point2d along(std::cos(angle), std::sin(angle)), across(-along.y, along.x);
   region.recolour = rng.uniform(0.0, 1.0) < options.recolour_fraction;
   if (region.recolour) {
@@ -40,7 +39,7 @@ ChangeRegion MakeRegion(const cv::Point2d& centre, const ChangeOptions& options,
     const int vertices = 7;
     const double aspect = rng.uniform(0.5, 1.0);
     for (int i = 0; i < vertices; ++i) {
-      const double a = 2 * kPi * (i + rng.uniform(-0.3, 0.3)) / vertices;
+      const double a = 2 * CV_PI * (i + rng.uniform(-0.3, 0.3)) / vertices;
       const double radius = size / 2 * rng.uniform(0.65, 1.0);
       region.outline.push_back(centre + radius * std::cos(a) * along +
                                radius * aspect * std::sin(a) * across);

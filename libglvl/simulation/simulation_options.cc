@@ -9,8 +9,6 @@
 namespace glvl {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-
 // Each Bind() lists the fields of one struct once: reading from a block fills the options, and
 // reading into a copy from an empty block writes the copy's values (ToConfig()).
 void Bind(Config& block, CameraOptions* o) {
@@ -151,7 +149,7 @@ Camera CameraOptions::ToCamera() const {
   Camera camera;
   camera.width = width;
   camera.height = height;
-  camera.fx = fx > 0 ? fx : (width / 2.0) / std::tan(hfov_deg * kPi / 360.0);
+  camera.fx = fx > 0 ? fx : (width / 2.0) / std::tan(hfov_deg * CV_PI / 360.0);
   camera.fy = fy > 0 ? fy : camera.fx;
   camera.cx = cx < 0 ? (width - 1) / 2.0 : cx;
   camera.cy = cy < 0 ? (height - 1) / 2.0 : cy;

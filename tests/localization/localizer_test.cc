@@ -472,12 +472,22 @@ TEST_CASE("Localizer: an index file is built once, then loaded", "[localization]
       ResolveConfig(Config::Parse("index: {upsample: 1, min_resolution_m: 0.5}\n"));
   Localizer first(map, Config::Parse(config.ToYaml()), index);
   CHECK_FALSE(first.index_loaded());
+  CHECK(first.index_rebuild_reason().empty());  // there was no file: nothing to explain
   Localizer second(map, Config::Parse(config.ToYaml()), index);
   CHECK(second.index_loaded());
-  // Another configuration rebuilds it.
+  CHECK(second.index_rebuild_reason().empty());
+  // Another configuration rebuilds it, and says why.
   Localizer third(map, ResolveConfig(Config::Parse("index: {upsample: 1, min_resolution_m: 1}\n")),
                   index);
   CHECK_FALSE(third.index_loaded());
+  CHECK(third.index_rebuild_reason().find("was built for another map or configuration") !=
+        std::string::npos);
+  CHECK(third.index_rebuild_reason().find("--rebuild-index") == std::string::npos);
+  // A damaged file too.
+  std::ofstream(index, std::ios::trunc) << "not an index";
+  Localizer fourth(map, Config::Parse(config.ToYaml()), index);
+  CHECK_FALSE(fourth.index_loaded());
+  CHECK(fourth.index_rebuild_reason().find("map.glvlindex' is corrupt") != std::string::npos);
 }
 
 }  // namespace

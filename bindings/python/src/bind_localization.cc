@@ -402,6 +402,9 @@ void BindLocalization(py::module_& m) {
           "The same as YAML (what glvl-localize writes to config.yaml).")
       .def_property_readonly("index_loaded", &Localizer::index_loaded,
                              "True when the index was loaded from index_path rather than built.")
+      .def_property_readonly("index_rebuild_reason", &Localizer::index_rebuild_reason,
+                             "Why an existing index file was rebuilt and replaced; '' when none "
+                             "was.")
       .def_property_readonly("index_build_seconds",
                              [](const Localizer& l) { return l.index().build_seconds(); })
       .def_property_readonly(
