@@ -1,5 +1,8 @@
 #include "libglvl/util/binary_io.h"
 
+#include <filesystem>
+#include <system_error>
+
 #include "libglvl/util/check.h"
 
 namespace glvl {
@@ -9,8 +12,16 @@ constexpr std::uint32_t kMaxStringBytes = 1u << 28;
 constexpr std::int64_t kMaxMatBytes = std::int64_t{1} << 34;
 }  // namespace
 
-BinaryWriter::BinaryWriter(const std::string& path) : path_(path), out_(path, std::ios::binary) {
-  GLVL_CHECK_IO(out_.good(), "cannot write '" << path << "'");
+BinaryWriter::BinaryWriter(const std::string& path)
+    : path_(path), partial_(path + ".partial"), out_(partial_, std::ios::binary) {
+  GLVL_CHECK_IO(out_.good(), "cannot write '" << partial_ << "' (for '" << path << "')");
+}
+
+BinaryWriter::~BinaryWriter() {
+  if (closed_) return;
+  out_.close();
+  std::error_code ignored;
+  std::filesystem::remove(partial_, ignored);
 }
 
 void BinaryWriter::WriteBytes(const void* data, std::size_t size) {
@@ -38,6 +49,10 @@ void BinaryWriter::Close() {
   out_.flush();
   GLVL_CHECK_IO(out_.good(), "error writing '" << path_ << "' (disk full?)");
   out_.close();
+  std::error_code error;
+  std::filesystem::rename(partial_, path_, error);
+  GLVL_CHECK_IO(!error, "cannot replace '" << path_ << "': " << error.message());
+  closed_ = true;
 }
 
 BinaryReader::BinaryReader(const std::string& path) : path_(path), in_(path, std::ios::binary) {

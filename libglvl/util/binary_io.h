@@ -8,23 +8,32 @@
 
 namespace glvl {
 
+// Writes `path` atomically: into "<path>.partial", renamed to `path` by Close(). A writer
+// destroyed before Close() (an exception, a full disk) removes the partial file, so `path` is
+// never half written and an older file there stays until the new one is complete.
 class BinaryWriter {
  public:
-  // Opens `path` for writing; throws std::runtime_error naming it when it cannot.
+  // Opens "<path>.partial" for writing; throws std::runtime_error naming it when it cannot.
   explicit BinaryWriter(const std::string& path);
+  ~BinaryWriter();
+  BinaryWriter(const BinaryWriter&) = delete;
+  BinaryWriter& operator=(const BinaryWriter&) = delete;
   void WriteU32(std::uint32_t value);
   void WriteI32(std::int32_t value);
   void WriteF64(double value);
   void WriteString(const std::string& text);
   // Any continuous or not matrix: rows, cols, type, then the elements row by row.
   void WriteMat(const cv::Mat& mat);
-  // Flushes and checks for write errors; throws std::runtime_error naming the file.
+  // Flushes, checks for write errors and renames the partial file to the path; throws
+  // std::runtime_error naming the file (the partial file is then removed).
   void Close();
 
  private:
   void WriteBytes(const void* data, std::size_t size);
   std::string path_;
+  std::string partial_;
   std::ofstream out_;
+  bool closed_ = false;
 };
 
 class BinaryReader {
