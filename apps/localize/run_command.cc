@@ -8,6 +8,7 @@
 #include <memory>
 #include <optional>
 #include <sstream>
+#include <system_error>
 
 #include "apps/common/map_args.h"
 #include "apps/localize/commands.h"
@@ -56,6 +57,17 @@ FrameMeta ParsePrior(const std::string& text) {
   return meta;
 }
 
+// Creates the output folder and checks that it can be written, so that a bad --output fails
+// before any work rather than after it.
+void PrepareOutput(const std::string& folder) {
+  std::error_code error;
+  fs::create_directories(folder, error);
+  GLVL_CHECK_IO(!error, "cannot create the output folder '" << folder << "': " << error.message());
+  const fs::path probe = fs::path(folder) / ".glvl-write-test";
+  GLVL_CHECK_IO(std::ofstream(probe).good(), "the output folder '" << folder << "' is not writable");
+  fs::remove(probe, error);
+}
+
 int Run(const RunArgs& args) {
   RegisterBuiltinPlugins();
   const GeoMap map = args.map.Open();
@@ -74,7 +86,7 @@ int Run(const RunArgs& args) {
   if (!args.prior.empty()) flight.defaults = ParsePrior(args.prior);
   const std::map<std::string, LatLon> truth =
       args.truth.empty() ? std::map<std::string, LatLon>() : ReadTruthCsv(args.truth);
-  fs::create_directories(args.output);
+  PrepareOutput(args.output);  // before the index build, which can take minutes
 
   const bool interactive = ProgressBar::IsTerminal(2);
   ProgressBar index_bar(std::cerr, "index ", interactive);

@@ -106,6 +106,9 @@ case "$case_name" in
       --frames "$data/frames" --preset nope --output "$work/o3"
     expect 2 "frames folder '.*nowhere' is not a folder" "$localize" run --map "$data/map/odm_orthophoto.tif" \
       --frames "$work/nowhere" --output "$work/o4"
+    : > "$work/a_file"
+    expect 2 "cannot create the output folder '.*a_file/out': Not a directory" "$localize" run \
+      --map "$data/map/odm_orthophoto.tif" --frames "$data/frames" --output "$work/a_file/out"
     printf 'frame,x\n' > "$work/truth.csv"
     expect 2 "truth.csv: no column lat or latitude" "$localize" run --map "$data/map/odm_orthophoto.tif" \
       --frames "$data/frames" --truth "$work/truth.csv" --output "$work/o5"
