@@ -64,7 +64,8 @@ void PrepareOutput(const std::string& folder) {
   fs::create_directories(folder, error);
   GLVL_CHECK_IO(!error, "cannot create the output folder '" << folder << "': " << error.message());
   const fs::path probe = fs::path(folder) / ".glvl-write-test";
-  GLVL_CHECK_IO(std::ofstream(probe).good(), "the output folder '" << folder << "' is not writable");
+  GLVL_CHECK_IO(std::ofstream(probe).good(),
+                "the output folder '" << folder << "' is not writable");
   fs::remove(probe, error);
 }
 
