@@ -36,7 +36,8 @@ cv::Mat ReadFrameImage(const std::string& path, std::string* reason) {
   try {
     image = cv::imread(path, cv::IMREAD_COLOR);
   } catch (const cv::Exception& e) {  // OpenCV refuses some files by throwing (an absurd size)
-    *reason = "cannot read the image: " + Trim(e.err);
+    *reason = "cannot read the image: OpenCV refuses it (" + Trim(e.err) +
+              "; its limits: 2^30 pixels, 2^20 a side)";
     return {};
   }
   if (image.empty()) *reason = "cannot read the image (corrupt or not an image)";

@@ -1,6 +1,5 @@
 #include "libglvl/localization/frames.h"
 
-#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <vector>
@@ -14,23 +13,16 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// A PNG whose header claims `width` x `height` pixels and holds no image data.
-void WritePngHeader(const std::string& path, std::uint32_t width, std::uint32_t height) {
-  const auto be32 = [](std::uint32_t v) {
-    return std::vector<unsigned char>{static_cast<unsigned char>(v >> 24),
-                                      static_cast<unsigned char>(v >> 16),
-                                      static_cast<unsigned char>(v >> 8),
-                                      static_cast<unsigned char>(v)};
-  };
-  std::vector<unsigned char> bytes = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n', 0, 0, 0, 13,
-                                      'I', 'H', 'D', 'R'};
-  for (std::uint32_t v : {width, height}) {
-    const std::vector<unsigned char> b = be32(v);
-    bytes.insert(bytes.end(), b.begin(), b.end());
-  }
-  bytes.insert(bytes.end(), {8, 2, 0, 0, 0, 0, 0, 0, 0});  // 8-bit RGB; CRC left wrong
-  std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()),
-                                              static_cast<std::streamsize>(bytes.size()));
+// A valid PNG (checksums right, one IDAT, IEND) whose header claims 100000 x 100000 RGB pixels:
+// OpenCV's imread throws for it (more than CV_IO_MAX_IMAGE_PIXELS) rather than returning empty.
+void WriteHugePng(const std::string& path) {
+  const unsigned char bytes[] = {
+      0x89, 0x50, 0x4e, 0x47, 0x0d, 0x0a, 0x1a, 0x0a, 0x00, 0x00, 0x00, 0x0d, 0x49, 0x48, 0x44,
+      0x52, 0x00, 0x01, 0x86, 0xa0, 0x00, 0x01, 0x86, 0xa0, 0x08, 0x02, 0x00, 0x00, 0x00, 0x27,
+      0x30, 0x9c, 0x9f, 0x00, 0x00, 0x00, 0x11, 0x49, 0x44, 0x41, 0x54, 0x78, 0x9c, 0x63, 0x60,
+      0x18, 0x05, 0xa3, 0x60, 0x14, 0x0c, 0x77, 0x00, 0x00, 0x03, 0xe8, 0x00, 0x01, 0xb3, 0xa6,
+      0xd3, 0x46, 0x00, 0x00, 0x00, 0x00, 0x49, 0x45, 0x4e, 0x44, 0xae, 0x42, 0x60, 0x82};
+  std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(bytes), sizeof(bytes));
 }
 
 struct Brighton {
@@ -51,7 +43,7 @@ TEST_CASE("LocalizeFlight: frames in order, each with its merged metadata; a bad
   Flight flight;
   flight.frames = {b.Frame("DJI_0031.JPG"), b.dir.File("huge.png"), b.dir.File("broken.jpg"),
                    b.Frame("DJI_0032.JPG")};
-  WritePngHeader(flight.frames[1], 100000, 100000);
+  WriteHugePng(flight.frames[1]);
   std::ofstream(flight.frames[2]) << "garbage";
   flight.camera = Camera::Load(test::SourcePath("data/brighton/camera.yaml"));
   std::vector<std::size_t> progress;
@@ -66,7 +58,9 @@ TEST_CASE("LocalizeFlight: frames in order, each with its merged metadata; a bad
   CHECK(results[0].fix.success);
   CHECK(results[3].fix.success);
   CHECK_FALSE(results[1].fix.success);  // OpenCV refuses 10^10 pixels: a reason, not a crash
-  CHECK(results[1].fix.reason.rfind("cannot read the image", 0) == 0);
+  CHECK(results[1].fix.reason ==
+        "cannot read the image: OpenCV refuses it (pixels <= CV_IO_MAX_IMAGE_PIXELS; its limits: "
+        "2^30 pixels, 2^20 a side)");
   CHECK(results[2].fix.reason == "cannot read the image (corrupt or not an image)");
 
   flight.frames = {flight.frames[0]};
