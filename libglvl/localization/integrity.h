@@ -77,8 +77,9 @@ constexpr double kOneSigmaProbability = 0.6827;
 double RadialGaussianQuantile(double probability);
 // The error radius exceeded with probability `risk` for an error of 68% radius `sigma_m`: the
 // Gaussian's radius (2.46 sigma_m at 1e-3) times kProtectionTailFactor, because the errors have
-// heavier tails than a Gaussian (the benchmark's largest error among reported fixes is 5.3
-// sigma_m; the Gaussian puts 2% of them beyond 2.46). An overbound, as GNSS integrity uses.
+// heavier tails than a Gaussian: 1.1% of the default preset's reported benchmark fixes lie beyond
+// 2.46 sigma_m, where the Gaussian puts 0.1%, and the largest is 5.3 sigma_m (2026-12-17b). An
+// overbound, as GNSS integrity uses.
 double ProtectionLevel(double sigma_m, double risk);
 constexpr double kProtectionTailFactor = 2.5;
 
