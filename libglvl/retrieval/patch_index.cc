@@ -103,6 +103,11 @@ bool IndexOptions::IsValid(std::string* error) const {
                                                           << upsample << ")");
     return false;
   }
+  if (max_patches < 0) {
+    *error = GLVL_MESSAGE("IndexOptions.max_patches = " << max_patches
+                                                        << ", must be >= 0 (0: no limit)");
+    return false;
+  }
   if (fine_frame_px <= 0) {
     *error = GLVL_MESSAGE("IndexOptions.fine_frame_px = " << fine_frame_px << ", must be > 0");
     return false;
@@ -124,6 +129,7 @@ IndexOptions IndexOptions::FromConfig(Config& block) {
   block.Read("fine_upsample", &options.fine_upsample);
   block.Read("fine_frame_px", &options.fine_frame_px);
   block.Read("seed", &options.seed);
+  block.Read("max_patches", &options.max_patches);
   block.CheckNoUnknownKeys();
   ThrowIfInvalid(options, block.Where());
   return options;
@@ -159,6 +165,17 @@ PatchIndex PatchIndex::Build(const GeoMap& map, const IndexOptions& options,
       std::max(map.meters_per_pixel() / options.upsample, options.min_resolution_m);
   index.scale_ = index.resolution_m_ / map.meters_per_pixel();
   const std::vector<Patch> patches = TileMap(map, options.tiling);
+  GLVL_CHECK_ARG(options.max_patches == 0 ||
+                     patches.size() <= static_cast<std::size_t>(options.max_patches),
+                 "map '" << map.path() << "' (" << map.width() << " x " << map.height() << " px at "
+                         << std::round(map.meters_per_pixel() * 1000) / 1000
+                         << " m/px) would be cut into "
+                         << patches.size() << " patches of " << options.tiling.size << " "
+                         << options.tiling.unit << " every " << options.tiling.stride << " "
+                         << options.tiling.unit << ", more than index.max_patches = "
+                         << options.max_patches
+                         << ": raise it (0: no limit), use a coarser index.tiling, or crop the "
+                            "map");
   std::vector<cv::Mat> grays(patches.size());
   std::vector<Features> features(patches.size());
   const std::size_t total = patches.size() * (retriever->NeedsTraining() ? 2 : 1);

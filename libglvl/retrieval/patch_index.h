@@ -41,6 +41,11 @@ struct IndexOptions {
   int fine_frame_px = 240;  // > 0
   // Seed for anything random in building the index (the VLAD vocabulary).
   int seed = 0;
+  // Build() refuses a map that would give more patches than this, before reading any pixel, with
+  // a message naming the count, the map and this key: a map far larger than meant, or a tiling
+  // far finer, would otherwise run for hours. 250000 patches of the default tiling (150 m every
+  // 75 m) cover about 1400 km2. 0: no limit.
+  int max_patches = 250000;
 
   bool IsValid(std::string* error) const;
   // Reads the fields and a `tiling` block.

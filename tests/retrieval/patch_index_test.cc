@@ -65,6 +65,24 @@ TEST_CASE("PatchIndex: patches, features in map pixels and self-retrieval", "[re
   CHECK(all[7].patch == 7);
 }
 
+TEST_CASE("PatchIndex: a map of more patches than index.max_patches is refused up front",
+          "[retrieval]") {
+  Fixture f;
+  f.options.max_patches = 34;  // the map gives 35
+  GLVL_CHECK_THROWS(
+      PatchIndex::Build(f.map, f.options, *f.detector, f.retriever.get(), f.Signature()),
+      std::invalid_argument,
+      "(800 x 600 px at 0.5 m/px) would be cut into 35 patches of 100 m every 50 m, more than "
+      "index.max_patches = 34: raise it (0: no limit)");
+  f.options.max_patches = 0;  // no limit
+  CHECK(PatchIndex::Build(f.map, f.options, *f.detector, f.retriever.get(), f.Signature())
+            .entries()
+            .size() == 35);
+  Config negative = Config::Parse("max_patches: -1\n", "run.yaml");
+  GLVL_CHECK_THROWS(IndexOptions::FromConfig(negative), std::invalid_argument,
+                    "IndexOptions.max_patches = -1, must be >= 0");
+}
+
 TEST_CASE("PatchIndex: save and load round trip exactly", "[retrieval]") {
   Fixture f;
   const PatchIndex index =
