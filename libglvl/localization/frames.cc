@@ -71,7 +71,21 @@ std::vector<FrameResult> LocalizeFlight(const Localizer& localizer, const Flight
     FrameResult result;
     result.frame = fs::path(flight.frames[i]).filename().string();
     const cv::Mat image = ReadFrameImage(flight.frames[i], &result.fix.reason);
-    if (!image.empty()) result.fix = localizer.Localize(image, FlightFrame(flight, i));
+    if (!image.empty()) {
+      // A failure inside the pipeline (a bug, memory) costs this frame only, with its first line.
+      const auto failed = [&](const std::string& text) {
+        result.fix = Fix();
+        result.fix.reason =
+            "error while localizing this frame: " + Trim(text.substr(0, text.find('\n')));
+      };
+      try {
+        result.fix = localizer.Localize(image, FlightFrame(flight, i));
+      } catch (const cv::Exception& e) {  // what() puts a multi-line message after a header
+        failed(e.err + " (OpenCV, in " + e.func + ")");
+      } catch (const std::exception& e) {
+        failed(e.what());
+      }
+    }
     results.push_back(std::move(result));
   }
   if (progress) progress(n, n);

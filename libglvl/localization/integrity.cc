@@ -20,7 +20,8 @@ bool IntegrityOptions::IsValid(std::string* error) const {
     *error = "IntegrityOptions.model: every coefficient must be finite";
   } else if (!std::isfinite(map_accuracy_m)) {
     *error = GLVL_MESSAGE("IntegrityOptions.map_accuracy_m = "
-                          << map_accuracy_m << ", must be >= 0 (negative: from the resolution)");
+                          << map_accuracy_m
+                          << ", must be finite (>= 0, or negative for the default)");
   } else {
     return true;
   }

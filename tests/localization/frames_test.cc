@@ -1,6 +1,8 @@
 #include "libglvl/localization/frames.h"
 
+#include <atomic>
 #include <filesystem>
+#include <memory>
 #include <fstream>
 #include <vector>
 
@@ -24,6 +26,27 @@ void WriteHugePng(const std::string& path) {
       0xd3, 0x46, 0x00, 0x00, 0x00, 0x00, 0x49, 0x45, 0x4e, 0x44, 0xae, 0x42, 0x60, 0x82};
   std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(bytes), sizeof(bytes));
 }
+
+// SIFT that throws once armed: the index builds, then every frame's detection fails, as a bug
+// or an out-of-memory inside the pipeline would.
+std::atomic<bool> armed{false};
+class ArmedDetector : public Detector {
+ public:
+  explicit ArmedDetector(Config& block) {
+    Config sift = Config::Parse("name: sift\n");
+    inner_ = DetectorRegistry().Create(sift);
+    block.Accept("name");
+  }
+  Features Detect(const cv::Mat& image, const cv::Mat& mask) const override {
+    if (armed) throw cv::Exception(cv::Error::StsNoMem, "out of memory", "Detect", "", 0);
+    return inner_->Detect(image, mask);
+  }
+  DescriptorNorm Norm() const override { return inner_->Norm(); }
+  std::string Name() const override { return "armed"; }
+
+ private:
+  std::unique_ptr<Detector> inner_;
+};
 
 struct Brighton {
   test::TempDir dir;
@@ -84,6 +107,26 @@ TEST_CASE("LocalizeFlight: frames in order, each with its merged metadata; a bad
   const FrameResult alone = LocalizeFile(b.localizer, flight.frames[0], flight.camera);
   CHECK(alone.fix.lat == results[0].fix.lat);
   CHECK(alone.fix.lon == results[0].fix.lon);
+}
+
+TEST_CASE("LocalizeFlight: an exception inside the pipeline costs that frame only",
+          "[localization]") {
+  Brighton b;
+  DetectorRegistry().Register("armed", "SIFT that throws once armed (test)",
+                              [](Config& block) { return std::make_unique<ArmedDetector>(block); });
+  const Localizer localizer(
+      b.localizer.map(), ResolveConfig(Config::Parse("preset: sift\ndetector: {name: armed}\n")));
+  Flight flight;
+  flight.frames = {b.Frame("DJI_0031.JPG"), b.Frame("DJI_0032.JPG")};
+  armed = true;
+  const std::vector<FrameResult> results = LocalizeFlight(localizer, flight);
+  armed = false;
+  REQUIRE(results.size() == 2);
+  for (const FrameResult& result : results) {
+    CHECK_FALSE(result.fix.success);
+    CHECK(result.fix.reason ==
+          "error while localizing this frame: out of memory (OpenCV, in Detect)");
+  }
 }
 
 }  // namespace
