@@ -37,6 +37,12 @@ class Registry {
     entries_[name] = Entry{description, std::move(factory)};
   }
 
+  // Removes `name` (nothing when it is not registered): for a plugin that a test registers.
+  void Unregister(const std::string& name) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    entries_.erase(name);
+  }
+
   bool Has(const std::string& name) const {
     std::lock_guard<std::mutex> lock(mutex_);
     return entries_.count(name) > 0;

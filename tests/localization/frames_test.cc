@@ -114,6 +114,9 @@ TEST_CASE("LocalizeFlight: an exception inside the pipeline costs that frame onl
   Brighton b;
   DetectorRegistry().Register("armed", "SIFT that throws once armed (test)",
                               [](Config& block) { return std::make_unique<ArmedDetector>(block); });
+  struct Unregister {  // other tests list the registered detectors
+    ~Unregister() { DetectorRegistry().Unregister("armed"); }
+  } unregister;
   const Localizer localizer(
       b.localizer.map(), ResolveConfig(Config::Parse("preset: sift\ndetector: {name: armed}\n")));
   Flight flight;

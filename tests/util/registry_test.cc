@@ -36,6 +36,10 @@ TEST_CASE("Registry: registering twice is harmless", "[util]") {
     registry.Register("square", "a square", [](Config&) { return std::make_unique<Square>(); });
   }
   CHECK(registry.Names().size() == 1);
+  registry.Unregister("square");
+  CHECK_FALSE(registry.Has("square"));
+  registry.Unregister("square");  // not registered: nothing happens
+  CHECK(registry.Names().empty());
 }
 
 TEST_CASE("Registry: unknown name, missing name and unknown option are errors", "[util]") {
