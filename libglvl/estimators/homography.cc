@@ -226,6 +226,10 @@ HomographyReport EstimateHomography(const std::vector<cv::Point2d>& source,
   return report;
 }
 
+double HomographyScale(const cv::Matx33d& h, const cv::Point2d& p) {
+  return std::sqrt(std::abs(cv::determinant(HomographyJacobian(h, p))));
+}
+
 double HomographyAnisotropy(const cv::Matx33d& h, const cv::Point2d& p) {
   cv::Matx21d singular;
   cv::SVD::compute(HomographyJacobian(h, p), singular, cv::SVD::NO_UV);

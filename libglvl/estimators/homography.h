@@ -93,6 +93,10 @@ cv::Point2d ApplyHomography(const cv::Matx33d& target_from_source, const cv::Poi
 cv::Matx22d HomographyJacobian(const cv::Matx33d& target_from_source,
                                const cv::Point2d& source_point);
 
+// The mean linear scale of H at `source_point`: sqrt(|det HomographyJacobian()|), target pixels
+// per source pixel (times the target's metres per pixel: the ground size of a source pixel).
+double HomographyScale(const cv::Matx33d& target_from_source, const cv::Point2d& source_point);
+
 // How much more H stretches one direction than the other at `source_point`: the ratio of the
 // singular values of HomographyJacobian() there, >= 1 (1 for a similarity; a nadir view of flat
 // ground about 1, a camera tilted t from nadir about 1 / cos t).

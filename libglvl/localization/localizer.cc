@@ -571,8 +571,8 @@ Attempt Localizer::Impl::TryCandidate(const Matcher& with, const FrameSetup& set
   }
   if (report.success) {
     // Plausibility: the ground scale and heading the homography implies.
-    const cv::Matx22d J = HomographyJacobian(report.target_from_source, setup.centre);
-    const double mpp = std::sqrt(std::abs(cv::determinant(J))) * index.resolution_m();
+    const double mpp =
+        HomographyScale(report.target_from_source, setup.centre) * index.resolution_m();
     if (options.max_anisotropy > 0) {
       const double anisotropy = HomographyAnisotropy(report.target_from_source, setup.centre);
       if (anisotropy > options.max_anisotropy) {
@@ -911,7 +911,7 @@ Fix Localizer::Localize(const cv::Mat& image, const FrameInput& frame) const {
   fix.matches = best.matches;
   fix.patch = best.candidate_patch;
   fix.retrieval_score = best.retrieval_score;
-  fix.frame_mpp = std::sqrt(std::abs(cv::determinant(HomographyJacobian(H, centre)))) * res;
+  fix.frame_mpp = HomographyScale(H, centre) * res;
   const double s = level.index.map_pixels_per_index_pixel();
   const cv::Matx33d map_from_index(s, 0, 0.5 * s - 0.5, 0, s, 0.5 * s - 0.5, 0, 0, 1);
   fix.map_from_frame = map_from_index * H;

@@ -253,6 +253,14 @@ TEST_CASE("HomographyAnisotropy: 1 for a similarity, the stretch for an affine s
   CHECK(HomographyAnisotropy({1, 0, 0, 0, 0.5, 0, 0, 0, 1}, {0, 0}) == Approx(2.0));
 }
 
+TEST_CASE("HomographyScale: the mean linear scale, whatever the rotation", "[estimators]") {
+  const double c = std::cos(0.7), s = std::sin(0.7);
+  CHECK(HomographyScale({2 * c, -2 * s, 40, 2 * s, 2 * c, -7, 0, 0, 1}, {100, 50}) ==
+        Approx(2.0));
+  CHECK(HomographyScale({1, 0, 0, 0, 0.25, 0, 0, 0, 1}, {0, 0}) == Approx(0.5));  // sqrt(1 * 0.25)
+  CHECK(HomographyScale({-3, 0, 0, 0, 3, 0, 0, 0, 1}, {5, 5}) == Approx(3.0));    // mirrored
+}
+
 TEST_CASE("HomographyLog10Nfa: known answer, and chance alignments are not significant",
           "[estimators]") {
   // Five correspondences 1 px off under the identity, on a 100 x 100 px target: the only inlier
