@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <mutex>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 #include <optional>
@@ -121,23 +122,6 @@ std::string RejectionReason(const Fix& fix, double min_confidence) {
   return text;
 }
 
-// One flag per patch of `index`: its footprint reaches into the circle of the frame's position
-// prior (its centre closer than the prior's radius plus the patch's own centre-corner radius).
-std::vector<char> PriorPatches(const PatchIndex& index, const FrameMeta& meta) {
-  GLVL_CHECK_ARG(meta.prior_lon && meta.prior_radius_m && *meta.prior_radius_m > 0,
-                 "a position prior needs prior_lat, prior_lon and a radius > 0");
-  const LatLon prior{*meta.prior_lat, *meta.prior_lon};
-  std::vector<char> allowed;
-  for (const PatchIndex::Entry& entry : index.entries()) {
-    double reach = 0;
-    for (const LatLon& corner : entry.patch.corners) {
-      reach = std::max(reach, GeodesicDistance(entry.patch.centre, corner));
-    }
-    allowed.push_back(GeodesicDistance(prior, entry.patch.centre) <= *meta.prior_radius_m + reach);
-  }
-  return allowed;
-}
-
 // Smallest signed difference between two angles, degrees, in (-180, 180].
 double AngleDifference(double a, double b) {
   double d = std::fmod(a - b, 360.0);
@@ -162,7 +146,45 @@ struct IndexLevel {
     const double s = index.map_pixels_per_index_pixel();
     return {(p.x + 0.5) / s - 0.5, (p.y + 0.5) / s - 0.5};
   }
+
+  // Each patch's ground radius, metres from its centre to its farthest corner: computed once, on
+  // the first frame with a position prior (PriorPatches()), shared by every thread after.
+  const std::vector<double>& PatchReach() const {
+    std::call_once(reach->once, [&] {
+      for (const PatchIndex::Entry& entry : index.entries()) {
+        double metres = 0;
+        for (const LatLon& corner : entry.patch.corners) {
+          metres = std::max(metres, GeodesicDistance(entry.patch.centre, corner));
+        }
+        reach->metres.push_back(metres);
+      }
+    });
+    return reach->metres;
+  }
+
+ private:
+  struct Reach {
+    std::once_flag once;
+    std::vector<double> metres;
+  };
+  std::unique_ptr<Reach> reach = std::make_unique<Reach>();
 };
+
+// One flag per patch of `level`: its footprint reaches into the circle of the frame's position
+// prior (its centre closer than the prior's radius plus the patch's own reach).
+std::vector<char> PriorPatches(const IndexLevel& level, const FrameMeta& meta) {
+  GLVL_CHECK_ARG(meta.prior_lon && meta.prior_radius_m && *meta.prior_radius_m > 0,
+                 "a position prior needs prior_lat, prior_lon and a radius > 0");
+  const LatLon prior{*meta.prior_lat, *meta.prior_lon};
+  const std::vector<PatchIndex::Entry>& entries = level.index.entries();
+  const std::vector<double>& reach = level.PatchReach();
+  std::vector<char> allowed;
+  for (std::size_t i = 0; i < entries.size(); ++i) {
+    allowed.push_back(GeodesicDistance(prior, entries[i].patch.centre) <=
+                      *meta.prior_radius_m + reach[i]);
+  }
+  return allowed;
+}
 
 // A frame ready to match: its gray pixels, camera, centre and the resolutions to try.
 struct FrameSetup {
@@ -417,7 +439,7 @@ FrameSetup Localizer::Impl::Setup(const cv::Mat& image, const FrameInput& frame)
   }
   const PatchIndex& index = setup.level->index;
   if (frame.meta.prior_lat) {
-    setup.allowed = PriorPatches(index, frame.meta);
+    setup.allowed = PriorPatches(*setup.level, frame.meta);
     if (std::find(setup.allowed.begin(), setup.allowed.end(), 1) == setup.allowed.end()) {
       setup.failure = GLVL_MESSAGE("the prior " << frame.meta.prior_lat.value() << ", "
                                                 << frame.meta.prior_lon.value() << " (radius "
