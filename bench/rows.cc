@@ -182,20 +182,15 @@ void RunPart(const SuiteOptions& options, const Scene& part, const Method& metho
     record.pl_m = fix.pl_m;
     records.push_back(record);
   }
+  // Every fit scored, the ones integrity rejected too (what the confidence threshold traded);
+  // the summary then counts the reported fixes only.
   std::vector<FrameResult> scored = ToFrameResults(records, fixes);
+  for (FrameResult& result : scored) result.fix.success = result.fix.success || result.fix.rejected;
   ScoreResults(truth, &scored);
   for (std::size_t i = 0; i < scored.size(); ++i) {
-    if (scored[i].fix.success) records[i].error_m = records[i].fit_error_m = scored[i].error_m;
-  }
-  // The fits integrity rejected, scored as if reported: what the confidence threshold traded.
-  std::vector<Fix> fits = fixes;
-  for (Fix& fit : fits) fit.success = fit.success || fit.rejected;
-  std::vector<FrameResult> scored_fits = ToFrameResults(records, fits);
-  ScoreResults(truth, &scored_fits);
-  for (std::size_t i = 0; i < scored_fits.size(); ++i) {
-    if (fixes[i].rejected && scored_fits[i].fix.success) {
-      records[i].fit_error_m = scored_fits[i].error_m;
-    }
+    if (scored[i].fix.success) records[i].fit_error_m = scored[i].error_m;
+    if (fixes[i].success) records[i].error_m = scored[i].error_m;
+    scored[i].fix.success = fixes[i].success;
   }
   if (!truth_alt.empty()) {
     row->has_alt = true;
