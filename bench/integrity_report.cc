@@ -27,18 +27,47 @@ bool IsDefaultMethod(const RowResult& row) {
   return row.method == preset || row.method == preset + "-no-heading";
 }
 
-// Fits of `rows` (with a confidence), as (confidence, error, sigma) triples.
+// A fit (reported or rejected, with its confidence) as the threshold curve sees it.
 struct Fit {
   double confidence, error_m, sigma_m;
 };
 
-std::vector<Fit> Fits(const RowResult& row) {
+// The default preset's fits of a set of rows, and the frames of those rows.
+struct FitPool {
+  int frames = 0;
   std::vector<Fit> fits;
-  for (const FrameRecord& r : row.records) {
-    if (r.confidence < 0 || r.fit_error_m < 0) continue;
-    fits.push_back({r.confidence, r.success ? IntegrityError(row, r) : r.fit_error_m, r.sigma_m});
+};
+
+// The default preset's fits per scene class (rows cached before integrity left out).
+std::map<std::string, FitPool> DefaultFits(const std::vector<Scene>& scenes,
+                                           const std::vector<RowResult>& rows) {
+  std::map<std::string, FitPool> pools;
+  for (const RowResult& row : rows) {
+    if (!IsDefaultMethod(row) || !Integrity(row).measured) continue;
+    FitPool& pool = pools[SceneClass(FindScene(scenes, row.scene))];
+    pool.frames += static_cast<int>(row.records.size());
+    for (const FrameRecord& r : row.records) {
+      if (r.confidence < 0 || r.fit_error_m < 0) continue;
+      pool.fits.push_back(
+          {r.confidence, r.success ? IntegrityError(row, r) : r.fit_error_m, r.sigma_m});
+    }
   }
-  return fits;
+  return pools;
+}
+
+// The fits of `pool` a threshold `t` keeps, and the false fixes among them.
+struct Kept {
+  int kept = 0, false_fixes = 0;
+};
+
+Kept KeptAt(const FitPool& pool, double t) {
+  Kept k;
+  for (const Fit& f : pool.fits) {
+    if (f.confidence < t) continue;
+    ++k.kept;
+    k.false_fixes += IsFalseFix(f.error_m, f.sigma_m);
+  }
+  return k;
 }
 
 const double kThresholds[] = {0, 0.5, 0.7, 0.8, 0.9, 0.95, 0.99};
@@ -161,46 +190,31 @@ std::string IntegritySection(const std::vector<Scene>& scenes,
         "frames; `"
      << "integrity.min_confidence` sets it):\n\n| min_confidence | availability | false fixes | "
         "false-fix rate |\n|--:|--:|--:|--:|\n";
-  int frames = 0;
-  std::vector<Fit> fits;
-  for (const RowResult& row : rows) {
-    if (!IsDefaultMethod(row) || !Integrity(row).measured) continue;
-    frames += static_cast<int>(row.records.size());
-    const std::vector<Fit> row_fits = Fits(row);
-    fits.insert(fits.end(), row_fits.begin(), row_fits.end());
+  FitPool all;
+  for (const auto& [name, pool] : DefaultFits(scenes, rows)) {
+    all.frames += pool.frames;
+    all.fits.insert(all.fits.end(), pool.fits.begin(), pool.fits.end());
   }
   for (double t : kThresholds) {
-    int kept = 0, wrong = 0;
-    for (const Fit& f : fits) {
-      if (f.confidence < t) continue;
-      ++kept;
-      wrong += IsFalseFix(f.error_m, f.sigma_m);
-    }
-    md << "| " << Fmt(t, 2) << " | " << Pct(frames > 0 ? 100.0 * kept / frames : 0) << " | "
-       << wrong << " | " << Pct(kept > 0 ? 100.0 * wrong / kept : 0) << " |\n";
+    const Kept k = KeptAt(all, t);
+    md << "| " << Fmt(t, 2) << " | " << Pct(all.frames > 0 ? 100.0 * k.kept / all.frames : 0)
+       << " | " << k.false_fixes << " | "
+       << Pct(k.kept > 0 ? 100.0 * k.false_fixes / k.kept : 0) << " |\n";
   }
   return md.str();
 }
 
 void WriteIntegrityPlot(const std::string& path, const std::vector<Scene>& scenes,
                         const std::vector<RowResult>& rows) {
-  std::map<std::string, std::pair<int, std::vector<Fit>>> classes;  // frames, fits
-  for (const RowResult& row : rows) {
-    if (!IsDefaultMethod(row) || !Integrity(row).measured) continue;
-    const Scene* scene = &FindScene(scenes, row.scene);
-    auto& entry = classes[SceneClass(*scene)];
-    entry.first += static_cast<int>(row.records.size());
-    const std::vector<Fit> row_fits = Fits(row);
-    entry.second.insert(entry.second.end(), row_fits.begin(), row_fits.end());
-  }
+  const std::map<std::string, FitPool> classes = DefaultFits(scenes, rows);
   if (classes.empty()) return;
   const int width = 760, height = 480, left = 80, right = 30, top = 50, bottom = 60;
   cv::Mat image(height, width, CV_8UC3, cv::Scalar::all(255));
   const auto to_px = [&](double availability_pct, double false_pct) {
     // x: availability 0-100%; y: false-fix rate 0-20%.
+    const double y = std::min(false_pct, 20.0) / 20 * (height - top - bottom);
     return cv::Point(left + static_cast<int>(availability_pct / 100 * (width - left - right)),
-                     height - bottom -
-                         static_cast<int>(std::min(false_pct, 20.0) / 20 * (height - top - bottom)));
+                     height - bottom - static_cast<int>(y));
   };
   const cv::Scalar black(0, 0, 0), grey(200, 200, 200);
   for (int x = 0; x <= 100; x += 20) {
@@ -219,19 +233,15 @@ void WriteIntegrityPlot(const std::string& path, const std::vector<Scene>& scene
               cv::FONT_HERSHEY_SIMPLEX, 0.45, black, 1, cv::LINE_AA);
   const cv::Scalar colours[] = {{40, 40, 220}, {200, 120, 0}, {40, 160, 40}};
   int c = 0;
-  for (const auto& [name, entry] : classes) {
+  for (const auto& [name, pool] : classes) {
     const cv::Scalar colour = colours[c % 3];
     std::vector<cv::Point> curve;
     for (int step = 0; step <= 100; ++step) {
       const double t = step / 100.0;
-      int kept = 0, wrong = 0;
-      for (const Fit& f : entry.second) {
-        if (f.confidence < t) continue;
-        ++kept;
-        wrong += IsFalseFix(f.error_m, f.sigma_m);
-      }
-      if (kept == 0 || entry.first == 0) continue;
-      const cv::Point p = to_px(100.0 * kept / entry.first, 100.0 * wrong / kept);
+      const Kept k = KeptAt(pool, t);
+      if (k.kept == 0 || pool.frames == 0) continue;
+      const cv::Point p =
+          to_px(100.0 * k.kept / pool.frames, 100.0 * k.false_fixes / k.kept);
       curve.push_back(p);
       if (std::abs(t - IntegrityOptions().min_confidence) < 1e-9) {
         cv::circle(image, p, 5, colour, 2, cv::LINE_AA);
