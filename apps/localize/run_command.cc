@@ -48,12 +48,11 @@ FrameMeta ParsePrior(const std::string& text) {
   }
   GLVL_CHECK_ARG(values.size() == 2 || values.size() == 3,
                  "--prior '" << text << "': expected LAT,LON or LAT,LON,RADIUS_M");
-  const double radius = values.size() == 3 ? values[2] : kDefaultPriorRadiusM;
-  GLVL_CHECK_ARG(std::abs(values[0]) <= 90 && std::abs(values[1]) <= 180 && radius > 0,
-                 "--prior '" << text << "': need |lat| <= 90, |lon| <= 180 and a radius > 0");
   meta.prior_lat = values[0];
   meta.prior_lon = values[1];
-  meta.prior_radius_m = radius;
+  meta.prior_radius_m = values.size() == 3 ? values[2] : kDefaultPriorRadiusM;
+  GLVL_CHECK_ARG(meta.HasValidPrior(),
+                 "--prior '" << text << "': need |lat| <= 90, |lon| <= 180 and a radius > 0");
   return meta;
 }
 

@@ -36,6 +36,11 @@ std::optional<double> ToNumber(const std::optional<std::string>& text) {
 
 }  // namespace
 
+bool FrameMeta::HasValidPrior() const {
+  return prior_lat && prior_lon && prior_radius_m && std::abs(*prior_lat) <= 90 &&
+         std::abs(*prior_lon) <= 180 && *prior_radius_m > 0;
+}
+
 void FrameMeta::Update(const FrameMeta& other) {
   if (other.rel_alt_m) rel_alt_m = other.rel_alt_m;
   if (other.yaw_deg) yaw_deg = other.yaw_deg;
@@ -129,12 +134,11 @@ std::map<std::string, FrameMeta> ReadFrameMetaCsv(const std::string& csv_path) {
                             << ": prior_lat, prior_lon and prior_sigma_m are set together or not "
                                "at all");
     if (sigma) {
-      GLVL_CHECK_ARG(std::abs(*meta.prior_lat) <= 90 && std::abs(*meta.prior_lon) <= 180 &&
-                         *sigma > 0,
+      meta.prior_radius_m = kPriorSigmas * *sigma;
+      GLVL_CHECK_ARG(meta.HasValidPrior(),
                      csv_path << ":" << table.Line(row) << ": prior " << *meta.prior_lat << ", "
                               << *meta.prior_lon << " +- " << *sigma
                               << " m: need |lat| <= 90, |lon| <= 180 and sigma > 0");
-      meta.prior_radius_m = kPriorSigmas * *sigma;
     }
     const std::string& name = table.Text(row, frame);
     GLVL_CHECK_ARG(!name.empty(), csv_path << ":" << table.Line(row) << ": empty frame name");

@@ -19,6 +19,9 @@ struct FrameMeta {
   // matches only patches that reach into that circle. Set all three or none.
   std::optional<double> prior_lat, prior_lon, prior_radius_m;
 
+  // True when the three prior fields are set and usable: |lat| <= 90, |lon| <= 180, radius > 0.
+  bool HasValidPrior() const;
+
   // Fields of `other` that are set replace those of this one.
   void Update(const FrameMeta& other);
   // "rel_alt_m=39.8 yaw_deg=45" for logs, "none" when empty.

@@ -173,8 +173,6 @@ struct IndexLevel {
 // One flag per patch of `level`: its footprint reaches into the circle of the frame's position
 // prior (its centre closer than the prior's radius plus the patch's own reach).
 std::vector<char> PriorPatches(const IndexLevel& level, const FrameMeta& meta) {
-  GLVL_CHECK_ARG(meta.prior_lon && meta.prior_radius_m && *meta.prior_radius_m > 0,
-                 "a position prior needs prior_lat, prior_lon and a radius > 0");
   const LatLon prior{*meta.prior_lat, *meta.prior_lon};
   const std::vector<PatchIndex::Entry>& entries = level.index.entries();
   const std::vector<double>& reach = level.PatchReach();
@@ -438,7 +436,13 @@ FrameSetup Localizer::Impl::Setup(const cv::Mat& image, const FrameInput& frame)
     if (shorter < options.index.fine_frame_px) setup.level = &levels[1];
   }
   const PatchIndex& index = setup.level->index;
-  if (frame.meta.prior_lat) {
+  if (frame.meta.prior_lat || frame.meta.prior_lon || frame.meta.prior_radius_m) {
+    if (!frame.meta.HasValidPrior()) {  // a bad prior is this frame's, not the run's, failure
+      setup.failure = "the position prior (" + frame.meta.ToString() +
+                      ") needs prior_lat, prior_lon and prior_radius_m, |lat| <= 90, |lon| <= "
+                      "180 and a radius > 0";
+      return setup;
+    }
     setup.allowed = PriorPatches(*setup.level, frame.meta);
     if (std::find(setup.allowed.begin(), setup.allowed.end(), 1) == setup.allowed.end()) {
       setup.failure = GLVL_MESSAGE("the prior " << frame.meta.prior_lat.value() << ", "

@@ -184,6 +184,17 @@ TEST_CASE("Localizer: a position prior limits the search; a fit outside it is re
       scene.localizer.Localize(frame, with_prior(GeodesicDestination(truth, 90, 60), 40));
   CHECK_FALSE(outside.success);
   CHECK(outside.reason == "the fit puts the frame 60 m from its prior, outside its radius 40 m");
+  // A prior that is not one (no radius, a latitude past the pole): this frame's no fix, no throw.
+  FrameInput half = Scene::Frame(0.2);
+  half.meta.prior_lat = truth.lat;
+  half.meta.prior_lon = truth.lon;
+  const Fix no_radius = scene.localizer.Localize(frame, half);
+  CHECK_FALSE(no_radius.success);
+  CHECK(no_radius.reason.find("needs prior_lat, prior_lon and prior_radius_m") !=
+        std::string::npos);
+  const Fix polar = scene.localizer.Localize(frame, with_prior({95, truth.lon}, 40));
+  CHECK_FALSE(polar.success);
+  CHECK(polar.reason.find("|lat| <= 90") != std::string::npos);
 }
 
 TEST_CASE("Localizer: frame_blur_px smooths the scaled frame before detection", "[localization]") {
