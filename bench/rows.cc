@@ -14,7 +14,7 @@
 #include "bench/naive_baseline.h"
 #include "libglvl/camera/camera.h"
 #include "libglvl/camera/frame_meta.h"
-#include "libglvl/localization/frames.h"
+#include "libglvl/tracking/flight.h"
 #include "libglvl/localization/localizer.h"
 #include "libglvl/localization/presets.h"
 #include "libglvl/util/check.h"

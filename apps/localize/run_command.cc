@@ -15,7 +15,8 @@
 #include "libglvl/camera/camera.h"
 #include "libglvl/camera/frame_meta.h"
 #include "libglvl/localization/evaluation.h"
-#include "libglvl/localization/frames.h"
+#include "libglvl/tracking/flight.h"
+#include "libglvl/tracking/tracker.h"
 #include "libglvl/localization/localizer.h"
 #include "libglvl/localization/presets.h"
 #include "libglvl/util/check.h"
@@ -33,6 +34,7 @@ struct RunArgs {
   std::string frames, output, meta, camera, config, preset, truth, index;
   std::optional<double> map_accuracy, min_confidence;  // over the config's
   std::string prior;                                    // LAT,LON[,RADIUS_M]
+  bool no_tracking = false;
 };
 
 // --prior LAT,LON[,RADIUS_M] as the FrameMeta fields every frame starts from.
@@ -79,11 +81,13 @@ int Run(const RunArgs& args) {
   Config config = ResolveConfig(user, args.preset);
   if (args.map_accuracy) config.Block("map").Set("accuracy_m", *args.map_accuracy);
   if (args.min_confidence) config.Block("integrity").Set("min_confidence", *args.min_confidence);
+  if (args.no_tracking) config.Block("tracking").Set("enabled", false);
   Flight flight;
   flight.frames = ListFrames(args.frames);
   if (!args.camera.empty()) flight.camera = Camera::Load(args.camera);
   if (!args.meta.empty()) flight.metas = ReadFrameMetaCsv(args.meta);
   if (!args.prior.empty()) flight.defaults = ParsePrior(args.prior);
+  flight.tracking = TrackingOptions::FromConfig(config);
   const std::map<std::string, LatLon> truth =
       args.truth.empty() ? std::map<std::string, LatLon>() : ReadTruthCsv(args.truth);
   PrepareOutput(args.output);  // before the index build, which can take minutes
@@ -101,7 +105,7 @@ int Run(const RunArgs& args) {
   if (localizer.index_loaded())
     std::cerr << "glvl-localize: index loaded from " << args.index << "\n";
 
-  ProgressBar bar(std::cerr, "frames", interactive);
+  ProgressBar bar(std::cerr, "frames", interactive, "frames");
   std::vector<FrameResult> results =
       LocalizeFlight(localizer, flight, [&](std::size_t done, std::size_t total) {
         bar.Update(done, total, done < total ? fs::path(flight.frames[done]).filename().string()
@@ -111,8 +115,12 @@ int Run(const RunArgs& args) {
   const Summary summary = WriteRunOutputs(args.output, localizer, truth, &results);
   std::printf("%s", summary.ToTable().c_str());
   for (const FrameResult& result : results) {
-    if (!result.fix.success)
+    if (!result.fix.success) {
       std::printf("no fix  %s: %s\n", result.frame.c_str(), result.fix.reason.c_str());
+    } else if (result.source == FixSource::kPredicted && !result.map_searched &&
+               !result.map_fix.reason.empty()) {  // unreadable: the track guessed
+      std::printf("predicted  %s: %s\n", result.frame.c_str(), result.map_fix.reason.c_str());
+    }
   }
   std::printf("outputs in %s: fixes.csv track.geojson track.png config.yaml%s\n",
               args.output.c_str(), truth.empty() ? "" : " summary.json");
@@ -156,6 +164,10 @@ std::function<int()> AddRunCommand(CLI::App* app) {
                   "patches reaching within RADIUS_M (default 1000) of it are searched, and a fit "
                   "outside it is rejected. Per-frame priors: meta.csv columns prior_lat, "
                   "prior_lon, prior_sigma_m (radius 3 sigma), which take precedence");
+  run->add_flag("--no-tracking", args->no_tracking,
+               "Localize every frame cold, as a set of unordered photos (tracking.enabled: "
+               "false). By default the frames are a flight in name order: a track follows them "
+               "between map fixes (frame-to-frame motion, a filter, re-localization)");
   run->add_option("--index", args->index,
                   "Patch index file: loaded when it matches the map and config, else built and "
                   "saved there");
@@ -164,6 +176,11 @@ std::function<int()> AddRunCommand(CLI::App* app) {
       "summary.json. Exit code 0 when the run completed, even if some frames got no fix.\n"
       "Each fix has sigma_m (68% radius), pl_m (protection level: exceeded with probability\n"
       "1e-3) and confidence; a fit below --min-confidence is a \"no fix\" with its reason.\n"
+      "Tracking (the default): fixes.csv's lat, lon, sigma_m, success describe the track's\n"
+      "estimate, `source` says where it comes from (map, odometry, predicted, none), and\n"
+      "map_lat, map_lon, map_sigma_m, map_status the frame's own map search (used, gated,\n"
+      "not searched, no fix). A track whose sigma passes tracking.lost_sigma_m is lost and\n"
+      "its search widens until a trusted map fix resumes it.\n"
       "Examples:\n"
       "  glvl-localize run --map data/brighton/map/odm_orthophoto.tif \\\n"
       "      --frames data/brighton/frames --truth data/brighton/truth.csv --output out/brighton\n"

@@ -23,7 +23,7 @@ pybind11_add_module(_core MODULE NO_EXTRAS
 target_include_directories(_core PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 # The layers the module binds, linked statically (they are built position independent).
 target_link_libraries(_core PRIVATE
-  glvl_localization glvl_simulation glvl_plugins glvl_retrieval glvl_estimators glvl_camera
+  glvl_tracking glvl_localization glvl_simulation glvl_plugins glvl_retrieval glvl_estimators glvl_camera
   glvl_feature glvl_georef glvl_util yaml-cpp opencv_core opencv_imgproc opencv_imgcodecs)
 target_compile_definitions(_core PRIVATE GLVL_VERSION="${PROJECT_VERSION}")
 set_target_properties(_core PROPERTIES

@@ -1,6 +1,7 @@
 #include "libglvl/camera/camera.h"
 
 #include <cmath>
+#include <opencv2/calib3d.hpp>
 
 #include "libglvl/util/check.h"
 
@@ -78,6 +79,15 @@ Camera Camera::Resized(int new_width, int new_height) const {
 cv::Matx33d Camera::K() const { return {fx, 0, cx, 0, fy, cy, 0, 0, 1}; }
 
 cv::Mat Camera::DistortionCoefficients() const { return (cv::Mat_<double>(1, 4) << k1, k2, 0, 0); }
+
+std::vector<cv::Point2d> Camera::Undistort(const std::vector<cv::Point2d>& points) const {
+  if (!HasDistortion() || points.empty()) return points;
+  const cv::Mat camera_matrix(K());
+  std::vector<cv::Point2d> undistorted;
+  cv::undistortPoints(points, undistorted, camera_matrix, DistortionCoefficients(), cv::noArray(),
+                      camera_matrix);
+  return undistorted;
+}
 
 void Camera::WriteTo(Config* block) const {
   block->Set("width", width);

@@ -3,6 +3,7 @@
 
 #include <opencv2/core.hpp>
 #include <string>
+#include <vector>
 
 #include "libglvl/util/config.h"
 
@@ -39,6 +40,9 @@ struct Camera {
   // {k1, k2, 0, 0} for OpenCV's undistortion functions.
   cv::Mat DistortionCoefficients() const;
   bool HasDistortion() const { return k1 != 0 || k2 != 0; }
+  // `points` (pixels of an image of this camera's size) with the distortion removed, in the same
+  // pixels (cv::undistortPoints with P = K); unchanged without distortion.
+  std::vector<cv::Point2d> Undistort(const std::vector<cv::Point2d>& points) const;
   void WriteTo(Config* block) const;
 };
 

@@ -44,6 +44,20 @@ std::map<std::string, LatLon> ReadTruthCsv(const std::string& path) {
   return truth;
 }
 
+const char* FixSourceName(FixSource source) {
+  switch (source) {
+    case FixSource::kMap:
+      return "map";
+    case FixSource::kOdometry:
+      return "odometry";
+    case FixSource::kPredicted:
+      return "predicted";
+    case FixSource::kNone:
+      break;
+  }
+  return "none";
+}
+
 void ScoreResults(const std::map<std::string, LatLon>& truth, std::vector<FrameResult>* results) {
   for (FrameResult& result : *results) {
     const auto it = truth.find(result.frame);
@@ -51,6 +65,10 @@ void ScoreResults(const std::map<std::string, LatLon>& truth, std::vector<FrameR
     result.error_m = result.has_truth && result.fix.success
                          ? GeodesicDistance({result.fix.lat, result.fix.lon}, it->second)
                          : 0;
+    result.map_error_m =
+        result.has_truth && result.map_fix.success
+            ? GeodesicDistance({result.map_fix.lat, result.map_fix.lon}, it->second)
+            : -1;
   }
 }
 
@@ -63,7 +81,12 @@ Summary Summarize(const std::vector<FrameResult>& results, double index_time_s) 
   for (const FrameResult& result : results) {
     times.push_back(result.fix.time_s);
     if (result.fix.success) ++summary.localized;
-    if (result.fix.rejected) ++summary.rejected;
+    if (result.map_fix.rejected) ++summary.rejected;
+    summary.map_fixes += result.map_fix.success;
+    summary.from_map += result.source == FixSource::kMap;
+    summary.from_odometry += result.source == FixSource::kOdometry;
+    summary.from_predicted += result.source == FixSource::kPredicted;
+    summary.gated += result.map_status.rfind("gated", 0) == 0;
     if (!result.has_truth) continue;
     ++with_truth;
     if (!result.fix.success) continue;
@@ -93,10 +116,13 @@ std::string Summary::ToJson() const {
       "{\n  \"frames\": %d,\n  \"localized\": %d,\n  \"ale_m\": %.4f,\n"
       "  \"median_m\": %.4f,\n  \"p90_m\": %.4f,\n  \"within_5m_pct\": %.2f,\n"
       "  \"within_10m_pct\": %.2f,\n  \"within_sigma_pct\": %.2f,\n  \"within_pl_pct\": %.2f,\n"
-      "  \"false_fixes\": %d,\n  \"rejected\": %d,\n"
+      "  \"false_fixes\": %d,\n  \"rejected\": %d,\n  \"map_fixes\": %d,\n"
+      "  \"from_map\": %d,\n  \"from_odometry\": %d,\n  \"from_predicted\": %d,\n"
+      "  \"gated\": %d,\n"
       "  \"median_time_s\": %.4f,\n  \"mean_time_s\": %.4f,\n  \"index_time_s\": %.3f\n}\n",
       frames, localized, ale_m, median_m, p90_m, within_5m_pct, within_10m_pct, within_sigma_pct,
-      within_pl_pct, false_fixes, rejected, median_time_s, mean_time_s, index_time_s);
+      within_pl_pct, false_fixes, rejected, map_fixes, from_map, from_odometry, from_predicted,
+      gated, median_time_s, mean_time_s, index_time_s);
   return buffer;
 }
 
@@ -113,11 +139,13 @@ std::string Summary::ToTable() const {
                 "within 1 sigma    %.1f%% (honest uncertainty: about 68%%)\n"
                 "within pl_m       %.1f%% (honest: 100%%)\n"
                 "false fixes       %d (error > max(5 m, 3 sigma))\n"
+                "sources           %d map, %d odometry, %d predicted; %d map fixes, %d gated\n"
                 "time per frame    %.3f s median, %.3f s mean\n"
                 "index build       %.2f s\n",
                 frames, localized, frames ? 100.0 * localized / frames : 0.0, rejected, ale_m,
                 median_m, p90_m, within_5m_pct, within_10m_pct, within_sigma_pct, within_pl_pct,
-                false_fixes, median_time_s, mean_time_s, index_time_s);
+                false_fixes, from_map, from_odometry, from_predicted, map_fixes, gated,
+                median_time_s, mean_time_s, index_time_s);
   return buffer;
 }
 

@@ -313,6 +313,7 @@ Localizer::Localizer(const GeoMap& map, Config config, const std::string& index_
   impl.map_up_deg = GeodesicAzimuth(map.PixelToWgs84(map_centre),
                                     map.PixelToWgs84(map_centre + cv::Point2d(0, -10)));
   config.Accept("preset");  // the name of the preset it was resolved from (ResolveConfig())
+  config.Accept("tracking");  // the flight runner's (TrackingOptions, libglvl/tracking)
   config.CheckNoUnknownKeys();
   impl.config = config;
   // The config blocks, and for learned plugins the model files they load.
@@ -414,8 +415,7 @@ FrameSetup Localizer::Impl::Setup(const cv::Mat& image, const FrameInput& frame)
     setup.failure = e.what();
     return setup;
   }
-  setup.centre = setup.camera ? cv::Point2d(setup.camera->cx, setup.camera->cy)
-                              : cv::Point2d((gray.cols - 1) / 2.0, (gray.rows - 1) / 2.0);
+  setup.centre = PrincipalPoint(setup.camera, gray.size());
   // Frame ground resolutions to try, as resize factors towards the index resolution.
   std::vector<double> hypotheses;
   if (setup.camera && frame.meta.rel_alt_m && *frame.meta.rel_alt_m > 0) {
@@ -545,14 +545,7 @@ PreparedFrame Localizer::Impl::Prepare(const FrameSetup& setup, double resize, d
       const cv::Vec2d p = scaled_from_detected * cv::Vec3d(keypoint.pt.x, keypoint.pt.y, 1);
       prepared.points.push_back({(p[0] + 0.5) * sx - 0.5, (p[1] + 0.5) * sy - 0.5});
     }
-    const std::optional<Camera>& camera = setup.camera;
-    if (camera && camera->HasDistortion() && !prepared.points.empty()) {
-      const cv::Mat K(camera->K());
-      std::vector<cv::Point2d> undistorted;
-      cv::undistortPoints(prepared.points, undistorted, K, camera->DistortionCoefficients(),
-                          cv::noArray(), K);
-      prepared.points = undistorted;
-    }
+    if (setup.camera) prepared.points = setup.camera->Undistort(prepared.points);
   }
   // VLAD pools the features; a learned retriever describes the pixels, turned when it must be.
   prepared.descriptor =
@@ -911,10 +904,11 @@ Fix Localizer::Localize(const cv::Mat& image, const FrameInput& frame) const {
   if (!std::isfinite(centre_index.x) || !std::isfinite(centre_index.y)) {
     return fail("the homography sends the frame centre to infinity");
   }
-  const cv::Point2d centre_map = level.MapFromIndex(centre_index);
-  const LatLon position = impl.map.PixelToWgs84(centre_map);
-  const LatLon north_of = impl.map.PixelToWgs84(centre_map + cv::Point2d(0, -10));
-  const double map_up_azimuth = GeodesicAzimuth(position, north_of);
+  const double s = level.index.map_pixels_per_index_pixel();
+  const cv::Matx33d map_from_index(s, 0, 0.5 * s - 0.5, 0, s, 0.5 * s - 0.5, 0, 0, 1);
+  fix.map_from_frame = map_from_index * H;
+  const FramePose pose = MapFramePose(impl.map, fix.map_from_frame, centre);
+  const LatLon& position = pose.position;
   if (frame.meta.prior_lat) {  // a patch can reach into the prior's circle, the fit still not
     const double off = GeodesicDistance({*frame.meta.prior_lat, *frame.meta.prior_lon}, position);
     if (off > *frame.meta.prior_radius_m) {
@@ -927,7 +921,7 @@ Fix Localizer::Localize(const cv::Mat& image, const FrameInput& frame) const {
   const LocalizerOptions& options = impl.options;
   fix.lat = position.lat;
   fix.lon = position.lon;
-  fix.heading_deg = std::fmod(map_up_azimuth + ImageRotationDeg(H, centre) + 720.0, 360.0);
+  fix.heading_deg = pose.heading_deg;
   const double map_accuracy_m = options.integrity.MapAccuracy(impl.map.meters_per_pixel());
   fix.sigma_m = std::sqrt(std::pow(options.uncertainty_scale * s_cov_m, 2) +
                           std::pow(options.uncertainty_floor_px * res, 2) +
@@ -938,9 +932,6 @@ Fix Localizer::Localize(const cv::Mat& image, const FrameInput& frame) const {
   fix.patch = best.candidate_patch;
   fix.retrieval_score = best.retrieval_score;
   fix.frame_mpp = HomographyScale(H, centre) * res;
-  const double s = level.index.map_pixels_per_index_pixel();
-  const cv::Matx33d map_from_index(s, 0, 0.5 * s - 0.5, 0, s, 0.5 * s - 0.5, 0, 0, 1);
-  fix.map_from_frame = map_from_index * H;
   fix.evidence = impl.Evidence(setup, best, H, centre_index, fix.frame_mpp, sightings);
   fix.confidence = options.integrity.model.Confidence(fix.evidence, fix.inliers);
   if (fix.confidence < options.integrity.min_confidence) {
@@ -950,6 +941,25 @@ Fix Localizer::Localize(const cv::Mat& image, const FrameInput& frame) const {
   fix.success = true;
   fix.time_s = timer.Seconds();
   return fix;
+}
+
+FramePose MapFramePose(const GeoMap& map, const cv::Matx33d& map_from_frame,
+                       const cv::Point2d& centre) {
+  const cv::Point2d centre_map = ApplyHomography(map_from_frame, centre);
+  FramePose pose;
+  pose.position = map.PixelToWgs84(centre_map);
+  // The mapped turn of the frame's up edge, from the map's up, plus the map's up azimuth there.
+  const LatLon north_of = map.PixelToWgs84(centre_map + cv::Point2d(0, -10));
+  pose.heading_deg = std::fmod(
+      GeodesicAzimuth(pose.position, north_of) + ImageRotationDeg(map_from_frame, centre) + 720.0,
+      360.0);
+  return pose;
+}
+
+cv::Point2d PrincipalPoint(const std::optional<Camera>& camera, const cv::Size& size) {
+  if (!camera) return {(size.width - 1) / 2.0, (size.height - 1) / 2.0};
+  const Camera resized = camera->Resized(size.width, size.height);  // itself at its own size
+  return {resized.cx, resized.cy};
 }
 
 std::vector<Candidate> Localizer::Retrieve(const cv::Mat& image, const FrameInput& frame,

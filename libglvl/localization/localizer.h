@@ -128,10 +128,24 @@ struct FrameInput {
   FrameMeta meta;                // altitude, heading, ... when the flight controller has them
 };
 
+// Where a frame is on the map and how it is turned, from its frame -> map homography.
+struct FramePose {
+  LatLon position;         // the ground point at the frame centre, WGS 84
+  double heading_deg = 0;  // the direction of the frame's up edge, clockwise from north, [0, 360)
+};
+// The pose of a frame whose (undistorted) pixels go to `map` pixels by `map_from_frame`, at the
+// frame pixel `centre` (PrincipalPoint()). What a Fix reports, from Fix::map_from_frame.
+FramePose MapFramePose(const GeoMap& map, const cv::Matx33d& map_from_frame,
+                       const cv::Point2d& centre);
+// The frame centre the localizer reports: the principal point of `camera` resized to `size`, or
+// the image centre without one. Throws std::invalid_argument when the aspect ratios differ.
+cv::Point2d PrincipalPoint(const std::optional<Camera>& camera, const cv::Size& size);
+
 class Localizer {
  public:
   // Builds the localizer for `map` from a full config (detector, matcher, retriever blocks and
-  // the option blocks of LocalizerOptions::FromConfig). Unknown keys anywhere are errors.
+  // the option blocks of LocalizerOptions::FromConfig). Unknown keys anywhere are errors, but
+  // for the `tracking` block, which the flight runner reads (TrackingOptions, libglvl/tracking).
   // When `index_path` is given, the patch index is loaded from it if it exists and matches the
   // map and config, and otherwise (another map or config, another format version, a damaged
   // file) built and saved there, replacing the file. Needs the plugins registered

@@ -40,28 +40,49 @@ std::ofstream OpenOrThrow(const std::string& path) {
 void WriteFixesCsv(const std::string& path, const std::vector<FrameResult>& results,
                    bool with_truth) {
   std::ofstream out = OpenOrThrow(path);
-  out << "frame,lat,lon,heading_deg,sigma_m,pl_m,confidence,inliers,success,reason,time_s"
-      << (with_truth ? ",error_m" : "") << "\n";
+  out << "frame,lat,lon,heading_deg,sigma_m,pl_m,confidence,inliers,success,source,reason,"
+         "map_lat,map_lon,map_sigma_m,map_status,time_s"
+      << (with_truth ? ",error_m,map_error_m" : "") << "\n";
   char buffer[256];
   for (const FrameResult& r : results) {
     const Fix& f = r.fix;
-    if (f.success) {
-      std::snprintf(buffer, sizeof(buffer), "%.9f,%.9f,%.2f,%.3f,%.3f,%.4f,%d,1,", f.lat, f.lon,
-                    f.heading_deg, f.sigma_m, f.pl_m, f.confidence, f.inliers);
-    } else if (f.rejected) {  // the confidence that rejected it, no position
-      std::snprintf(buffer, sizeof(buffer), ",,,,,%.4f,%d,0,", f.confidence, f.inliers);
-    } else {
-      std::snprintf(buffer, sizeof(buffer), ",,,,,,%d,0,", f.inliers);
+    const Fix& m = r.map_fix;
+    // Confidence and inliers are a map fit's: of the reported fix when it comes from the map,
+    // of the rejected fit when the integrity check refused it.
+    std::string evidence = ",";  // none: the track moved without a map search
+    if (r.source == FixSource::kMap || m.rejected) {
+      const Fix& fit = r.source == FixSource::kMap ? f : m;
+      std::snprintf(buffer, sizeof(buffer), "%.4f,%d", fit.confidence, fit.inliers);
+      evidence = buffer;
+    } else if (r.map_searched) {
+      evidence = "," + std::to_string(m.inliers);
     }
-    out << CsvField(r.frame) << "," << buffer << CsvField(f.reason) << ",";
+    if (f.success) {
+      std::snprintf(buffer, sizeof(buffer), "%.9f,%.9f,%.2f,%.3f,%.3f,", f.lat, f.lon,
+                    f.heading_deg, f.sigma_m, f.pl_m);
+    } else {
+      std::snprintf(buffer, sizeof(buffer), ",,,,,");
+    }
+    out << CsvField(r.frame) << "," << buffer << evidence << "," << (f.success ? 1 : 0) << ","
+        << FixSourceName(r.source) << "," << CsvField(f.reason) << ",";
+    if (m.success) {
+      std::snprintf(buffer, sizeof(buffer), "%.9f,%.9f,%.3f,", m.lat, m.lon, m.sigma_m);
+    } else {
+      std::snprintf(buffer, sizeof(buffer), ",,,");
+    }
+    out << buffer << CsvField(r.map_status) << ",";
     std::snprintf(buffer, sizeof(buffer), "%.4f", f.time_s);
     out << buffer;
     if (with_truth) {
+      out << ",";
       if (r.has_truth && f.success) {
-        std::snprintf(buffer, sizeof(buffer), ",%.3f", r.error_m);
+        std::snprintf(buffer, sizeof(buffer), "%.3f", r.error_m);
         out << buffer;
-      } else {
-        out << ",";
+      }
+      out << ",";
+      if (r.map_error_m >= 0) {
+        std::snprintf(buffer, sizeof(buffer), "%.3f", r.map_error_m);
+        out << buffer;
       }
     }
     out << "\n";

@@ -11,14 +11,21 @@ namespace glvl {
 ProgressBar::ProgressBar(std::ostream& out, std::string label, bool interactive)
     : out_(out), label_(std::move(label)), interactive_(interactive) {}
 
+ProgressBar::ProgressBar(std::ostream& out, std::string label, bool interactive, std::string unit)
+    : out_(out), label_(std::move(label)), unit_(std::move(unit)), interactive_(interactive) {}
+
 bool ProgressBar::IsTerminal(int fd) { return isatty(fd) != 0; }
 
 void ProgressBar::Update(std::size_t done, std::size_t total, const std::string& status) {
   const double fraction = total == 0 ? 1.0 : std::min(1.0, static_cast<double>(done) / total);
   const double elapsed = timer_.Seconds();
   const double eta = done == 0 ? 0.0 : elapsed / done * (total - std::min(done, total));
-  char times[64];
-  std::snprintf(times, sizeof(times), "%.1fs elapsed, %.1fs left", elapsed, eta);
+  char times[128];
+  int length = std::snprintf(times, sizeof(times), "%.1fs elapsed, %.1fs left", elapsed, eta);
+  if (!unit_.empty() && done > 0 && elapsed > 0) {
+    std::snprintf(times + length, sizeof(times) - length, ", %.1f %s/s", done / elapsed,
+                  unit_.c_str());
+  }
   if (interactive_) {
     constexpr int kWidth = 30;
     const int filled = static_cast<int>(fraction * kWidth + 0.5);

@@ -20,6 +20,8 @@ class ProgressBar {
   // Draws on `out` (usually std::cerr). When `interactive` is false (output is not a terminal)
   // it prints a plain line at each 10% step instead of redrawing.
   ProgressBar(std::ostream& out, std::string label, bool interactive);
+  // With a `unit` ("frames"), the line also shows the rate: "12.4 frames/s".
+  ProgressBar(std::ostream& out, std::string label, bool interactive, std::string unit);
 
   // Redraws with `done` of `total` complete and an optional short status ("DJI_0018.JPG").
   void Update(std::size_t done, std::size_t total, const std::string& status = "");
@@ -32,6 +34,7 @@ class ProgressBar {
  private:
   std::ostream& out_;
   std::string label_;
+  std::string unit_;
   bool interactive_;
   int last_decile_ = -1;
   bool finished_ = false;

@@ -54,7 +54,7 @@ case "$case_name" in
     done
     [ "$(wc -l < "$work/out/fixes.csv")" -eq 19 ] || fail "fixes.csv should have 18 rows"
     head -1 "$work/out/fixes.csv" \
-      | grep -q "^frame,lat,lon,heading_deg,sigma_m,pl_m,confidence,inliers,success,reason,time_s,error_m$" \
+      | grep -q "^frame,lat,lon,heading_deg,sigma_m,pl_m,confidence,inliers,success,source,reason,map_lat,map_lon,map_sigma_m,map_status,time_s,error_m,map_error_m$" \
       || fail "fixes.csv header"
     for key in frames localized ale_m median_m p90_m within_5m_pct within_10m_pct within_sigma_pct \
         within_pl_pct false_fixes rejected median_time_s mean_time_s index_time_s; do
@@ -90,10 +90,15 @@ case "$case_name" in
     printf 'garbage' > "$work/frames/broken.jpg"
     head -c 2000 "$data/frames/DJI_0032.JPG" > "$work/frames/truncated.jpg"
     expect 0 "no fix  broken.jpg: cannot read the image" "$localize" run --map "$data/map/odm_orthophoto.tif" \
-      --frames "$work/frames" --output "$work/out"
-    grep -q "^DJI_0031.JPG,[0-9.-]*,[0-9.-]*,.*,1," "$work/out/fixes.csv" || fail "DJI_0031 should be localized"
-    grep -q "^broken.jpg,,,,,,,0,0," "$work/out/fixes.csv" || fail "broken.jpg should have no fix"
+      --frames "$work/frames" --output "$work/out" --no-tracking
+    grep -q "^DJI_0031.JPG,[0-9.-]*,[0-9.-]*,.*,1,map," "$work/out/fixes.csv" || fail "DJI_0031 should be localized"
+    grep -q "^broken.jpg,,,,,,,,0,none,cannot read" "$work/out/fixes.csv" || fail "broken.jpg should have no fix"
     grep -q "^truncated.jpg," "$work/out/fixes.csv" || fail "truncated.jpg should have a row"
+    # Tracked (the default), the track started on DJI_0031 guesses where the unreadable frames are.
+    expect 0 "predicted  broken.jpg: cannot read the image" "$localize" run \
+      --map "$data/map/odm_orthophoto.tif" --frames "$work/frames" --output "$work/tracked"
+    grep -q "^broken.jpg,[0-9.-]*,[0-9.-]*,.*,1,predicted,,,,,cannot read the image" \
+      "$work/tracked/fixes.csv" || fail "broken.jpg should be predicted by the track"
     ;;
   run_bad_input)
     printf 'frame,rel_alt_m\nDJI_0031.JPG,high\n' > "$work/meta.csv"

@@ -38,7 +38,7 @@ CONFIGS: Dict[str, Tuple[Optional[Dict[str, object]], Optional[str]]] = {
 
 
 def fixes_csv_fields(fix: glvl.Fix, error_m: float) -> dict:
-    """The columns of fixes.csv, formatted as WriteFixesCsv formats them."""
+    """The columns of a cold-start fixes.csv row, formatted as WriteFixesCsv formats them."""
     if fix.success:
         values = dict(
             lat=f"{fix.lat:.9f}",
@@ -60,18 +60,13 @@ def read_fixes(path: pathlib.Path) -> dict:
         return {row["frame"]: row for row in csv.DictReader(file)}
 
 
-@pytest.fixture(scope="module", params=sorted(CONFIGS))
-def cli_run(request, tmp_path_factory):
-    """glvl-localize run on FRAME_NAMES: (config name, frames folder, output folder, rows)."""
-    work = tmp_path_factory.mktemp(request.param)
-    frames = work / "frames"
-    frames.mkdir()
-    for name in FRAME_NAMES:
-        shutil.copy2(FRAMES / name, frames / name)  # EXIF/XMP travel with the file
-    config, preset = CONFIGS[request.param]
+def run_cli(work: pathlib.Path, frames: pathlib.Path, config_name: str, *extra: str) -> dict:
+    """glvl-localize run on the frames into work/<output>; its fixes.csv rows by frame."""
+    config, preset = CONFIGS[config_name]
+    output = work / ("cli-cold" if extra else "cli")
     command = [TOOL, "run", "--map", str(MAP_PATH), "--frames", str(frames)]
     command += ["--camera", str(CAMERA_PATH), "--truth", str(TRUTH_PATH)]
-    command += ["--output", str(work / "cli")]
+    command += ["--output", str(output), *extra]
     if preset:
         command += ["--preset", preset]
     if config:
@@ -79,13 +74,33 @@ def cli_run(request, tmp_path_factory):
         config_path.write_text(json.dumps(config))  # JSON is YAML
         command += ["--config", str(config_path)]
     subprocess.run(command, check=True, capture_output=True)
-    rows = read_fixes(work / "cli" / "fixes.csv")
-    assert sorted(rows) == FRAME_NAMES
-    assert [rows[name]["success"] for name in FRAME_NAMES] == SUCCESS[request.param]
+    return read_fixes(output / "fixes.csv")
+
+
+@pytest.fixture(scope="module", params=sorted(CONFIGS))
+def cli_run(request, tmp_path_factory):
+    """glvl-localize run on FRAME_NAMES, tracked (the default) and cold (--no-tracking):
+    (config name, frames folder, tracked output folder, tracked rows, cold rows)."""
+    work = tmp_path_factory.mktemp(request.param)
+    frames = work / "frames"
+    frames.mkdir()
+    for name in FRAME_NAMES:
+        shutil.copy2(FRAMES / name, frames / name)  # EXIF/XMP travel with the file
+    rows = run_cli(work, frames, request.param)
+    cold = run_cli(work, frames, request.param, "--no-tracking")
+    assert sorted(rows) == sorted(cold) == FRAME_NAMES
+    assert [cold[name]["success"] for name in FRAME_NAMES] == SUCCESS[request.param]
+    assert {row["source"] for row in cold.values()} <= {"map", "none"}
+    assert {row["map_status"] for row in cold.values()} == {""}
     if request.param == "orb-dict":
-        assert rows["DJI_0024.JPG"]["reason"].startswith("not trusted: confidence 0.")
-        assert 0 < float(rows["DJI_0024.JPG"]["confidence"]) < 0.9
-    return request.param, frames, work / "cli", rows
+        assert cold["DJI_0024.JPG"]["reason"].startswith("not trusted: confidence 0.")
+        assert 0 < float(cold["DJI_0024.JPG"]["confidence"]) < 0.9
+    # Tracked, the first frame that localizes starts the track; the frames are far apart
+    # (brighton's photos), so each later one is searched after a failed motion or by its own fit.
+    first = SUCCESS[request.param].index("1")
+    assert rows[FRAME_NAMES[first]]["map_status"] == "track started"
+    assert rows[FRAME_NAMES[first]]["lat"] == cold[FRAME_NAMES[first]]["lat"]
+    return request.param, frames, work / "cli", rows, cold
 
 
 def python_localizer(config_name: str) -> glvl.Localizer:
@@ -94,7 +109,7 @@ def python_localizer(config_name: str) -> glvl.Localizer:
 
 
 def test_localize_equals_the_cli_frame_by_frame(cli_run):
-    config_name, frames, _, rows = cli_run
+    config_name, frames, _, _, rows = cli_run
     localizer = python_localizer(config_name)
     truth = glvl.read_truth_csv(TRUTH_PATH)
     for name in FRAME_NAMES:
@@ -120,7 +135,7 @@ def test_localize_equals_the_cli_frame_by_frame(cli_run):
 
 
 def test_localize_many_writes_what_the_cli_writes(cli_run, tmp_path):
-    config_name, frames, cli_output, rows = cli_run
+    config_name, frames, cli_output, rows, cold = cli_run
     localizer = python_localizer(config_name)
     output = tmp_path / "python"
     results = localizer.localize_many(
@@ -129,14 +144,21 @@ def test_localize_many_writes_what_the_cli_writes(cli_run, tmp_path):
     assert [r.frame for r in results] == FRAME_NAMES
     for result in results:
         assert result.has_truth
-        error = f"{result.error_m:.3f}" if result.fix.success else ""
-        assert fixes_csv_fields(result.fix, result.error_m)["error_m"] == error
         expected = rows[result.frame]
-        assert {k: expected[k] for k in ("lat", "lon", "heading_deg", "sigma_m", "inliers")} == {
-            k: v
-            for k, v in fixes_csv_fields(result.fix, result.error_m).items()
-            if k in ("lat", "lon", "heading_deg", "sigma_m", "inliers")
-        }
+        assert expected["source"] == result.source
+        assert expected["map_status"] == result.map_status
+        if result.fix.success:
+            assert expected["lat"] == f"{result.fix.lat:.9f}"
+            assert expected["sigma_m"] == f"{result.fix.sigma_m:.3f}"
+            assert expected["error_m"] == f"{result.error_m:.3f}"
+        if result.map_fix.success:
+            assert expected["map_lat"] == f"{result.map_fix.lat:.9f}"
+            assert expected["map_error_m"] == f"{result.map_error_m:.3f}"
+    # Cold, each result is its own map fix, as the CLI's --no-tracking rows.
+    for result in localizer.localize_many(frames, camera=CAMERA_PATH, tracking=False):
+        assert result.source == ("map" if result.fix.success else "none")
+        assert cold[result.frame]["lat"] == (f"{result.fix.lat:.9f}" if result.fix.success else "")
+        assert result.map_fix.lat == result.fix.lat and result.map_status == ""
     # The same files, but for the wall-clock times.
     python_rows = read_fixes(output / "fixes.csv")
     for name in FRAME_NAMES:

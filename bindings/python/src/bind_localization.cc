@@ -13,7 +13,7 @@
 #include "libglvl/camera/camera.h"
 #include "libglvl/camera/frame_meta.h"
 #include "libglvl/localization/evaluation.h"
-#include "libglvl/localization/frames.h"
+#include "libglvl/tracking/flight.h"
 #include "libglvl/localization/localizer.h"
 #include "libglvl/localization/outputs.h"
 #include "libglvl/localization/presets.h"
@@ -109,9 +109,14 @@ std::map<std::string, LatLon> TruthFromPython(const py::object& truth) {
 std::vector<FrameResult> LocalizeMany(const Localizer& localizer, const py::object& frames,
                                       const py::object& meta_csv, const py::object& camera,
                                       const py::object& truth_csv, const py::object& output,
-                                      const py::object& progress) {
+                                      const py::object& progress,
+                                      std::optional<bool> tracking) {
   // Everything that touches Python first; then the frames with the GIL released.
   Flight flight;
+  // The tracking block of a copy (reading marks keys, and several threads may call this).
+  Config config = Config::Parse(localizer.config().ToYaml(), "the localizer's config");
+  flight.tracking = TrackingOptions::FromConfig(config);
+  if (tracking) flight.tracking.enabled = *tracking;
   std::optional<std::string> folder;
   if (py::isinstance<py::str>(frames) || IsPathLike(frames)) {
     folder = PathString(frames);
@@ -195,6 +200,9 @@ py::dict SummaryToDict(const Summary& s) {
                   "within_5m_pct"_a = s.within_5m_pct, "within_10m_pct"_a = s.within_10m_pct,
                   "within_sigma_pct"_a = s.within_sigma_pct, "within_pl_pct"_a = s.within_pl_pct,
                   "false_fixes"_a = s.false_fixes, "rejected"_a = s.rejected,
+                  "map_fixes"_a = s.map_fixes, "from_map"_a = s.from_map,
+                  "from_odometry"_a = s.from_odometry, "from_predicted"_a = s.from_predicted,
+                  "gated"_a = s.gated,
                   "median_time_s"_a = s.median_time_s,
                   "mean_time_s"_a = s.mean_time_s, "index_time_s"_a = s.index_time_s);
 }
@@ -267,11 +275,32 @@ void BindLocalization(py::module_& m) {
 
   py::class_<FrameResult>(m, "FrameResult", "One localized frame of localize_many.")
       .def(py::init([](const std::string& frame, const Fix& fix, bool has_truth, double error_m) {
-             return FrameResult{frame, fix, has_truth, error_m};
+             FrameResult result;
+             result.frame = frame;
+             result.fix = result.map_fix = fix;
+             result.source = fix.success ? FixSource::kMap : FixSource::kNone;
+             result.map_searched = true;
+             result.has_truth = has_truth;
+             result.error_m = error_m;
+             return result;
            }),
-           "frame"_a = "", "fix"_a = Fix(), "has_truth"_a = false, "error_m"_a = 0.0)
+           "frame"_a = "", "fix"_a = Fix(), "has_truth"_a = false, "error_m"_a = 0.0,
+           "A cold-start result: `fix` is also the map fix.")
       .def_readwrite("frame", &FrameResult::frame, "The frame's file name.")
-      .def_readwrite("fix", &FrameResult::fix)
+      .def_readwrite("fix", &FrameResult::fix,
+                     "What is reported: the map fix (cold start) or the track's estimate.")
+      .def_property_readonly(
+          "source", [](const FrameResult& r) { return std::string(FixSourceName(r.source)); },
+          "Where fix comes from: 'map', 'odometry', 'predicted' or 'none'.")
+      .def_readonly("map_searched", &FrameResult::map_searched,
+                    "False when tracking did not search the map for this frame.")
+      .def_readonly("map_fix", &FrameResult::map_fix,
+                    "The frame's map search as Localizer.localize returned it.")
+      .def_readonly("map_status", &FrameResult::map_status,
+                    "What the track made of the map search: 'used', 'gated: ...', 'not "
+                    "searched', 'no fix: ...'; '' for a cold start.")
+      .def_readonly("map_error_m", &FrameResult::map_error_m,
+                    "map_fix -> truth in metres; -1 without a map fix or truth.")
       .def_readwrite("has_truth", &FrameResult::has_truth, "True when the truth had this frame.")
       .def_readwrite("error_m", &FrameResult::error_m,
                      "Geodesic distance fix -> truth in metres, when has_truth and fix.success.")
@@ -285,6 +314,10 @@ void BindLocalization(py::module_& m) {
            [](const FrameResult& r) {
              py::dict dict("frame"_a = r.frame);
              for (const auto& [key, value] : FixToDict(r.fix)) dict[key] = value;
+             dict["source"] = FixSourceName(r.source);
+             dict["map_searched"] = r.map_searched;
+             dict["map_status"] = r.map_status;
+             dict["map_fix"] = FixToDict(r.map_fix);
              dict["has_truth"] = r.has_truth;
              dict["error_m"] =
                  r.has_truth && r.fix.success ? py::object(py::float_(r.error_m)) : py::none();
@@ -314,6 +347,14 @@ void BindLocalization(py::module_& m) {
                     "Localized frames off by more than max(5 m, 3 sigma_m).")
       .def_readonly("rejected", &Summary::rejected,
                     "Frames whose fit the integrity check did not trust.")
+      .def_readonly("map_fixes", &Summary::map_fixes, "Frames with a trusted map fix.")
+      .def_readonly("from_map", &Summary::from_map, "Frames whose position came from the map.")
+      .def_readonly("from_odometry", &Summary::from_odometry,
+                    "Frames whose position the track moved by frame-to-frame motion.")
+      .def_readonly("from_predicted", &Summary::from_predicted,
+                    "Frames whose position the track guessed (no motion measured).")
+      .def_readonly("gated", &Summary::gated,
+                    "Trusted map fixes the track's gate refused as inconsistent with it.")
       .def_readonly("median_time_s", &Summary::median_time_s)
       .def_readonly("mean_time_s", &Summary::mean_time_s)
       .def_readonly("index_time_s", &Summary::index_time_s)
@@ -336,7 +377,8 @@ void BindLocalization(py::module_& m) {
       .def(py::init([](const GeoMap& map, const py::object& config,
                        std::optional<std::string> preset, std::optional<fs::path> index_path,
                        const py::object& progress) {
-             const Config resolved = ResolvePythonConfig(config, std::move(preset));
+             Config resolved = ResolvePythonConfig(config, std::move(preset));
+             TrackingOptions::FromConfig(resolved);  // a bad tracking key fails here, not later
              const ProgressCallback report = PythonProgress(progress);
              py::gil_scoped_release release;
              return std::make_unique<Localizer>(map, resolved,
@@ -385,14 +427,15 @@ void BindLocalization(py::module_& m) {
           "FrameMeta from its EXIF/XMP, overridden by the fields set in `meta`.")
       .def("localize_many", &LocalizeMany, "frames"_a, "meta_csv"_a = py::none(),
            "camera"_a = py::none(), "truth_csv"_a = py::none(), "output"_a = py::none(),
-           "progress"_a = py::none(),
+           "progress"_a = py::none(), py::kw_only(), "tracking"_a = py::none(),
            "Localizes a folder of frames (.jpg, .jpeg, .png, .tif, .tiff, .bmp, sorted by name) "
-           "or a list of image paths, exactly as glvl-localize run does: per frame localize_file "
-           "with its row of meta_csv (a CSV path or {name: FrameMeta}); camera: Camera, dict or "
-           "file path; truth_csv (a CSV path or {name: LatLon}) scores the results. With "
-           "`output`, writes config.yaml, fixes.csv, track.geojson, track.png and, with truth, "
-           "summary.json there. progress(done, total) is called per frame. Returns the "
-           "FrameResults in frame order.")
+           "or a list of image paths, exactly as glvl-localize run does: the frames as a flight "
+           "in that order, tracked (the config's tracking block; tracking=False localizes each "
+           "cold, as localize_file, for unordered photos), each with its row of meta_csv (a CSV "
+           "path or {name: FrameMeta}); camera: Camera, dict or file path; truth_csv (a CSV path "
+           "or {name: LatLon}) scores the results. With `output`, writes config.yaml, "
+           "fixes.csv, track.geojson, track.png and, with truth, summary.json there. "
+           "progress(done, total) is called per frame. Returns the FrameResults in frame order.")
       .def_property_readonly("map", &Localizer::map)
       .def_property_readonly(
           "config", [](const Localizer& l) { return DictFromConfig(l.config()); },

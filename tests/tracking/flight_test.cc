@@ -1,4 +1,4 @@
-#include "libglvl/localization/frames.h"
+#include "libglvl/tracking/flight.h"
 
 #include <atomic>
 #include <filesystem>
@@ -69,6 +69,7 @@ TEST_CASE("LocalizeFlight: frames in order, each with its merged metadata; a bad
   WriteHugePng(flight.frames[1]);
   std::ofstream(flight.frames[2]) << "garbage";
   flight.camera = Camera::Load(test::SourcePath("data/brighton/camera.yaml"));
+  flight.tracking.enabled = false;  // cold: each frame on its own
   std::vector<std::size_t> progress;
   const std::vector<FrameResult> results =
       LocalizeFlight(b.localizer, flight, [&](std::size_t done, std::size_t total) {
@@ -85,6 +86,34 @@ TEST_CASE("LocalizeFlight: frames in order, each with its merged metadata; a bad
         "cannot read the image: OpenCV refuses it (pixels <= CV_IO_MAX_IMAGE_PIXELS; its limits: "
         "2^30 pixels, 2^20 a side)");
   CHECK(results[2].fix.reason == "cannot read the image (corrupt or not an image)");
+  CHECK(results[0].source == FixSource::kMap);
+  CHECK(results[0].map_fix.lat == results[0].fix.lat);
+  CHECK(results[0].map_status.empty());
+
+  // Tracked, the unreadable frames are the track's guesses, with the reason they were not
+  // searched; the track started on the first frame.
+  flight.tracking.enabled = true;
+  const std::vector<FrameResult> tracked = LocalizeFlight(b.localizer, flight);
+  REQUIRE(tracked.size() == 4);
+  CHECK(tracked[0].map_status == "track started");
+  CHECK(tracked[0].fix.lat == results[0].fix.lat);
+  CHECK(tracked[0].fix.lon == Approx(results[0].fix.lon).margin(1e-12));
+  CHECK(tracked[0].fix.sigma_m == Approx(results[0].fix.sigma_m));
+  for (int i : {1, 2}) {
+    CHECK(tracked[i].source == FixSource::kPredicted);
+    CHECK(tracked[i].fix.success);
+    CHECK_FALSE(tracked[i].map_searched);
+    CHECK(tracked[i].map_status == results[i].fix.reason);
+    CHECK(tracked[i].fix.sigma_m > tracked[0].fix.sigma_m);
+  }
+  // The motion resumes across them: DJI_0032 matched against DJI_0031, chained onto its fix,
+  // lands where DJI_0032's own map fix is.
+  CHECK(tracked[3].source == FixSource::kOdometry);
+  const double apart = GeodesicDistance({tracked[3].fix.lat, tracked[3].fix.lon},
+                                        {results[3].fix.lat, results[3].fix.lon});
+  INFO("odometry vs map fix: " << apart << " m, sigma " << tracked[3].fix.sigma_m << " m");
+  CHECK(apart < tracked[3].fix.sigma_m);
+  CHECK(apart > 0);
 
   flight.frames = {flight.frames[0]};
   // Metadata: EXIF/XMP, then the flight's defaults, then the frame's row; what is ignored goes.

@@ -1,8 +1,9 @@
-#include "libglvl/localization/frames.h"
+#include "libglvl/tracking/flight.h"
 
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <opencv2/imgcodecs.hpp>
 
 #include "libglvl/localization/outputs.h"
@@ -65,27 +66,41 @@ FrameInput FlightFrame(const Flight& flight, std::size_t i) {
 std::vector<FrameResult> LocalizeFlight(const Localizer& localizer, const Flight& flight,
                                         const ProgressCallback& progress) {
   std::vector<FrameResult> results;
+  std::unique_ptr<Tracker> tracker;
+  if (flight.tracking.enabled) tracker = std::make_unique<Tracker>(localizer, flight.tracking);
   const std::size_t n = flight.frames.size();
   for (std::size_t i = 0; i < n; ++i) {
     if (progress) progress(i, n);
     FrameResult result;
-    result.frame = fs::path(flight.frames[i]).filename().string();
-    const cv::Mat image = ReadFrameImage(flight.frames[i], &result.fix.reason);
-    if (!image.empty()) {
-      // A failure inside the pipeline (a bug, memory) costs this frame only, with its first line.
-      const auto failed = [&](const std::string& text) {
-        result.fix = Fix();
-        result.fix.reason =
-            "error while localizing this frame: " + Trim(text.substr(0, text.find('\n')));
-      };
-      try {
+    const std::string frame = fs::path(flight.frames[i]).filename().string();
+    std::string unreadable;
+    const cv::Mat image = ReadFrameImage(flight.frames[i], &unreadable);
+    // A failure inside the pipeline (a bug, memory) costs this frame only, with its first line.
+    const auto failed = [&](const std::string& text) {
+      result = FrameResult();
+      result.fix.reason =
+          "error while localizing this frame: " + Trim(text.substr(0, text.find('\n')));
+    };
+    try {
+      if (tracker) {  // an unreadable frame still moves the track, by a guess
+        result = tracker->Track(image, FlightFrame(flight, i));
+      } else if (!image.empty()) {
         result.fix = localizer.Localize(image, FlightFrame(flight, i));
-      } catch (const cv::Exception& e) {  // what() puts a multi-line message after a header
-        failed(e.err + " (OpenCV, in " + e.func + ")");
-      } catch (const std::exception& e) {
-        failed(e.what());
+        result.source = result.fix.success ? FixSource::kMap : FixSource::kNone;
+        result.map_searched = true;
+        result.map_fix = result.fix;
       }
+    } catch (const cv::Exception& e) {  // what() puts a multi-line message after a header
+      failed(e.err + " (OpenCV, in " + e.func + ")");
+    } catch (const std::exception& e) {
+      failed(e.what());
     }
+    if (image.empty()) {  // tracked: the track's guess, and why the frame was not searched
+      result.map_fix.reason = unreadable;
+      if (tracker) result.map_status = unreadable;
+      if (!result.fix.success) result.fix.reason = unreadable;
+    }
+    result.frame = frame;
     results.push_back(std::move(result));
   }
   if (progress) progress(n, n);
@@ -98,6 +113,7 @@ FrameResult LocalizeFile(const Localizer& localizer, const std::string& path,
   flight.frames = {path};
   flight.camera = camera;
   if (meta != nullptr) flight.metas[fs::path(path).filename().string()] = *meta;
+  flight.tracking.enabled = false;
   return LocalizeFlight(localizer, flight).front();
 }
 

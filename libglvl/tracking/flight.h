@@ -1,5 +1,6 @@
 // Localizing frames from files: one flight runner (LocalizeFlight) that glvl-localize run,
-// glvl.Localizer.localize_many and the benchmark all use, so that they give the same fixes.
+// glvl.Localizer.localize_many and the benchmark all use, so that they give the same fixes. The
+// frames of a flight are tracked (Tracker) unless its tracking options say otherwise.
 #pragma once
 
 #include <map>
@@ -12,6 +13,7 @@
 #include "libglvl/georef/geodesy.h"
 #include "libglvl/localization/evaluation.h"
 #include "libglvl/localization/localizer.h"
+#include "libglvl/tracking/tracker.h"
 #include "libglvl/util/progress.h"
 
 namespace glvl {
@@ -23,7 +25,7 @@ std::vector<std::string> ListFrames(const std::string& folder);
 
 // One frame file: read in colour (a file that does not decode gives a fix with success = false
 // and a reason, not an exception), its EXIF/XMP metadata (none when it has none) updated by
-// `meta` when given, then localized. A flight of one frame (LocalizeFlight).
+// `meta` when given, then localized cold. A flight of one frame (LocalizeFlight).
 FrameResult LocalizeFile(const Localizer& localizer, const std::string& path,
                          const std::optional<Camera>& camera, const FrameMeta* meta = nullptr);
 
@@ -40,6 +42,9 @@ struct Flight {
   // the benchmark's no-heading rows).
   bool use_altitude = true;
   bool use_heading = true;
+  // The frames are a flight in order and are tracked (TrackingOptions::enabled, the default);
+  // disabled, each frame is localized cold, as an unordered set of photos.
+  TrackingOptions tracking;
 };
 
 // The image of a frame file in colour; empty, with `*reason` set, when it cannot be read.
@@ -48,10 +53,10 @@ cv::Mat ReadFrameImage(const std::string& path, std::string* reason);
 // EXIF/XMP, then `defaults`, then its `metas` row, less what use_altitude / use_heading drop.
 FrameInput FlightFrame(const Flight& flight, std::size_t i);
 
-// Localizes every frame of `flight` in order (ReadFrameImage, FlightFrame, Localize).
-// `progress(done, total)` is called before each frame and once at the end. A frame that cannot
-// be read or localized gives a FrameResult without a fix and its reason; never throws for a
-// frame.
+// Localizes every frame of `flight` in order (ReadFrameImage, FlightFrame, then Tracker::Track,
+// or Localize when tracking is disabled). `progress(done, total)` is called before each frame
+// and once at the end. A frame that cannot be read or localized gives a FrameResult without a
+// fix and its reason; never throws for a frame.
 std::vector<FrameResult> LocalizeFlight(const Localizer& localizer, const Flight& flight,
                                         const ProgressCallback& progress = {});
 

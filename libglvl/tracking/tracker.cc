@@ -1,0 +1,296 @@
+#include "libglvl/tracking/tracker.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "libglvl/localization/integrity.h"
+#include "libglvl/tracking/track_filter.h"
+#include "libglvl/util/check.h"
+#include "libglvl/util/timer.h"
+
+namespace glvl {
+
+bool TrackingOptions::IsValid(std::string* error) const {
+  std::string odometry_error;
+  if (map_interval < 1) {
+    *error = GLVL_MESSAGE("TrackingOptions.map_interval = " << map_interval << ", must be >= 1");
+  } else if (!(search_sigma_m > 0)) {
+    *error = GLVL_MESSAGE("TrackingOptions.search_sigma_m = " << search_sigma_m << ", must be > 0");
+  } else if (!(gate_risk > 0 && gate_risk < 0.5)) {
+    *error = GLVL_MESSAGE("TrackingOptions.gate_risk = " << gate_risk << ", must be in (0, 0.5)");
+  } else if (max_gated < 1) {
+    *error = GLVL_MESSAGE("TrackingOptions.max_gated = " << max_gated << ", must be >= 1");
+  } else if (!(odometry_noise >= 0 && odometry_floor_m > 0 && coast_noise >= 0 &&
+               coast_floor_m > 0)) {
+    *error = "TrackingOptions: odometry_noise and coast_noise must be >= 0, odometry_floor_m and "
+             "coast_floor_m > 0";
+  } else if (!(lost_sigma_m > search_sigma_m)) {
+    *error = GLVL_MESSAGE("TrackingOptions.lost_sigma_m = " << lost_sigma_m
+                                                            << ", must exceed search_sigma_m");
+  } else if (!(min_search_radius_m > 0)) {
+    *error = GLVL_MESSAGE("TrackingOptions.min_search_radius_m = " << min_search_radius_m
+                                                                   << ", must be > 0");
+  } else if (!odometry.IsValid(&odometry_error)) {
+    *error = odometry_error;
+  } else {
+    return true;
+  }
+  return false;
+}
+
+TrackingOptions TrackingOptions::FromConfig(Config& config) {
+  Config block = config.Block("tracking");
+  TrackingOptions options;
+  block.Read("enabled", &options.enabled);
+  block.Read("map_interval", &options.map_interval);
+  block.Read("search_sigma_m", &options.search_sigma_m);
+  block.Read("gate_risk", &options.gate_risk);
+  block.Read("max_gated", &options.max_gated);
+  block.Read("odometry_noise", &options.odometry_noise);
+  block.Read("odometry_floor_m", &options.odometry_floor_m);
+  block.Read("coast_noise", &options.coast_noise);
+  block.Read("coast_floor_m", &options.coast_floor_m);
+  block.Read("lost_sigma_m", &options.lost_sigma_m);
+  block.Read("min_search_radius_m", &options.min_search_radius_m);
+  Config odometry = block.Block("odometry");
+  options.odometry = OdometryOptions::FromConfig(odometry);
+  block.CheckNoUnknownKeys();
+  std::string error;
+  GLVL_CHECK_ARG(options.IsValid(&error), block.Where() << ": " << error);
+  return options;
+}
+
+namespace {
+
+// The frame the odometry matches the next one against, as the track was after it.
+struct Anchor {
+  bool valid = false;
+  int index = 0;                // frame number in the flight
+  TrackFilter filter;           // the track after that frame
+  cv::Matx33d map_from_frame;   // its frame -> map homography (measured or chained)
+};
+
+cv::Matx33d Translation(const cv::Point2d& shift) {
+  return cv::Matx33d(1, 0, shift.x, 0, 1, shift.y, 0, 0, 1);
+}
+
+}  // namespace
+
+struct Tracker::Impl {
+  const Localizer& localizer;
+  TrackingOptions options;
+  FrameOdometry odometry;
+  double gate2;        // squared Mahalanobis gate
+  double map_reach_m;  // the map's diagonal: a search radius past it searches the whole map
+
+  int index = -1;  // frames seen
+  TrackFilter filter;
+  cv::Matx33d map_from_frame = cv::Matx33d::eye();  // the last frame's, measured or chained
+  Anchor anchor;
+  cv::Point2d velocity{0, 0};  // metres per frame, east and north
+  int coast_frames = 0;        // frames in a row without measured motion
+  int frames_since_search = 0;
+  int frames_lost = 0;  // frames in a row without a track (lost or not yet started)
+  int gated_in_row = 0;
+  cv::Size last_size;  // of the last frame with pixels
+
+  Impl(const Localizer& localizer, const TrackingOptions& options)
+      : localizer(localizer), options(options), odometry(options.odometry) {
+    gate2 = -2 * std::log(options.gate_risk);
+    const GeoMap& map = localizer.map();
+    map_reach_m = std::hypot(map.width(), map.height()) * map.meters_per_pixel();
+  }
+
+  bool Tracked() const { return filter.initialized() && filter.sigma_m() <= options.lost_sigma_m; }
+
+  // Steps 1: the motion since the anchor, or a coast. Returns the source of the prediction.
+  FixSource Predict(const FrameMotion& motion, const cv::Point2d& centre);
+  // The frame's search prior: around the track, widening while lost; the frame's own otherwise.
+  void SetSearchPrior(FrameMeta* meta) const;
+  // Steps 3: what the track makes of a map fix; updates the filter and the chain.
+  std::string UseMapFix(const Fix& map_fix, FixSource* source);
+};
+
+FixSource Tracker::Impl::Predict(const FrameMotion& motion, const cv::Point2d& centre) {
+  const GeoMap& map = localizer.map();
+  if (motion.success && anchor.valid) {
+    const cv::Matx33d chained = anchor.map_from_frame * motion.previous_from_current;
+    const LatLon from = MapFramePose(map, anchor.map_from_frame, centre).position;
+    const LatLon to = MapFramePose(map, chained, centre).position;
+    const cv::Point2d step = anchor.filter.ToPlane(to) - anchor.filter.ToPlane(from);
+    const int frames = std::max(1, index - anchor.index);
+    filter = anchor.filter;
+    filter.Move(step, options.odometry_noise * std::hypot(step.x, step.y) +
+                          options.odometry_floor_m * std::sqrt(frames));
+    map_from_frame = chained;
+    velocity = step / frames;
+    coast_frames = 0;
+    return FixSource::kOdometry;
+  }
+  // No motion: the last velocity, its error growing linearly (variance k^2 after k frames).
+  ++coast_frames;
+  const double velocity_sigma =
+      options.coast_noise * std::hypot(velocity.x, velocity.y) + options.coast_floor_m;
+  filter.Move(velocity, velocity_sigma * std::sqrt(2.0 * coast_frames - 1));
+  // The chain follows: the last homography shifted to the predicted centre.
+  const LatLon predicted = filter.position();
+  const cv::Point2d shift =
+      map.Wgs84ToPixel(predicted) - ApplyHomography(map_from_frame, centre);
+  map_from_frame = Translation(shift) * map_from_frame;
+  return FixSource::kPredicted;
+}
+
+void Tracker::Impl::SetSearchPrior(FrameMeta* meta) const {
+  if (!filter.initialized()) return;  // no track yet: the frame's own prior, if any
+  const double gate_radius = std::sqrt(gate2) * AxisSigma(filter.sigma_m());
+  double radius = std::max(options.min_search_radius_m, 2 * gate_radius);
+  if (!Tracked()) radius = std::max(radius, options.min_search_radius_m * std::pow(2.0, frames_lost));
+  if (radius >= map_reach_m) {  // the whole map: only the frame's own prior limits it
+    return;
+  }
+  const LatLon centre = filter.position();
+  meta->prior_lat = centre.lat;
+  meta->prior_lon = centre.lon;
+  meta->prior_radius_m = radius;
+}
+
+std::string Tracker::Impl::UseMapFix(const Fix& map_fix, FixSource* source) {
+  const LatLon position{map_fix.lat, map_fix.lon};
+  const auto start = [&](const std::string& status) {
+    filter.Reset(position, map_fix.sigma_m);
+    map_from_frame = map_fix.map_from_frame;
+    coast_frames = 0;
+    gated_in_row = 0;
+    *source = FixSource::kMap;
+    return status;
+  };
+  if (!Tracked()) return start(filter.initialized() ? "track resumed" : "track started");
+  const double d2 = filter.Mahalanobis2(position, map_fix.sigma_m);
+  if (d2 > gate2) {
+    if (++gated_in_row >= options.max_gated) {
+      return start(GLVL_MESSAGE("track reset: " << gated_in_row
+                                                << " trusted map fixes in a row disagreed with it"));
+    }
+    const double off = GeodesicDistance(filter.position(), position);
+    return GLVL_MESSAGE("gated: " << std::lround(off) << " m from the track (sigma "
+                                  << std::round(filter.sigma_m() * 10) / 10 << " m, fix sigma "
+                                  << std::round(map_fix.sigma_m * 10) / 10
+                                  << " m; Mahalanobis " << std::round(std::sqrt(d2) * 10) / 10
+                                  << " > " << std::round(std::sqrt(gate2) * 10) / 10
+                                  << ", tracking.gate_risk " << options.gate_risk << ")");
+  }
+  filter.Update(position, map_fix.sigma_m);
+  map_from_frame = map_fix.map_from_frame;
+  gated_in_row = 0;
+  *source = FixSource::kMap;
+  return "used";
+}
+
+Tracker::Tracker(const Localizer& localizer, const TrackingOptions& options)
+    : impl_(std::make_unique<Impl>(localizer, options)) {
+  std::string error;
+  GLVL_CHECK_ARG(options.IsValid(&error), error);
+}
+
+Tracker::~Tracker() = default;
+
+bool Tracker::tracking() const { return impl_->Tracked(); }
+
+void Tracker::Reset() {
+  Impl& impl = *impl_;
+  impl.odometry.Reset();
+  impl.filter = TrackFilter();
+  impl.anchor = Anchor();
+  impl.index = -1;
+  impl.velocity = {0, 0};
+  impl.coast_frames = impl.frames_since_search = impl.frames_lost = impl.gated_in_row = 0;
+}
+
+FrameResult Tracker::Track(const cv::Mat& image, const FrameInput& frame) {
+  Impl& impl = *impl_;
+  const TrackingOptions& options = impl.options;
+  Timer timer;
+  ++impl.index;
+  FrameResult result;
+  result.frame = frame.name;
+  // An unreadable frame (no pixels) moves the track by a guess and is not searched.
+  const cv::Size size = image.empty() ? impl.last_size : image.size();
+  impl.last_size = size;
+  cv::Point2d centre((size.width - 1) / 2.0, (size.height - 1) / 2.0);
+  try {
+    centre = PrincipalPoint(frame.camera, size);
+  } catch (const std::invalid_argument&) {
+    // A camera of another aspect ratio: Localize reports it; the image centre serves the track.
+  }
+
+  // 1. The motion from the previous frame, and the prediction.
+  FrameMotion motion;
+  if (!image.empty()) motion = impl.odometry.Next(image, frame.camera);
+  result.source = FixSource::kNone;
+  if (impl.filter.initialized()) result.source = impl.Predict(motion, centre);
+  ++impl.frames_since_search;
+
+  // 2. The map search, when the track needs one.
+  const bool search = !image.empty() && (!impl.Tracked() ||
+                                         impl.frames_since_search >= options.map_interval ||
+                                         impl.filter.sigma_m() > options.search_sigma_m ||
+                                         result.source == FixSource::kPredicted);
+  if (search) {
+    FrameInput input = frame;
+    impl.SetSearchPrior(&input.meta);
+    result.map_fix = impl.localizer.Localize(image, input);
+    result.map_searched = true;
+    impl.frames_since_search = 0;
+    // 3. The map fix against the track.
+    if (result.map_fix.success) {
+      result.map_status = impl.UseMapFix(result.map_fix, &result.source);
+    } else {
+      result.map_status = result.map_fix.rejected ? result.map_fix.reason
+                                                  : "no fix: " + result.map_fix.reason;
+    }
+  } else {
+    result.map_status = "not searched";
+  }
+  impl.frames_lost = impl.Tracked() ? 0 : impl.frames_lost + 1;
+
+  // The odometry's next reference: this frame, as the track now stands, when it had features.
+  if (!image.empty() && impl.odometry.last_frame_kept() && impl.filter.initialized()) {
+    impl.anchor.valid = true;
+    impl.anchor.index = impl.index;
+    impl.anchor.filter = impl.filter;
+    impl.anchor.map_from_frame = impl.map_from_frame;
+  }
+
+  // 4. The report: the track's estimate.
+  Fix& fix = result.fix;
+  if (result.source == FixSource::kMap) fix = result.map_fix;  // its evidence and homography
+  if (impl.Tracked()) {
+    const LatLon position = impl.filter.position();
+    fix.success = true;
+    fix.rejected = false;
+    fix.reason.clear();
+    fix.lat = position.lat;
+    fix.lon = position.lon;
+    fix.heading_deg = MapFramePose(impl.localizer.map(), impl.map_from_frame, centre).heading_deg;
+    fix.sigma_m = impl.filter.sigma_m();
+    fix.pl_m = ProtectionLevel(fix.sigma_m, impl.localizer.options().integrity.risk);
+    fix.map_from_frame = impl.map_from_frame;
+  } else {
+    result.source = FixSource::kNone;
+    fix = Fix();
+    if (impl.filter.initialized()) {
+      fix.reason = GLVL_MESSAGE("lost: the track's sigma " << std::lround(impl.filter.sigma_m())
+                                << " m exceeds tracking.lost_sigma_m " << options.lost_sigma_m
+                                << " after " << impl.coast_frames
+                                << " frames without motion; map: "
+                                << (result.map_fix.reason.empty() ? "no search"
+                                                                   : result.map_fix.reason));
+    } else {
+      fix.reason = result.map_fix.reason;  // no track yet: why the map search found nothing
+    }
+  }
+  fix.time_s = timer.Seconds();
+  return result;
+}
+
+}  // namespace glvl

@@ -1,0 +1,93 @@
+// Tracker: localizes the frames of a flight in order, keeping a track between map fixes.
+//
+// Cold start (Localizer::Localize) treats every frame as the first. A flight is a sequence: a
+// frame overlaps the one before by 80-95% and matches it easily (FrameOdometry) even where it
+// matches the map of another date poorly. For each frame the tracker
+//   1. measures the motion from the previous frame and chains it onto that frame's frame -> map
+//      homography, which puts the motion in metres on the ground; the filter (TrackFilter) moves
+//      by it, or, with no motion measured (a blank or unmatched frame), by the last velocity with
+//      an uncertainty that grows linearly with the frames coasted;
+//   2. searches the map when the track needs it (every map_interval frames, when its sigma grows
+//      past search_sigma_m, after a frame without motion, and on every frame while it has no
+//      track), only around the track (a position prior: Localizer's prior circle);
+//   3. weighs a trusted map fix against the track: the squared Mahalanobis distance against the
+//      chi-square gate at gate_risk; inside, the Kalman update; outside, the fix is "gated" and
+//      reported as such, and max_gated trusted fixes in a row outside the gate reset the track to
+//      the last of them (the track, not the map, was wrong);
+//   4. reports the filtered estimate with its sigma and its source (map, odometry, predicted).
+// A track whose sigma exceeds lost_sigma_m is lost: no position is reported, and the search
+// radius around the last estimate doubles every frame until it covers the map; the first trusted
+// map fix starts the track again (re-localization).
+//
+//   Tracker tracker(localizer, TrackingOptions::FromConfig(config));
+//   for (...) FrameResult result = tracker.Track(image, frame);  // frames in flight order
+#pragma once
+
+#include <memory>
+#include <opencv2/core.hpp>
+#include <string>
+
+#include "libglvl/localization/evaluation.h"
+#include "libglvl/localization/localizer.h"
+#include "libglvl/tracking/frame_odometry.h"
+#include "libglvl/util/config.h"
+
+namespace glvl {
+
+struct TrackingOptions {
+  // Localize a flight's frames as a track (LocalizeFlight). False: every frame cold, as for an
+  // unordered set of photos (glvl-localize run --no-tracking).
+  bool enabled = true;
+  // While tracked, search the map at least every this many frames (1: every frame), and also
+  // whenever the track's sigma exceeds search_sigma_m (metres).
+  int map_interval = 5;
+  double search_sigma_m = 3;
+  // The probability that the gate refuses a right map fix (both sigmas honest): the gate is the
+  // chi-square quantile with 2 degrees of freedom, -2 ln(gate_risk). In (0, 0.5).
+  double gate_risk = 1e-3;
+  // This many trusted map fixes in a row outside the gate reset the track to the last one. >= 1.
+  int max_gated = 3;
+  // Sigma (68% radius) of one odometry step: odometry_noise times the step's length plus
+  // odometry_floor_m (the chained homography's scale and turn errors, and its pixel noise).
+  double odometry_noise = 0.03;
+  double odometry_floor_m = 0.2;
+  // A frame without measured motion repeats the last velocity; the velocity's error, coast_noise
+  // times its length plus coast_floor_m per frame, adds up linearly over the frames coasted.
+  double coast_noise = 0.3;
+  double coast_floor_m = 1.0;
+  // Past this sigma (metres) the track is lost: frames get no position until a map fix.
+  double lost_sigma_m = 50;
+  // The smallest prior radius of a search around the track (metres): patches reaching within it
+  // are matched.
+  double min_search_radius_m = 30;
+  // The frame-to-frame motion (`odometry` block).
+  OdometryOptions odometry;
+
+  bool IsValid(std::string* error) const;
+  // Reads the `tracking` block of a full config (the defaults of absent keys written back).
+  // Throws std::invalid_argument naming a bad key or value.
+  static TrackingOptions FromConfig(Config& config);
+};
+
+class Tracker {
+ public:
+  // Tracks frames on `localizer`'s map; the localizer must outlive the tracker.
+  Tracker(const Localizer& localizer, const TrackingOptions& options);
+  ~Tracker();
+  Tracker(const Tracker&) = delete;
+  Tracker& operator=(const Tracker&) = delete;
+
+  // Localizes the next frame of the flight (8-bit gray or BGR, and what is known about it).
+  // Never throws for a bad frame (as Localize). The result's `fix` is the track's estimate.
+  FrameResult Track(const cv::Mat& image, const FrameInput& frame);
+  // True when the track exists and is not lost.
+  bool tracking() const;
+  // Forgets the track and the previous frame (a new flight).
+  void Reset();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace glvl
