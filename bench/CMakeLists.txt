@@ -6,7 +6,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
 
 add_executable(glvl-bench glvl_bench.cc integrity_report.cc matcher_table.cc naive_baseline.cc
-                          report.cc rows.cc scenes.cc)
+                          report.cc rows.cc scenes.cc tracking_report.cc)
 target_link_libraries(glvl-bench PRIVATE glvl glvl_plugins CLI11::CLI11 PkgConfig::MATIO)
 # Headers are included as "bench/..." from the repository root; the data paths default to it.
 get_filename_component(GLVL_BENCH_SOURCE_DIR "${CMAKE_CURRENT_SOURCE_DIR}/.." ABSOLUTE)

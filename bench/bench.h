@@ -27,6 +27,7 @@ struct SuiteOptions {
   int frames = 50;             // frames per simulated scene
   int crossdate_tile_frames = 3;  // frames per xBD tile (cross-date scene of 36 small maps)
   int crossdate_frames = 40;      // frames of the Joplin cross-date flight
+  int sequential_frames = 50;     // frames per xBD tile of the sequential (tracking) flights
   int exhaustive_frames = 16;  // evenly spaced subset for the exhaustive rows
   int scaling_frames = 20;     // frames of the retrieval rows of the scaling study
   int scaling_exhaustive_frames = 6;
@@ -66,6 +67,10 @@ struct Scene {
   double map_accuracy_m = -1;
   // Targets hold for the scene (the Joplin tornado pair is reported, not targeted).
   bool targeted = true;
+  // A dense flight (frames 6 m apart) for the tracking rows (issue 14), and the frames blacked
+  // out in it: [blackout_start, blackout_end) of each part, none when blackout_end is 0.
+  bool sequential = false;
+  int blackout_start = 0, blackout_end = 0;
   std::vector<Scene> parts;  // a composite scene: its parts, each with its own map and frames
 };
 
@@ -82,6 +87,9 @@ struct Method {
   bool heading = true;    // give it the heading (yaw_deg) from meta.csv / EXIF
   bool retrieval = true;  // has a retrieval stage (recall@K is measured)
   bool exhaustive = false;
+  // The frames are tracked as a flight (LocalizeFlight with tracking); otherwise each is
+  // localized cold.
+  bool tracking = false;
 };
 
 struct FrameRecord {
@@ -104,6 +112,10 @@ struct FrameRecord {
   double confidence = -1;
   double pl_m = 0;
   double fit_error_m = -1;  // error of the fit, reported or rejected; -1 without one
+  // Tracked rows: where the reported position came from (FixSource) and the error of the
+  // frame's own map fix (-1: none or not searched).
+  int source = 0;
+  double map_error_m = -1;
 };
 
 struct RowResult {

@@ -122,7 +122,8 @@ RunInfo LoadRunInfo(const std::string& path) {
 // What a cached row must have been made with to be reused.
 std::string RowSignature(const SuiteOptions& options, const Method& method) {
   return options.Signature() + "\n" +
-         (method.preset.empty() ? "naive" : MethodConfig(method).ToYaml());
+         (method.preset.empty() ? "naive" : MethodConfig(method).ToYaml()) +
+         (method.tracking ? "tracking: on\n" : "");
 }
 
 std::string RowsDir(const SuiteOptions& options) {
@@ -189,6 +190,9 @@ int Main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--crossdate-frames", options.crossdate_frames,
                  "Frames of the Joplin cross-date flight")
+      ->capture_default_str();
+  app.add_option("--sequential-frames", options.sequential_frames,
+                 "Frames per xBD tile of the sequential (tracking) flights")
       ->capture_default_str();
   app.add_option("--only", options.only,
                  "Run only rows whose 'scene:method' contains one of these; other rows are taken "
@@ -297,7 +301,10 @@ int Main(int argc, char** argv) {
     const std::string id = scene.name + ":" + method.name;
     const std::string path = RowsDir(options) + "/" + scene.name + "__" + method.name + ".yaml";
     const std::string signature_path = path + ".signature";
-    const std::string signature = RowSignature(options, method);
+    // A sequential scene's frames depend on --sequential-frames, which the suite's signature
+    // leaves out (so that adding it kept the cached rows of the other scenes).
+    const std::string signature =
+        RowSignature(options, method) + (scene.sequential ? scene.description + "\n" : "");
     const auto cached = [&] { return CachedRowMatches(path, signature); };
     const bool run = Selected(options, id) && !(options.reuse && cached());
     if (!run) {

@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "bench/integrity_report.h"
+#include "bench/tracking_report.h"
 #include "libglvl/localization/localizer.h"
 #include "libglvl/localization/presets.h"
 #include "libglvl/util/check.h"
@@ -1248,6 +1249,7 @@ std::string WriteReport(const SuiteOptions& options, const RunInfo& info,
 
   md << CalibrationSection(calibration);
   md << IntegritySection(scenes, rows);
+  md << TrackingSection(scenes, rows);
 
   md << "\n## Targets\n\n| target | measured | status |\n|---|---|---|\n";
   for (const Target& t : targets) {

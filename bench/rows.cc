@@ -142,9 +142,15 @@ void RunPart(const SuiteOptions& options, const Scene& part, const Method& metho
   flight.metas = metas;
   flight.use_altitude = method.altitude;
   flight.use_heading = method.heading;
+  if (method.tracking) {
+    Config config = MethodConfig(method);
+    flight.tracking = TrackingOptions::FromConfig(config);
+  }
+  flight.tracking.enabled = method.tracking;
 
   std::vector<Fix> fixes;
-  ProgressBar bar(std::cerr, label, interactive);
+  std::vector<FrameResult> tracked;  // LocalizeFlight's results (sources and map fixes)
+  ProgressBar bar(std::cerr, label, interactive, "frames");
   const auto progress = [&](std::size_t done, std::size_t total) {
     bar.Update(done, total, done < total ? frames[done] : std::string());
   };
@@ -158,9 +164,8 @@ void RunPart(const SuiteOptions& options, const Scene& part, const Method& metho
     }
     progress(frames.size(), frames.size());
   } else {
-    for (const FrameResult& result : LocalizeFlight(*localizer, flight, progress)) {
-      fixes.push_back(result.fix);
-    }
+    tracked = LocalizeFlight(*localizer, flight, progress);
+    for (const FrameResult& result : tracked) fixes.push_back(result.fix);
   }
   bar.Finish();
 
@@ -180,6 +185,14 @@ void RunPart(const SuiteOptions& options, const Scene& part, const Method& metho
     record.rejected = fix.rejected;
     record.confidence = !method.naive && (fix.success || fix.rejected) ? fix.confidence : -1;
     record.pl_m = fix.pl_m;
+    if (!tracked.empty()) {
+      const FrameResult& result = tracked[i];
+      record.source = static_cast<int>(result.source);
+      const auto t = truth.find(frames[i]);
+      if (result.map_fix.success && t != truth.end()) {
+        record.map_error_m = GeodesicDistance({result.map_fix.lat, result.map_fix.lon}, t->second);
+      }
+    }
     records.push_back(record);
   }
   // Every fit scored, the ones integrity rejected too (what the confidence threshold traded);
@@ -204,7 +217,7 @@ void RunPart(const SuiteOptions& options, const Scene& part, const Method& metho
   results->insert(results->end(), scored.begin(), scored.end());
 
   // Retrieval alone: the rank of the first patch whose window holds the frame-centre truth.
-  if (localizer && method.retrieval && method.altitude) {
+  if (localizer && method.retrieval && method.altitude && !method.tracking) {
     const int k = RecallK().back();
     ProgressBar recall_bar(std::cerr, label + " recall", interactive);
     for (std::size_t i = 0; i < frames.size(); ++i) {
@@ -318,6 +331,8 @@ void ForEachEvidenceField(Visit&& visit) {
   visit("confidence", [](auto& r) -> auto& { return r.confidence; });
   visit("pl_m", [](auto& r) -> auto& { return r.pl_m; });
   visit("fit_error_m", [](auto& r) -> auto& { return r.fit_error_m; });
+  visit("source", [](auto& r) -> auto& { return r.source; });
+  visit("map_error_m", [](auto& r) -> auto& { return r.map_error_m; });
 }
 
 void SaveEvidence(const std::vector<FrameRecord>& records, Config& block) {

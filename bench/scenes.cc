@@ -219,6 +219,77 @@ void SimulateJoplin(const SuiteOptions& options) {
                  options.SimDir() + "/joplin");
 }
 
+// ---- sequential scenes (tracking, issue 14) ----------------------------------------------------
+
+// The first xBD tiles with room for a dense flight; each a part of the sequential scenes.
+constexpr int kSequentialTiles = 4;
+// The blackout of the blackout scene: frames [20, 40) of each flight are recorded black.
+constexpr int kBlackoutStart = 20;
+constexpr int kBlackoutFrames = 20;
+
+// A dense cross-date flight: 960 x 540 frames 0.5 s apart at 12 m/s (6 m), the altitude, turn
+// rate and tilt changing as smoothly as a drone's do at 2 frames a second; optionally blacked
+// out.
+SimulationOptions SequentialSimulation(int frames, int seed, bool blackout,
+                                       double drop_probability) {
+  SimulationOptions simulation = CrossDateSimulation(frames, 0.5, seed);
+  simulation.camera.width = 960;
+  simulation.camera.height = 540;
+  simulation.flight.altitude_step_m = 1;
+  simulation.flight.turn_sigma_deg = 4;
+  // A gimbal holds the camera within a degree of nadir; 5 degrees drawn afresh for every frame
+  // would move the frame centre 11 m from one frame to the next at 125 m.
+  simulation.flight.max_tilt_deg = 1;
+  simulation.flight.drop_probability = drop_probability;
+  if (blackout) {
+    simulation.flight.blackout_start = kBlackoutStart;
+    simulation.flight.blackout_frames = kBlackoutFrames;
+  }
+  return simulation;
+}
+
+std::string SequentialDir(const SuiteOptions& options, const std::string& scene,
+                          const std::string& part) {
+  return options.SimDir() + "/" + scene + (part.empty() ? "" : "/" + part);
+}
+
+// The tiles of the sequential scenes: the first kSequentialTiles whose cold-start flight
+// simulated (their post image has room for a footprint).
+std::vector<XbdTile> SequentialTiles(const SuiteOptions& options) {
+  std::vector<XbdTile> tiles;
+  for (const XbdTile& tile : XbdTiles(options)) {
+    if (static_cast<int>(tiles.size()) == kSequentialTiles) break;
+    if (fs::exists(XbdSimDir(options, tile) + "/truth.csv")) tiles.push_back(tile);
+  }
+  return tiles;
+}
+
+// xbd-seq and xbd-seq-blackout: the same flights (same seed), the second with its blackout; a
+// tile whose post image has no room for the flight is skipped, as for the cold xBD scene.
+void SimulateSequential(const SuiteOptions& options) {
+  const std::vector<XbdTile> tiles = SequentialTiles(options);
+  for (std::size_t i = 0; i < tiles.size(); ++i) {
+    const std::string part = tiles[i].name.substr(tiles[i].name.rfind('_') + 1);
+    for (const bool blackout : {false, true}) {
+      const std::string dir =
+          SequentialDir(options, blackout ? "xbd-seq-blackout" : "xbd-seq", part);
+      try {
+        SimulateFlight("sequential " + part, tiles[i].post,
+                       SequentialSimulation(options.sequential_frames, 200 + static_cast<int>(i),
+                                            blackout, 0),
+                       dir);
+      } catch (const std::exception& e) {
+        std::cerr << "glvl-bench: sequential " << part << ": skipped: " << e.what() << "\n";
+      }
+    }
+  }
+  if (fs::exists(JoplinDir(options) + "/joplin_post.tif")) {
+    SimulateFlight("joplin sequential", JoplinDir(options) + "/joplin_post.tif",
+                   SequentialSimulation(2 * options.sequential_frames, 212, false, 0.1),
+                   SequentialDir(options, "joplin-seq", ""));
+  }
+}
+
 void WriteDegraded(const SuiteOptions& options) {
   const std::string path = DegradedMapPath(options);
   const std::string marker = path + ".txt";
@@ -327,6 +398,69 @@ std::string SuiteOptions::Signature() const {
 const std::vector<int>& RecallK() {
   static const std::vector<int> k = {1, 5, 10, 20};
   return k;
+}
+
+// The sequential scenes (tracking, issue 14), when their flights were simulated.
+void AddSequentialScenes(const SuiteOptions& options, std::vector<Scene>* scenes) {
+  for (const bool blackout : {false, true}) {
+    Scene scene;
+    scene.name = blackout ? "xbd-seq-blackout" : "xbd-seq";
+    scene.simulated = scene.cross_date = scene.sequential = true;
+    scene.map_label = "xBD pre-fire tiles";
+    if (blackout) {
+      scene.blackout_start = kBlackoutStart;
+      scene.blackout_end = kBlackoutStart + kBlackoutFrames;
+    }
+    for (const XbdTile& tile : SequentialTiles(options)) {
+      Scene part;
+      part.name = tile.name.substr(tile.name.rfind('_') + 1);
+      const std::string dir = SequentialDir(options, scene.name, part.name);
+      if (!fs::exists(dir + "/truth.csv")) continue;
+      part.simulated = part.cross_date = part.sequential = true;
+      part.map = tile.pre;
+      part.map_label = "xBD " + part.name + " pre-fire";
+      part.index_key = "xbd-" + part.name;  // the cold xBD scene's index
+      part.frames = dir + "/frames";
+      part.truth = dir + "/truth.csv";
+      part.meta = dir + "/meta.csv";
+      part.camera = dir + "/camera.yaml";
+      part.blackout_start = scene.blackout_start;
+      part.blackout_end = scene.blackout_end;
+      scene.parts.push_back(part);
+    }
+    if (scene.parts.empty()) continue;
+    scene.description = GLVL_MESSAGE(
+        "cross-date sequential flights (tracking): frames rendered from the post-fire xBD tiles, "
+        "searched on the pre-fire ones; "
+        << scene.parts.size() << " tiles, " << options.sequential_frames
+        << " frames each, 960 x 540, 6 m apart (2 frames/s at 12 m/s), 100-150 m"
+        << (blackout ? GLVL_MESSAGE("; frames " << kBlackoutStart << "-"
+                                                << kBlackoutStart + kBlackoutFrames - 1
+                                                << " of each flight recorded black (a "
+                                                << kBlackoutFrames << "-frame blackout)")
+                     : std::string()));
+    scenes->push_back(scene);
+  }
+  const std::string dir = SequentialDir(options, "joplin-seq", "");
+  if (fs::exists(dir + "/truth.csv")) {
+    Scene scene;
+    scene.name = "joplin-seq";
+    scene.simulated = scene.cross_date = scene.sequential = true;
+    scene.targeted = false;
+    scene.description = GLVL_MESSAGE(
+        "cross-date stress case, sequential: the Joplin tornado pair, "
+        << 2 * options.sequential_frames
+        << " frames, 960 x 540, 6 m apart, 10% of them dropped (gaps of 12 m and more); "
+           "reported, not targeted");
+    scene.map = JoplinDir(options) + "/joplin_pre.tif";
+    scene.map_label = "Joplin before the tornado";
+    scene.index_key = "joplin";
+    scene.frames = dir + "/frames";
+    scene.truth = dir + "/truth.csv";
+    scene.meta = dir + "/meta.csv";
+    scene.camera = dir + "/camera.yaml";
+    scenes->push_back(scene);
+  }
 }
 
 std::vector<Scene> Scenes(const SuiteOptions& options) {
@@ -449,6 +583,8 @@ std::vector<Scene> Scenes(const SuiteOptions& options) {
     }
   }
 
+  if (options.crossdate) AddSequentialScenes(options, &scenes);
+
   if (options.scaling) {
     for (int copies : {1, 4, 16, 64}) {
       scene = scenes[2];  // turku-1m's frames
@@ -530,6 +666,12 @@ std::vector<Method> Methods() {
   method.name = "dnn-xfeat-no-heading";
   method.preset = "dnn-xfeat";
   methods.push_back(method);
+  // Tracking (issue 14): the default preset on the sequential flights, tracked.
+  method = Method();
+  method.name = "xfeat-lightglue-track";
+  method.preset = "xfeat-lightglue";
+  method.learned = method.tracking = true;
+  methods.push_back(method);
   return methods;
 }
 
@@ -544,7 +686,15 @@ Config MethodConfig(const Method& method) {
 std::vector<Method> MethodsFor(const Scene& scene) {
   std::vector<Method> methods;
   for (const Method& method : Methods()) {
-    if (scene.copies > 0) {
+    if (scene.sequential) {
+      // Tracked, and cold on the same flights for the speed-up (not on the blackout copy).
+      if (method.tracking ||
+          (method.name == "xfeat-lightglue" && scene.blackout_end == 0)) {
+        methods.push_back(method);
+      }
+    } else if (method.tracking) {
+      continue;  // tracking needs a dense flight
+    } else if (scene.copies > 0) {
       if (method.name == "sift" || method.name == "sift-exhaustive") methods.push_back(method);
     } else if (scene.cross_date) {
       // Every preset, with and without a heading for the learned ones, and the naive baseline;
@@ -596,6 +746,7 @@ void PrepareScenes(const SuiteOptions& options) {
   if (options.crossdate) {
     SimulateXbd(options);
     SimulateJoplin(options);
+    SimulateSequential(options);
   }
   WriteDegraded(options);
   if (options.scaling) {

@@ -16,6 +16,7 @@ enum class Stream : std::uint64_t {
   kChange = 3,
   kSeason = 4,
   kMeta = 5,
+  kDrop = 6,
 };
 
 inline std::uint64_t SplitMix64(std::uint64_t x) {

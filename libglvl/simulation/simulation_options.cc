@@ -43,6 +43,9 @@ void Bind(Config& block, FlightOptions* o) {
   block.Read("max_tilt_deg", &o->max_tilt_deg);
   block.Read("max_pose_tries", &o->max_pose_tries);
   block.Read("max_skipped_positions", &o->max_skipped_positions);
+  block.Read("blackout_start", &o->blackout_start);
+  block.Read("blackout_frames", &o->blackout_frames);
+  block.Read("drop_probability", &o->drop_probability);
 }
 
 void Bind(Config& block, ImagingOptions* o) {
@@ -181,6 +184,11 @@ bool FlightOptions::IsValid(std::string* error) const {
                  "[" << area[0] << ", " << area[1] << ", " << area[2] << ", " << area[3] << "]",
                  "[min_lat, min_lon, max_lat, max_lon] with min < max, in WGS 84 degrees");
   }
+  GLVL_REQUIRE(blackout_start >= -1, "FlightOptions.blackout_start", blackout_start,
+               ">= -1 (-1: no blackout)");
+  GLVL_REQUIRE(blackout_frames >= 0, "FlightOptions.blackout_frames", blackout_frames, ">= 0");
+  GLVL_REQUIRE(drop_probability >= 0 && drop_probability < 1, "FlightOptions.drop_probability",
+               drop_probability, "in [0, 1)");
   GLVL_REQUIRE(speed_mps > 0, "FlightOptions.speed_mps", speed_mps, "> 0");
   GLVL_REQUIRE(frame_interval_s > 0, "FlightOptions.frame_interval_s", frame_interval_s, "> 0");
   GLVL_REQUIRE(line_spacing_m >= 0, "FlightOptions.line_spacing_m", line_spacing_m,

@@ -88,6 +88,13 @@ struct FlightOptions {
   int max_pose_tries = 20;
   // Consecutive path positions skipped before the simulation gives up with an error.
   int max_skipped_positions = 200;
+  // Gaps in the recording, to test tracking and re-localization (the drone flies on): from frame
+  // blackout_start (-1: none), blackout_frames frames are recorded black (a covered lens, a
+  // cloud) and keep their truth rows; and each frame is dropped (no image and no rows, its number
+  // skipped) with probability drop_probability, in [0, 1).
+  int blackout_start = -1;
+  int blackout_frames = 0;
+  double drop_probability = 0;
 
   bool IsValid(std::string* error) const;
   static FlightOptions FromConfig(Config& block);

@@ -303,7 +303,13 @@ bool FlightSimulator::Next(SimulatedFrame* frame) {
       out.camera_altitude_m = flight.ground_altitude_m + pose.height_m;
       m.change.ApplySeason(&image);
       cv::RNG imaging_rng = StreamRng(m.options.seed, Stream::kImaging, out.index);
-      const cv::Mat recorded = ApplyImaging(image, m.options.imaging, imaging_rng);
+      cv::Mat recorded = ApplyImaging(image, m.options.imaging, imaging_rng);
+      out.blackout = flight.blackout_start >= 0 && out.index >= flight.blackout_start &&
+                     out.index < flight.blackout_start + flight.blackout_frames;
+      if (out.blackout) recorded.setTo(cv::Scalar::all(0));
+      out.dropped = flight.drop_probability > 0 &&
+                    StreamRng(m.options.seed, Stream::kDrop, out.index).uniform(0.0, 1.0) <
+                        flight.drop_probability;
       out.jpeg = EncodeJpeg(recorded, m.options.imaging.jpeg_quality);
       out.image = cv::imdecode(out.jpeg, cv::IMREAD_COLOR);
       cv::RNG meta_rng = StreamRng(m.options.seed, Stream::kMeta, out.index);
@@ -367,6 +373,10 @@ SimulationReport Simulate(const GeoMap& map, const SimulationOptions& options,
   SimulatedFrame frame;
   const std::size_t total = static_cast<std::size_t>(options.flight.frames);
   while (simulator.Next(&frame)) {
+    if (frame.dropped) {
+      if (progress) progress(static_cast<std::size_t>(frame.index + 1), total);
+      continue;
+    }
     const fs::path image_path = frames_dir / frame.name;
     std::ofstream image(image_path, std::ios::binary);
     image.write(reinterpret_cast<const char*>(frame.jpeg.data()),

@@ -6,7 +6,8 @@
 //   SimulationReport report = Simulate(map, options, "out/");
 //
 // writes, in out/:
-//   frames/frame_0000.jpg ...  the frames (JPEG), as the camera records them;
+//   frames/frame_0000.jpg ...  the frames (JPEG), as the camera records them (a dropped frame,
+//                FlightOptions::drop_probability, leaves a gap in the numbers);
 //   truth.csv    frame,lat,lon,rel_alt_m,yaw_deg,pitch_deg,roll_deg,cam_lat,cam_lon,cam_alt_m:
 //                lat, lon = the ground point at the frame centre (the principal point's ray met
 //                with the ground), cam_lat, cam_lon = the ground point below the camera,
@@ -49,6 +50,10 @@ struct SimulatedFrame {
   FrameMeta meta;                // what meta.csv reports
   std::vector<uchar> jpeg;       // the frame as written to frames/
   cv::Mat image;                 // the same frame, decoded (BGR, 8-bit)
+  // FlightOptions' gaps: recorded black (blackout), or not recorded at all (dropped: Simulate()
+  // writes neither the image nor its rows).
+  bool blackout = false;
+  bool dropped = false;
 };
 
 struct SimulationReport {

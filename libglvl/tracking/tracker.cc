@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 #include "libglvl/localization/integrity.h"
 #include "libglvl/tracking/track_filter.h"
@@ -68,6 +69,8 @@ struct Anchor {
   int index = 0;                // frame number in the flight
   TrackFilter filter;           // the track after that frame
   cv::Matx33d map_from_frame;   // its frame -> map homography (measured or chained)
+  double distance_m = 0;        // flown from the last map fix the chain rests on to that frame
+  std::optional<double> altitude_m;  // its height above the ground (FrameMeta::rel_alt_m)
 };
 
 cv::Matx33d Translation(const cv::Point2d& shift) {
@@ -82,12 +85,15 @@ struct Tracker::Impl {
   FrameOdometry odometry;
   double gate2;        // squared Mahalanobis gate
   double map_reach_m;  // the map's diagonal: a search radius past it searches the whole map
+  double map_accuracy_m;  // the map's georeference accuracy (integrity.map_accuracy_m)
 
   int index = -1;  // frames seen
   TrackFilter filter;
   cv::Matx33d map_from_frame = cv::Matx33d::eye();  // the last frame's, measured or chained
   Anchor anchor;
+  double distance_m = 0;       // flown since the map fix the chain rests on
   cv::Point2d velocity{0, 0};  // metres per frame, east and north
+  std::optional<double> velocity_yaw_deg;  // the compass when it was measured
   int coast_frames = 0;        // frames in a row without measured motion
   int frames_since_search = 0;
   int frames_lost = 0;  // frames in a row without a track (lost or not yet started)
@@ -99,31 +105,60 @@ struct Tracker::Impl {
     gate2 = -2 * std::log(options.gate_risk);
     const GeoMap& map = localizer.map();
     map_reach_m = std::hypot(map.width(), map.height()) * map.meters_per_pixel();
+    map_accuracy_m = localizer.options().integrity.MapAccuracy(map.meters_per_pixel());
   }
 
-  bool Tracked() const { return filter.initialized() && filter.sigma_m() <= options.lost_sigma_m; }
+  // The filter works in the map's frame: the map's own georeference error (map.accuracy_m) is the
+  // same offset for every fix on it, not noise that averages out, so it stays out of the fixes'
+  // sigmas there and goes back into the reported one (Sigma()).
+  double FitSigma(double fix_sigma_m) const {
+    return std::sqrt(std::max(fix_sigma_m * fix_sigma_m - map_accuracy_m * map_accuracy_m,
+                              kMinFitSigmaM * kMinFitSigmaM));
+  }
+  double Sigma() const { return std::hypot(filter.sigma_m(), map_accuracy_m); }
+  bool Tracked() const { return filter.initialized() && Sigma() <= options.lost_sigma_m; }
+  static constexpr double kMinFitSigmaM = 0.05;
 
   // Steps 1: the motion since the anchor, or a coast. Returns the source of the prediction.
-  FixSource Predict(const FrameMotion& motion, const cv::Point2d& centre);
+  FixSource Predict(const FrameMotion& motion, const cv::Point2d& centre, const FrameMeta& meta);
   // The frame's search prior: around the track, widening while lost; the frame's own otherwise.
   void SetSearchPrior(FrameMeta* meta) const;
   // Steps 3: what the track makes of a map fix; updates the filter and the chain.
   std::string UseMapFix(const Fix& map_fix, FixSource* source);
 };
 
-FixSource Tracker::Impl::Predict(const FrameMotion& motion, const cv::Point2d& centre) {
+FixSource Tracker::Impl::Predict(const FrameMotion& motion, const cv::Point2d& centre,
+                                  const FrameMeta& meta) {
   const GeoMap& map = localizer.map();
+  const std::optional<double>& altitude_m = meta.rel_alt_m;
   if (motion.success && anchor.valid) {
-    const cv::Matx33d chained = anchor.map_from_frame * motion.previous_from_current;
+    cv::Matx33d chained = anchor.map_from_frame * motion.previous_from_current;
+    // Each step's small scale error would compound along the chain; with the altitude of both
+    // frames (a barometer), the chain's ground scale follows their ratio instead.
+    if (altitude_m && anchor.altitude_m && *altitude_m > 0 && *anchor.altitude_m > 0) {
+      const double expected =
+          HomographyScale(anchor.map_from_frame, centre) * *altitude_m / *anchor.altitude_m;
+      const double factor = expected / HomographyScale(chained, centre);
+      const cv::Point2d at = ApplyHomography(chained, centre);
+      chained = Translation(at) * cv::Matx33d(factor, 0, 0, 0, factor, 0, 0, 0, 1) *
+                Translation(-at) * chained;
+    }
     const LatLon from = MapFramePose(map, anchor.map_from_frame, centre).position;
     const LatLon to = MapFramePose(map, chained, centre).position;
     const cv::Point2d step = anchor.filter.ToPlane(to) - anchor.filter.ToPlane(from);
     const int frames = std::max(1, index - anchor.index);
     filter = anchor.filter;
-    filter.Move(step, options.odometry_noise * std::hypot(step.x, step.y) +
-                          options.odometry_floor_m * std::sqrt(frames));
+    // The chain's scale and turn errors are those of the homography it rests on, the same for
+    // every step since: its drift grows linearly with the distance flown since that map fix
+    // (variance (k D)^2 after D metres), plus each step's own pixel noise.
+    const double before = anchor.distance_m;
+    distance_m = before + std::hypot(step.x, step.y);
+    const double drift2 = std::pow(options.odometry_noise * distance_m, 2) -
+                          std::pow(options.odometry_noise * before, 2);
+    filter.Move(step, std::sqrt(drift2 + frames * std::pow(options.odometry_floor_m, 2)));
     map_from_frame = chained;
     velocity = step / frames;
+    velocity_yaw_deg = meta.yaw_deg;
     coast_frames = 0;
     return FixSource::kOdometry;
   }
@@ -131,7 +166,14 @@ FixSource Tracker::Impl::Predict(const FrameMotion& motion, const cv::Point2d& c
   ++coast_frames;
   const double velocity_sigma =
       options.coast_noise * std::hypot(velocity.x, velocity.y) + options.coast_floor_m;
-  filter.Move(velocity, velocity_sigma * std::sqrt(2.0 * coast_frames - 1));
+  // A drone flies where it points: with the compass then and now, the velocity turns with it.
+  cv::Point2d guess = velocity;
+  if (velocity_yaw_deg && meta.yaw_deg) {
+    const double turn = (*meta.yaw_deg - *velocity_yaw_deg) * CV_PI / 180;  // clockwise
+    guess = {velocity.x * std::cos(turn) + velocity.y * std::sin(turn),
+             -velocity.x * std::sin(turn) + velocity.y * std::cos(turn)};
+  }
+  filter.Move(guess, velocity_sigma * std::sqrt(2.0 * coast_frames - 1));
   // The chain follows: the last homography shifted to the predicted centre.
   const LatLon predicted = filter.position();
   const cv::Point2d shift =
@@ -156,16 +198,18 @@ void Tracker::Impl::SetSearchPrior(FrameMeta* meta) const {
 
 std::string Tracker::Impl::UseMapFix(const Fix& map_fix, FixSource* source) {
   const LatLon position{map_fix.lat, map_fix.lon};
+  const double fit_sigma = FitSigma(map_fix.sigma_m);
   const auto start = [&](const std::string& status) {
-    filter.Reset(position, map_fix.sigma_m);
+    filter.Reset(position, fit_sigma);
     map_from_frame = map_fix.map_from_frame;
+    distance_m = 0;
     coast_frames = 0;
     gated_in_row = 0;
     *source = FixSource::kMap;
     return status;
   };
   if (!Tracked()) return start(filter.initialized() ? "track resumed" : "track started");
-  const double d2 = filter.Mahalanobis2(position, map_fix.sigma_m);
+  const double d2 = filter.Mahalanobis2(position, fit_sigma);
   if (d2 > gate2) {
     if (++gated_in_row >= options.max_gated) {
       return start(GLVL_MESSAGE("track reset: " << gated_in_row
@@ -174,13 +218,14 @@ std::string Tracker::Impl::UseMapFix(const Fix& map_fix, FixSource* source) {
     const double off = GeodesicDistance(filter.position(), position);
     return GLVL_MESSAGE("gated: " << std::lround(off) << " m from the track (sigma "
                                   << std::round(filter.sigma_m() * 10) / 10 << " m, fix sigma "
-                                  << std::round(map_fix.sigma_m * 10) / 10
+                                  << std::round(fit_sigma * 10) / 10
                                   << " m; Mahalanobis " << std::round(std::sqrt(d2) * 10) / 10
                                   << " > " << std::round(std::sqrt(gate2) * 10) / 10
                                   << ", tracking.gate_risk " << options.gate_risk << ")");
   }
-  filter.Update(position, map_fix.sigma_m);
+  filter.Update(position, fit_sigma);
   map_from_frame = map_fix.map_from_frame;
+  distance_m = 0;
   gated_in_row = 0;
   *source = FixSource::kMap;
   return "used";
@@ -203,6 +248,7 @@ void Tracker::Reset() {
   impl.anchor = Anchor();
   impl.index = -1;
   impl.velocity = {0, 0};
+  impl.velocity_yaw_deg.reset();
   impl.coast_frames = impl.frames_since_search = impl.frames_lost = impl.gated_in_row = 0;
 }
 
@@ -227,14 +273,19 @@ FrameResult Tracker::Track(const cv::Mat& image, const FrameInput& frame) {
   FrameMotion motion;
   if (!image.empty()) motion = impl.odometry.Next(image, frame.camera);
   result.source = FixSource::kNone;
-  if (impl.filter.initialized()) result.source = impl.Predict(motion, centre);
+  if (impl.filter.initialized()) {
+    result.source = impl.Predict(motion, centre, frame.meta);
+  }
   ++impl.frames_since_search;
 
   // 2. The map search, when the track needs one.
-  const bool search = !image.empty() && (!impl.Tracked() ||
-                                         impl.frames_since_search >= options.map_interval ||
-                                         impl.filter.sigma_m() > options.search_sigma_m ||
-                                         result.source == FixSource::kPredicted);
+  // A search costs 10-30 times a motion step, and one that fails costs as much: past
+  // search_sigma_m the interval halves rather than searching every frame.
+  const int interval = impl.Sigma() > options.search_sigma_m ? (options.map_interval + 1) / 2
+                                                             : options.map_interval;
+  const bool search =
+      !image.empty() && (!impl.Tracked() || impl.frames_since_search >= interval ||
+                         result.source == FixSource::kPredicted);
   if (search) {
     FrameInput input = frame;
     impl.SetSearchPrior(&input.meta);
@@ -259,6 +310,8 @@ FrameResult Tracker::Track(const cv::Mat& image, const FrameInput& frame) {
     impl.anchor.index = impl.index;
     impl.anchor.filter = impl.filter;
     impl.anchor.map_from_frame = impl.map_from_frame;
+    impl.anchor.distance_m = impl.distance_m;
+    impl.anchor.altitude_m = frame.meta.rel_alt_m;
   }
 
   // 4. The report: the track's estimate.
@@ -272,14 +325,14 @@ FrameResult Tracker::Track(const cv::Mat& image, const FrameInput& frame) {
     fix.lat = position.lat;
     fix.lon = position.lon;
     fix.heading_deg = MapFramePose(impl.localizer.map(), impl.map_from_frame, centre).heading_deg;
-    fix.sigma_m = impl.filter.sigma_m();
+    fix.sigma_m = impl.Sigma();
     fix.pl_m = ProtectionLevel(fix.sigma_m, impl.localizer.options().integrity.risk);
     fix.map_from_frame = impl.map_from_frame;
   } else {
     result.source = FixSource::kNone;
     fix = Fix();
     if (impl.filter.initialized()) {
-      fix.reason = GLVL_MESSAGE("lost: the track's sigma " << std::lround(impl.filter.sigma_m())
+      fix.reason = GLVL_MESSAGE("lost: the track's sigma " << std::lround(impl.Sigma())
                                 << " m exceeds tracking.lost_sigma_m " << options.lost_sigma_m
                                 << " after " << impl.coast_frames
                                 << " frames without motion; map: "

@@ -4,17 +4,22 @@
 // frame overlaps the one before by 80-95% and matches it easily (FrameOdometry) even where it
 // matches the map of another date poorly. For each frame the tracker
 //   1. measures the motion from the previous frame and chains it onto that frame's frame -> map
-//      homography, which puts the motion in metres on the ground; the filter (TrackFilter) moves
-//      by it, or, with no motion measured (a blank or unmatched frame), by the last velocity with
-//      an uncertainty that grows linearly with the frames coasted;
-//   2. searches the map when the track needs it (every map_interval frames, when its sigma grows
-//      past search_sigma_m, after a frame without motion, and on every frame while it has no
-//      track), only around the track (a position prior: Localizer's prior circle);
+//      homography, which puts the motion in metres on the ground (its scale held to the
+//      altitudes' ratio when both frames have one); the filter (TrackFilter) moves by it, or, with
+//      no motion measured (a blank or unmatched frame), by the last velocity turned by the
+//      compass's change since (FrameMeta::yaw_deg), with an uncertainty that grows linearly with
+//      the frames coasted;
+//   2. searches the map when the track needs it (every map_interval frames, twice as often while
+//      its sigma exceeds search_sigma_m, after a frame without motion, and on every frame while
+//      it has no track), only around the track (a position prior: Localizer's prior circle);
 //   3. weighs a trusted map fix against the track: the squared Mahalanobis distance against the
 //      chi-square gate at gate_risk; inside, the Kalman update; outside, the fix is "gated" and
 //      reported as such, and max_gated trusted fixes in a row outside the gate reset the track to
 //      the last of them (the track, not the map, was wrong);
 //   4. reports the filtered estimate with its sigma and its source (map, odometry, predicted).
+// The filter works in the map's frame: the map's own accuracy (map.accuracy_m), an offset common
+// to every fix on that map, is left out of the fixes' sigmas there (fusing two fixes does not
+// halve it) and added back to the sigma reported.
 // A track whose sigma exceeds lost_sigma_m is lost: no position is reported, and the search
 // radius around the last estimate doubles every frame until it covers the map; the first trusted
 // map fix starts the track again (re-localization).
@@ -38,8 +43,8 @@ struct TrackingOptions {
   // Localize a flight's frames as a track (LocalizeFlight). False: every frame cold, as for an
   // unordered set of photos (glvl-localize run --no-tracking).
   bool enabled = true;
-  // While tracked, search the map at least every this many frames (1: every frame), and also
-  // whenever the track's sigma exceeds search_sigma_m (metres).
+  // While tracked, search the map every this many frames (1: every frame), every half as many
+  // while the track's sigma exceeds search_sigma_m (metres).
   int map_interval = 5;
   double search_sigma_m = 3;
   // The probability that the gate refuses a right map fix (both sigmas honest): the gate is the
@@ -47,9 +52,10 @@ struct TrackingOptions {
   double gate_risk = 1e-3;
   // This many trusted map fixes in a row outside the gate reset the track to the last one. >= 1.
   int max_gated = 3;
-  // Sigma (68% radius) of one odometry step: odometry_noise times the step's length plus
-  // odometry_floor_m (the chained homography's scale and turn errors, and its pixel noise).
-  double odometry_noise = 0.03;
+  // Odometry's error (68% radius): odometry_noise times the distance flown since the map fix
+  // the chain rests on (the scale and turn errors of that fix's homography carry into every
+  // step since, so they add up linearly), plus odometry_floor_m per step (pixel noise).
+  double odometry_noise = 0.05;
   double odometry_floor_m = 0.2;
   // A frame without measured motion repeats the last velocity; the velocity's error, coast_noise
   // times its length plus coast_floor_m per frame, adds up linearly over the frames coasted.

@@ -201,6 +201,48 @@ TEST_CASE("Simulator: the same seed gives the same bytes, another seed others", 
   CHECK(test::ReadFile(dir.File("a/meta.csv")) != test::ReadFile(dir.File("c/meta.csv")));
 }
 
+TEST_CASE("Simulator: a blackout records black frames, dropped frames leave gaps",
+          "[simulation]") {
+  test::TempDir dir;
+  const GeoMap map = GeoMap::Open(test::WriteSyntheticMap(dir, test::MapCrs::kGeographic));
+  SimulationOptions options;
+  options.camera.width = 160;
+  options.camera.height = 120;
+  options.flight.altitude_min_m = 30;
+  options.flight.altitude_max_m = 40;
+  options.flight.frames = 12;
+  options.seed = 3;
+  Simulate(map, options, dir.File("plain"));
+  options.flight.blackout_start = 3;
+  options.flight.blackout_frames = 2;
+  options.flight.drop_probability = 0.3;
+  Simulate(map, options, dir.File("gaps"));
+  const std::vector<TruthRow> plain = ReadTruth(dir.File("plain/truth.csv"));
+  const std::vector<TruthRow> gaps = ReadTruth(dir.File("gaps/truth.csv"));
+  REQUIRE(plain.size() == 12);
+  CHECK(gaps.size() < 12);  // some dropped: neither image nor rows
+  CHECK(gaps.size() > 4);
+  std::size_t p = 0;
+  for (const TruthRow& row : gaps) {  // the same flight, with gaps
+    while (plain[p].frame != row.frame) ++p;
+    CHECK(row.centre.lat == plain[p].centre.lat);
+    const cv::Mat image = cv::imread(dir.File("gaps/frames/" + row.frame), cv::IMREAD_COLOR);
+    cv::Scalar mean, stddev;
+    cv::meanStdDev(image, mean, stddev);
+    const bool black = row.frame == "frame_0003.jpg" || row.frame == "frame_0004.jpg";
+    INFO(row.frame);
+    CHECK((mean[0] < 1) == black);
+  }
+  int files = 0;
+  for (const fs::directory_entry& entry : fs::directory_iterator(dir.File("gaps/frames"))) {
+    files += entry.is_regular_file();
+  }
+  CHECK(files == static_cast<int>(gaps.size()));
+  options.flight.drop_probability = 1;
+  GLVL_CHECK_THROWS(Simulate(map, options, dir.File("bad")), std::invalid_argument,
+                    "FlightOptions.drop_probability = 1, must be in [0, 1)");
+}
+
 TEST_CASE("Simulator: frames never show area outside the map or in its holes", "[simulation]") {
   test::TempDir dir;
   const GeoMap map =

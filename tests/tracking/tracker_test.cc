@@ -129,6 +129,41 @@ TEST_CASE("Tracker: map fixes inconsistent with the track are gated, then reset 
   CHECK(results[9].map_status == "used");
 }
 
+TEST_CASE("Tracker: a coast turns with the compass", "[tracking]") {
+  Flight f;
+  // East at 4 m a frame with the camera's up edge east (yaw 90), then a blackout of 4 frames in
+  // which the drone turns north (yaw 0) and flies on.
+  const auto centre = [](int i) {
+    return i <= 5 ? cv::Point2d(4.0 * i, 40) : cv::Point2d(20, 40 + 4.0 * (i - 5));
+  };
+  for (const bool compass : {false, true}) {
+    Config config;
+    Tracker tracker(f.localizer, TrackingOptions::FromConfig(config));
+    double worst = 0;
+    for (int i = 0; i <= 9; ++i) {
+      const double yaw = i <= 5 ? 90 : 0;
+      const cv::Point2d at = f.Centre(centre(i).x, centre(i).y);
+      FrameInput input = f.Input(i);
+      if (compass) input.meta.yaw_deg = yaw;
+      const bool blank = i >= 6;
+      const cv::Mat view =
+          blank ? f.Blank()
+                : RenderView(f.map, NadirMapFromFrame(f.size, at, Flight::kMapPerFrame, yaw),
+                             f.size);
+      const FrameResult r = tracker.Track(view, input);
+      REQUIRE(r.fix.success);
+      if (blank) {
+        CHECK(r.source == FixSource::kPredicted);
+        worst = std::max(worst, f.Error(r.fix, at));
+      }
+    }
+    INFO("compass " << compass << ": worst coast error " << worst << " m");
+    // Without the compass the coast goes on east: 4 * sqrt(2) m off after one frame, 16 * sqrt(2)
+    // after four; with it, the velocity turns north with the drone.
+    CHECK((compass ? worst < 3 : worst > 15));
+  }
+}
+
 TEST_CASE("TrackingOptions: config errors name the key", "[tracking]") {
   RegisterBuiltinPlugins();
   Config config = Config::Parse("tracking: {map_interval: 0}\n", "run.yaml");
