@@ -219,6 +219,14 @@ void SimulateJoplin(const SuiteOptions& options) {
                  options.SimDir() + "/joplin");
 }
 
+// A scene's frames, truth, meta and camera: the files Simulate() wrote in `dir`.
+void UseSimulatedFlight(const std::string& dir, Scene* scene) {
+  scene->frames = dir + "/frames";
+  scene->truth = dir + "/truth.csv";
+  scene->meta = dir + "/meta.csv";
+  scene->camera = dir + "/camera.yaml";
+}
+
 // ---- sequential scenes (tracking, issue 14) ----------------------------------------------------
 
 // The first xBD tiles with room for a dense flight; each a part of the sequential scenes.
@@ -420,10 +428,7 @@ void AddSequentialScenes(const SuiteOptions& options, std::vector<Scene>* scenes
       part.map = tile.pre;
       part.map_label = "xBD " + part.name + " pre-fire";
       part.index_key = "xbd-" + part.name;  // the cold xBD scene's index
-      part.frames = dir + "/frames";
-      part.truth = dir + "/truth.csv";
-      part.meta = dir + "/meta.csv";
-      part.camera = dir + "/camera.yaml";
+      UseSimulatedFlight(dir, &part);
       part.blackout_start = scene.blackout_start;
       part.blackout_end = scene.blackout_end;
       scene.parts.push_back(part);
@@ -455,10 +460,7 @@ void AddSequentialScenes(const SuiteOptions& options, std::vector<Scene>* scenes
     scene.map = JoplinDir(options) + "/joplin_pre.tif";
     scene.map_label = "Joplin before the tornado";
     scene.index_key = "joplin";
-    scene.frames = dir + "/frames";
-    scene.truth = dir + "/truth.csv";
-    scene.meta = dir + "/meta.csv";
-    scene.camera = dir + "/camera.yaml";
+    UseSimulatedFlight(dir, &scene);
     scenes->push_back(scene);
   }
 }
@@ -543,10 +545,7 @@ std::vector<Scene> Scenes(const SuiteOptions& options) {
       part.map = tile.pre;
       part.map_label = "xBD " + part.name + " pre-fire";
       part.index_key = "xbd-" + part.name;
-      part.frames = dir + "/frames";
-      part.truth = dir + "/truth.csv";
-      part.meta = dir + "/meta.csv";
-      part.camera = dir + "/camera.yaml";
+      UseSimulatedFlight(dir, &part);
       xbd.parts.push_back(part);
     }
     if (!xbd.parts.empty()) {
@@ -575,10 +574,7 @@ std::vector<Scene> Scenes(const SuiteOptions& options) {
       scene.map_label = "Joplin before the tornado";
       scene.index_key = "joplin";
       const std::string dir = options.SimDir() + "/joplin";
-      scene.frames = dir + "/frames";
-      scene.truth = dir + "/truth.csv";
-      scene.meta = dir + "/meta.csv";
-      scene.camera = dir + "/camera.yaml";
+      UseSimulatedFlight(dir, &scene);
       scenes.push_back(scene);
     }
   }
