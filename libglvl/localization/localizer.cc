@@ -204,6 +204,8 @@ struct FrameSetup {
   // With a position prior (FrameMeta::prior_*), one flag per patch of the level: it reaches into
   // the prior's circle. Empty: every patch.
   std::vector<char> allowed;
+  // FrameInput::local_search: the heading's turn only, each candidate with the cheap matcher.
+  bool local = false;
 };
 
 // The frame's features at one scale: keypoints in (undistorted) frame pixels and its global
@@ -273,7 +275,7 @@ struct Localizer::Impl {
                        int max_features = 0) const;
   // The frame at one scale and turn against its top-K candidates with the matcher, the best by
   // inliers; stops early on a strong one.
-  Attempt Match(const FrameSetup& setup, const PreparedFrame& prepared,
+  Attempt Match(const Matcher& with, const FrameSetup& setup, const PreparedFrame& prepared,
                 const FrameMeta& meta) const;
   // The best attempt at one scale: with screening (options.screen_keep > 0), every turn's
   // candidates screened, the best kept for the matcher; otherwise the turns in order, each a
@@ -482,6 +484,11 @@ FrameSetup Localizer::Impl::Setup(const cv::Mat& image, const FrameInput& frame)
     }
     if (!frame.meta.yaw_deg) setup.searched = setup.rotations.size();
   }
+  if (frame.local_search) {  // the tracker's heading: no reverse, no search
+    setup.local = true;
+    setup.rotations.resize(1);
+    setup.searched = 1;
+  }
   return setup;
 }
 
@@ -666,8 +673,8 @@ void KeepBetter(Attempt attempt, Attempt* best) {
 
 }  // namespace
 
-Attempt Localizer::Impl::Match(const FrameSetup& setup, const PreparedFrame& prepared,
-                               const FrameMeta& meta) const {
+Attempt Localizer::Impl::Match(const Matcher& with, const FrameSetup& setup,
+                               const PreparedFrame& prepared, const FrameMeta& meta) const {
   Attempt best;
   const int min_inliers = options.ransac.min_inliers;
   if (static_cast<int>(prepared.features.size()) < min_inliers) {
@@ -682,7 +689,7 @@ Attempt Localizer::Impl::Match(const FrameSetup& setup, const PreparedFrame& pre
     return best;
   }
   for (const Candidate& candidate : candidates) {
-    KeepBetter(TryCandidate(*matcher, setup, prepared, candidate, meta), &best);
+    KeepBetter(TryCandidate(with, setup, prepared, candidate, meta), &best);
     if (best.success && options.early_exit_inliers > 0 &&
         best.homography.num_inliers >= options.early_exit_inliers) {
       break;
@@ -699,11 +706,14 @@ Attempt Localizer::Impl::MatchScale(const FrameSetup& setup, double resize, cons
     turns.push_back(Prepare(setup, resize, rotation, turns.empty() ? nullptr : &turns.front()));
     return turns.back();
   };
-  if (options.screen_keep == 0) {
-    // The turns in order: a further turn only when the ones before gave no fix.
+  if (options.screen_keep == 0 || setup.local) {
+    // The turns in order: a further turn only when the ones before gave no fix. A local search
+    // matches with the screen's cheap matcher, over all the features (there is no far-off patch
+    // for it to confuse the frame with).
+    const Matcher& with = setup.local && screen_matcher ? *screen_matcher : *matcher;
     Attempt first;
     for (double rotation : setup.rotations) {
-      Attempt attempt = Match(setup, prepare(rotation), meta);
+      Attempt attempt = Match(with, setup, prepare(rotation), meta);
       *candidates_tried += attempt.candidates_tried;
       if (attempt.success) return attempt;
       if (turns.size() == 1) first = std::move(attempt);

@@ -126,6 +126,15 @@ struct FrameInput {
   std::string name;              // for messages
   std::optional<Camera> camera;  // intrinsics (resized to the image automatically)
   FrameMeta meta;                // altitude, heading, ... when the flight controller has them
+  // A search near a trusted prediction (the tracker's, Tracker): the position prior is tight and
+  // the heading (meta.yaw_deg) right to a few degrees, so the frame is matched at that heading
+  // only (no reverse, no rotation search) and each candidate of the prior's circle with the
+  // screen's cheap matcher (mutual nearest neighbours over all the features; the matcher proper
+  // without a screen) rather than screened for the matcher proper. On the benchmark's cross-date
+  // flights, 0.07 s a frame instead of 0.5-1 s, and more fixes: with no far-off patch to confuse
+  // the frame with, the plain nearest neighbours suffice. Meant for a tight prior (tens of
+  // metres).
+  bool local_search = false;
 };
 
 // Where a frame is on the map and how it is turned, from its frame -> map homography.

@@ -53,6 +53,7 @@ TrackingOptions TrackingOptions::FromConfig(Config& config) {
   block.Read("coast_floor_m", &options.coast_floor_m);
   block.Read("lost_sigma_m", &options.lost_sigma_m);
   block.Read("min_search_radius_m", &options.min_search_radius_m);
+  block.Read("local_search", &options.local_search);
   Config odometry = block.Block("odometry");
   options.odometry = OdometryOptions::FromConfig(odometry);
   block.CheckNoUnknownKeys();
@@ -96,6 +97,7 @@ struct Tracker::Impl {
   std::optional<double> velocity_yaw_deg;  // the compass when it was measured
   int coast_frames = 0;        // frames in a row without measured motion
   int frames_since_search = 0;
+  int failed_searches = 0;  // map searches in a row that found nothing, on frames with texture
   int frames_lost = 0;  // frames in a row without a track (lost or not yet started)
   int gated_in_row = 0;
   cv::Size last_size;  // of the last frame with pixels
@@ -108,14 +110,21 @@ struct Tracker::Impl {
     map_accuracy_m = localizer.options().integrity.MapAccuracy(map.meters_per_pixel());
   }
 
-  // The filter works in the map's frame: the map's own georeference error (map.accuracy_m) is the
-  // same offset for every fix on it, not noise that averages out, so it stays out of the fixes'
-  // sigmas there and goes back into the reported one (Sigma()).
+  // The map's accuracy (map.accuracy_m) is partly an offset shared by every fix on the map (its
+  // georeference against the world) and partly each fix's own (the change between the dates):
+  // the benchmark's cross-date flights show both, so half its variance is taken as shared. That
+  // half stays out of the fixes' sigmas in the filter (fusing fixes does not average it away)
+  // and goes back into the sigma reported (Sigma()).
+  static constexpr double kSharedMapVariance = 0.5;
   double FitSigma(double fix_sigma_m) const {
-    return std::sqrt(std::max(fix_sigma_m * fix_sigma_m - map_accuracy_m * map_accuracy_m,
+    return std::sqrt(std::max(fix_sigma_m * fix_sigma_m - kSharedMapVariance * map_accuracy_m *
+                                                              map_accuracy_m,
                               kMinFitSigmaM * kMinFitSigmaM));
   }
-  double Sigma() const { return std::hypot(filter.sigma_m(), map_accuracy_m); }
+  double Sigma() const {
+    return std::sqrt(std::pow(filter.sigma_m(), 2) +
+                     kSharedMapVariance * map_accuracy_m * map_accuracy_m);
+  }
   bool Tracked() const { return filter.initialized() && Sigma() <= options.lost_sigma_m; }
   static constexpr double kMinFitSigmaM = 0.05;
 
@@ -250,6 +259,7 @@ void Tracker::Reset() {
   impl.velocity = {0, 0};
   impl.velocity_yaw_deg.reset();
   impl.coast_frames = impl.frames_since_search = impl.frames_lost = impl.gated_in_row = 0;
+  impl.failed_searches = 0;
 }
 
 FrameResult Tracker::Track(const cv::Mat& image, const FrameInput& frame) {
@@ -281,18 +291,31 @@ FrameResult Tracker::Track(const cv::Mat& image, const FrameInput& frame) {
   // 2. The map search, when the track needs one.
   // A search costs 10-30 times a motion step, and one that fails costs as much: past
   // search_sigma_m the interval halves rather than searching every frame.
-  const int interval = impl.Sigma() > options.search_sigma_m ? (options.map_interval + 1) / 2
-                                                             : options.map_interval;
+  // Without a track, every frame is searched over the map (or the prior's widening circle),
+  // but where the map does not match at all each failed search costs a second: after every 8
+  // failures on frames with texture in a row, one frame more is skipped, up to map_interval.
+  const int interval =
+      !impl.Tracked()                          ? 1 + std::min(impl.failed_searches / 8,
+                                                              options.map_interval - 1)
+      : impl.Sigma() > options.search_sigma_m ? (options.map_interval + 1) / 2
+                                               : options.map_interval;
   const bool search =
-      !image.empty() && (!impl.Tracked() || impl.frames_since_search >= interval ||
-                         result.source == FixSource::kPredicted);
+      !image.empty() && (impl.frames_since_search >= interval ||
+                         (impl.Tracked() && result.source == FixSource::kPredicted));
   if (search) {
     FrameInput input = frame;
     impl.SetSearchPrior(&input.meta);
+    if (options.local_search && impl.Tracked()) {  // near the track, at the chain's heading
+      input.local_search = true;
+      input.meta.yaw_deg =
+          MapFramePose(impl.localizer.map(), impl.map_from_frame, centre).heading_deg;
+    }
     result.map_fix = impl.localizer.Localize(image, input);
     result.map_searched = true;
     impl.frames_since_search = 0;
     // 3. The map fix against the track.
+    const bool blank = result.map_fix.reason.rfind("blank frame", 0) == 0;
+    impl.failed_searches = result.map_fix.success || blank ? 0 : impl.failed_searches + 1;
     if (result.map_fix.success) {
       result.map_status = impl.UseMapFix(result.map_fix, &result.source);
     } else {

@@ -10,16 +10,17 @@
 //      compass's change since (FrameMeta::yaw_deg), with an uncertainty that grows linearly with
 //      the frames coasted;
 //   2. searches the map when the track needs it (every map_interval frames, twice as often while
-//      its sigma exceeds search_sigma_m, after a frame without motion, and on every frame while
-//      it has no track), only around the track (a position prior: Localizer's prior circle);
+//      its sigma exceeds search_sigma_m, after a frame without motion; while it has no track on
+//      every frame, backing off to every map_interval-th after repeated failures), only around
+//      the track (a position prior: Localizer's prior circle, and FrameInput::local_search);
 //   3. weighs a trusted map fix against the track: the squared Mahalanobis distance against the
 //      chi-square gate at gate_risk; inside, the Kalman update; outside, the fix is "gated" and
 //      reported as such, and max_gated trusted fixes in a row outside the gate reset the track to
 //      the last of them (the track, not the map, was wrong);
 //   4. reports the filtered estimate with its sigma and its source (map, odometry, predicted).
-// The filter works in the map's frame: the map's own accuracy (map.accuracy_m), an offset common
-// to every fix on that map, is left out of the fixes' sigmas there (fusing two fixes does not
-// halve it) and added back to the sigma reported.
+// The filter works in the map's frame: half the variance of the map's own accuracy
+// (map.accuracy_m) is taken as an offset shared by every fix on that map, left out of the fixes'
+// sigmas there (fusing two fixes does not halve it) and added back to the sigma reported.
 // A track whose sigma exceeds lost_sigma_m is lost: no position is reported, and the search
 // radius around the last estimate doubles every frame until it covers the map; the first trusted
 // map fix starts the track again (re-localization).
@@ -55,7 +56,7 @@ struct TrackingOptions {
   // Odometry's error (68% radius): odometry_noise times the distance flown since the map fix
   // the chain rests on (the scale and turn errors of that fix's homography carry into every
   // step since, so they add up linearly), plus odometry_floor_m per step (pixel noise).
-  double odometry_noise = 0.05;
+  double odometry_noise = 0.08;
   double odometry_floor_m = 0.2;
   // A frame without measured motion repeats the last velocity; the velocity's error, coast_noise
   // times its length plus coast_floor_m per frame, adds up linearly over the frames coasted.
@@ -66,6 +67,10 @@ struct TrackingOptions {
   // The smallest prior radius of a search around the track (metres): patches reaching within it
   // are matched.
   double min_search_radius_m = 30;
+  // While tracked, search as FrameInput::local_search: at the chain's heading only, with the
+  // cheap matcher (10 times faster on the benchmark's cross-date flights, and more fixes).
+  // False: every search as a cold one, within the prior circle.
+  bool local_search = true;
   // The frame-to-frame motion (`odometry` block).
   OdometryOptions odometry;
 
