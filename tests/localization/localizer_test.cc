@@ -258,6 +258,20 @@ TEST_CASE("Localizer: frames are turned north up for a detector that is not rota
   SECTION("without a heading or a search the turned frame is not found") {
     CHECK_FALSE(no_search->Localize(frame, input).success);
   }
+  SECTION("a local search (the tracker's) tries the heading it is given only") {
+    input.local_search = true;
+    const LatLon near = map.PixelToWgs84(centre + cv::Point2d(10, 0));
+    input.meta.prior_lat = near.lat;
+    input.meta.prior_lon = near.lon;
+    input.meta.prior_radius_m = 30;
+    input.meta.yaw_deg = heading + 360;
+    const Fix fix = search->Localize(frame, input);
+    CAPTURE(fix.reason);
+    REQUIRE(fix.success);
+    CHECK(cv::norm(map.Wgs84ToPixel({fix.lat, fix.lon}) - centre) < 1.0);
+    input.meta.yaw_deg = heading + 180;  // the reverse is not a fallback here
+    CHECK_FALSE(search->Localize(frame, input).success);
+  }
 }
 
 TEST_CASE("Localizer: screening ranks every turn's candidates, the matcher sees the best",
