@@ -8,12 +8,14 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iomanip>
 #include <iostream>
 #include <opencv2/core.hpp>
 #include <sstream>
 
 #include "bench/bench.h"
 #include "libglvl/georef/geo_map.h"
+#include "libglvl/georef/geodesy.h"
 #include "libglvl/georef/raster_writer.h"
 #include "libglvl/localization/presets.h"
 #include "libglvl/simulation/map_degradation.h"
@@ -272,6 +274,33 @@ std::vector<XbdTile> SequentialTiles(const SuiteOptions& options) {
   return tiles;
 }
 
+// The flight's meta.csv with a GNSS fix for its first frame (the last before the jamming), as
+// meta-gnss.csv: the camera's position from truth.csv moved 1.5 m east and 1.5 m south, sigma
+// 4 m (GNSS, and the frame centre up to 2.6 m from the point below a camera tilted 1 degree).
+// The other frames get none.
+constexpr double kGnssSigmaM = 4;
+void WriteGnssMeta(const std::string& dir) {
+  const CsvTable truth = CsvTable::Read(dir + "/truth.csv");
+  GLVL_CHECK_IO(truth.rows() > 0, dir << "/truth.csv has no frames");
+  const LatLon camera{truth.Number(0, truth.Column({"cam_lat"})),
+                      truth.Number(0, truth.Column({"cam_lon"}))};
+  const LatLon gnss = GeodesicDestination(camera, 135, 1.5 * std::sqrt(2.0));
+  std::istringstream meta(ReadText(dir + "/meta.csv"));
+  std::ostringstream out;
+  std::string line;
+  for (int row = 0; std::getline(meta, line); ++row) {
+    if (row == 0) {
+      out << line << ",prior_lat,prior_lon,prior_sigma_m\n";
+    } else if (row == 1) {
+      out << line << "," << GLVL_MESSAGE(std::setprecision(11) << gnss.lat) << ","
+          << GLVL_MESSAGE(std::setprecision(11) << gnss.lon) << "," << kGnssSigmaM << "\n";
+    } else {
+      out << line << ",,,\n";
+    }
+  }
+  WriteText(dir + "/meta-gnss.csv", out.str());
+}
+
 // xbd-seq and xbd-seq-blackout: the same flights (same seed), the second with its blackout; a
 // tile whose post image has no room for the flight is skipped, as for the cold xBD scene.
 void SimulateSequential(const SuiteOptions& options) {
@@ -286,6 +315,7 @@ void SimulateSequential(const SuiteOptions& options) {
                        SequentialSimulation(options.sequential_frames, 200 + static_cast<int>(i),
                                             blackout, 0),
                        dir);
+        WriteGnssMeta(dir);
       } catch (const std::exception& e) {
         std::cerr << "glvl-bench: sequential " << part << ": skipped: " << e.what() << "\n";
       }
@@ -295,6 +325,7 @@ void SimulateSequential(const SuiteOptions& options) {
     SimulateFlight("joplin sequential", JoplinDir(options) + "/joplin_post.tif",
                    SequentialSimulation(2 * options.sequential_frames, 212, false, 0.1),
                    SequentialDir(options, "joplin-seq", ""));
+    WriteGnssMeta(SequentialDir(options, "joplin-seq", ""));
   }
 }
 
@@ -429,6 +460,7 @@ void AddSequentialScenes(const SuiteOptions& options, std::vector<Scene>* scenes
       part.map_label = "xBD " + part.name + " pre-fire";
       part.index_key = "xbd-" + part.name;  // the cold xBD scene's index
       UseSimulatedFlight(dir, &part);
+      part.meta = dir + "/meta-gnss.csv";
       part.blackout_start = scene.blackout_start;
       part.blackout_end = scene.blackout_end;
       scene.parts.push_back(part);
@@ -438,7 +470,9 @@ void AddSequentialScenes(const SuiteOptions& options, std::vector<Scene>* scenes
         "cross-date sequential flights (tracking): frames rendered from the post-fire xBD tiles, "
         "searched on the pre-fire ones; "
         << scene.parts.size() << " tiles, " << options.sequential_frames
-        << " frames each, 960 x 540, 6 m apart (2 frames/s at 12 m/s), 100-150 m"
+        << " frames each, 960 x 540, 6 m apart (2 frames/s at 12 m/s), 100-150 m, a GNSS fix "
+           "(sigma "
+        << kGnssSigmaM << " m) for the first frame only"
         << (blackout ? GLVL_MESSAGE("; frames " << kBlackoutStart << "-"
                                                 << kBlackoutStart + kBlackoutFrames - 1
                                                 << " of each flight recorded black (a "
@@ -455,12 +489,14 @@ void AddSequentialScenes(const SuiteOptions& options, std::vector<Scene>* scenes
     scene.description = GLVL_MESSAGE(
         "cross-date stress case, sequential: the Joplin tornado pair, "
         << 2 * options.sequential_frames
-        << " frames, 960 x 540, 6 m apart, 10% of them dropped (gaps of 12 m and more); "
+        << " frames, 960 x 540, 6 m apart, 10% of them dropped (gaps of 12 m and more), a GNSS "
+           "fix for the first frame only; "
            "reported, not targeted");
     scene.map = JoplinDir(options) + "/joplin_pre.tif";
     scene.map_label = "Joplin before the tornado";
     scene.index_key = "joplin";
     UseSimulatedFlight(dir, &scene);
+    scene.meta = dir + "/meta-gnss.csv";
     scenes->push_back(scene);
   }
 }

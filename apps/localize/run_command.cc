@@ -163,7 +163,9 @@ std::function<int()> AddRunCommand(CLI::App* app) {
                   "LAT,LON[,RADIUS_M]: a known position (the last GNSS fix before jamming): only "
                   "patches reaching within RADIUS_M (default 1000) of it are searched, and a fit "
                   "outside it is rejected. Per-frame priors: meta.csv columns prior_lat, "
-                  "prior_lon, prior_sigma_m (radius 3 sigma), which take precedence");
+                  "prior_lon, prior_sigma_m (radius 3 sigma), which take precedence. A prior of "
+                  "at most 150 m (sigma 50) starts the track when the frame has an altitude, a "
+                  "camera and a heading");
   run->add_flag("--no-tracking", args->no_tracking,
                "Localize every frame cold, as a set of unordered photos (tracking.enabled: "
                "false). By default the frames are a flight in name order: a track follows them "
@@ -177,7 +179,7 @@ std::function<int()> AddRunCommand(CLI::App* app) {
       "Each fix has sigma_m (68% radius), pl_m (protection level: exceeded with probability\n"
       "1e-3) and confidence; a fit below --min-confidence is a \"no fix\" with its reason.\n"
       "Tracking (the default): fixes.csv's lat, lon, sigma_m, success describe the track's\n"
-      "estimate, `source` says where it comes from (map, odometry, predicted, none), and\n"
+      "estimate, `source` says where it comes from (map, odometry, predicted, prior, none), and\n"
       "map_lat, map_lon, map_sigma_m, map_status the frame's own map search (used, gated,\n"
       "not searched, no fix). A track whose sigma passes tracking.lost_sigma_m is lost and\n"
       "its search widens until a trusted map fix resumes it.\n"

@@ -52,6 +52,8 @@ const char* FixSourceName(FixSource source) {
       return "odometry";
     case FixSource::kPredicted:
       return "predicted";
+    case FixSource::kPrior:
+      return "prior";
     case FixSource::kNone:
       break;
   }
@@ -85,7 +87,8 @@ Summary Summarize(const std::vector<FrameResult>& results, double index_time_s) 
     summary.map_fixes += result.map_fix.success;
     summary.from_map += result.source == FixSource::kMap;
     summary.from_odometry += result.source == FixSource::kOdometry;
-    summary.from_predicted += result.source == FixSource::kPredicted;
+    summary.from_predicted +=
+        result.source == FixSource::kPredicted || result.source == FixSource::kPrior;
     summary.gated += result.map_status.rfind("gated", 0) == 0;
     if (!result.has_truth) continue;
     ++with_truth;

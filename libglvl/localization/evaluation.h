@@ -20,8 +20,9 @@ enum class FixSource {
   kMap,        // a map fix (cold start), or the track updated by one
   kOdometry,   // the track moved by the motion from the previous frame
   kPredicted,  // the track moved by a guess (no motion measured: a blank or unmatched frame)
+  kPrior,      // the track started from the frame's position prior (a last GNSS fix)
 };
-// "none", "map", "odometry", "predicted": the fixes.csv `source` column.
+// "none", "map", "odometry", "predicted", "prior": the fixes.csv `source` column.
 const char* FixSourceName(FixSource source);
 
 // One localized frame: what is reported, and the map search behind it.
@@ -58,7 +59,7 @@ struct Summary {
   int rejected = 0;             // frames whose map fit the integrity check did not trust
   // Tracking: frames by the source of their position, and map fixes the track's gate refused.
   int map_fixes = 0;  // frames with a trusted map fix (reported or not)
-  int from_map = 0, from_odometry = 0, from_predicted = 0;
+  int from_map = 0, from_odometry = 0, from_predicted = 0;  // "prior" frames count as predicted
   int gated = 0;
   double median_time_s = 0;
   double mean_time_s = 0;

@@ -146,6 +146,12 @@ struct FramePose {
 // frame pixel `centre` (PrincipalPoint()). What a Fix reports, from Fix::map_from_frame.
 FramePose MapFramePose(const GeoMap& map, const cv::Matx33d& map_from_frame,
                        const cv::Point2d& centre);
+// The inverse for a camera looking straight down: the frame -> map homography of a frame whose
+// pixel `centre` sees `pose.position`, its up edge pointing `pose.heading_deg`, each frame pixel
+// covering `frame_mpp` metres on the ground (altitude over focal length). MapFramePose() of it
+// gives `pose` back. What a track starts from when it has a position prior but no map fix yet.
+cv::Matx33d NadirMapFromFrame(const GeoMap& map, const FramePose& pose, double frame_mpp,
+                              const cv::Point2d& centre);
 // The frame centre the localizer reports: the principal point of `camera` resized to `size`, or
 // the image centre without one. Throws std::invalid_argument when the aspect ratios differ.
 cv::Point2d PrincipalPoint(const std::optional<Camera>& camera, const cv::Size& size);

@@ -21,13 +21,16 @@ bool TrackingOptions::IsValid(std::string* error) const {
     *error = GLVL_MESSAGE("TrackingOptions.gate_risk = " << gate_risk << ", must be in (0, 0.5)");
   } else if (max_gated < 1) {
     *error = GLVL_MESSAGE("TrackingOptions.max_gated = " << max_gated << ", must be >= 1");
-  } else if (!(odometry_noise >= 0 && odometry_floor_m > 0 && coast_noise >= 0 &&
-               coast_floor_m > 0)) {
-    *error = "TrackingOptions: odometry_noise and coast_noise must be >= 0, odometry_floor_m and "
-             "coast_floor_m > 0";
+  } else if (!(odometry_noise >= 0 && dead_reckoning_noise >= 0 && odometry_floor_m > 0 &&
+               coast_noise >= 0 && coast_floor_m > 0)) {
+    *error = "TrackingOptions: odometry_noise, dead_reckoning_noise and coast_noise must be >= 0, "
+             "odometry_floor_m and coast_floor_m > 0";
   } else if (!(lost_sigma_m > search_sigma_m)) {
     *error = GLVL_MESSAGE("TrackingOptions.lost_sigma_m = " << lost_sigma_m
                                                             << ", must exceed search_sigma_m");
+  } else if (!(compass_sigma_deg >= 0 && compass_gate_deg > 0 && map_heading_sigma_deg > 0)) {
+    *error = "TrackingOptions: compass_sigma_deg must be >= 0 (0: the compass is not used), "
+             "compass_gate_deg and map_heading_sigma_deg > 0";
   } else if (!(min_search_radius_m > 0)) {
     *error = GLVL_MESSAGE("TrackingOptions.min_search_radius_m = " << min_search_radius_m
                                                                    << ", must be > 0");
@@ -54,6 +57,11 @@ TrackingOptions TrackingOptions::FromConfig(Config& config) {
   block.Read("lost_sigma_m", &options.lost_sigma_m);
   block.Read("min_search_radius_m", &options.min_search_radius_m);
   block.Read("local_search", &options.local_search);
+  block.Read("start_from_prior", &options.start_from_prior);
+  block.Read("dead_reckoning_noise", &options.dead_reckoning_noise);
+  block.Read("compass_sigma_deg", &options.compass_sigma_deg);
+  block.Read("compass_gate_deg", &options.compass_gate_deg);
+  block.Read("map_heading_sigma_deg", &options.map_heading_sigma_deg);
   Config odometry = block.Block("odometry");
   options.odometry = OdometryOptions::FromConfig(odometry);
   block.CheckNoUnknownKeys();
@@ -72,6 +80,7 @@ struct Anchor {
   cv::Matx33d map_from_frame;   // its frame -> map homography (measured or chained)
   double distance_m = 0;        // flown from the last map fix the chain rests on to that frame
   std::optional<double> altitude_m;  // its height above the ground (FrameMeta::rel_alt_m)
+  double heading_var = 0;            // of its chain's heading, degrees^2
 };
 
 cv::Matx33d Translation(const cv::Point2d& shift) {
@@ -93,6 +102,10 @@ struct Tracker::Impl {
   cv::Matx33d map_from_frame = cv::Matx33d::eye();  // the last frame's, measured or chained
   Anchor anchor;
   double distance_m = 0;       // flown since the map fix the chain rests on
+  bool chain_from_prior = false;  // the chain rests on a position prior, altitude and compass
+  double heading_var = 0;  // variance of the chain's heading, degrees^2
+  // A frame-to-frame turn's own error, degrees^2 per step.
+  static constexpr double kStepHeadingVariance = 0.2 * 0.2;
   cv::Point2d velocity{0, 0};  // metres per frame, east and north
   std::optional<double> velocity_yaw_deg;  // the compass when it was measured
   int coast_frames = 0;        // frames in a row without measured motion
@@ -130,10 +143,19 @@ struct Tracker::Impl {
 
   // Steps 1: the motion since the anchor, or a coast. Returns the source of the prediction.
   FixSource Predict(const FrameMotion& motion, const cv::Point2d& centre, const FrameMeta& meta);
+  // Starts the track at the frame's position prior when it is tight enough to track (sigma =
+  // radius / 3 <= lost_sigma_m) and the frame says how it sees the ground (altitude, camera or
+  // EXIF focal length, heading); the chain is the nadir view that implies. False otherwise.
+  bool StartFromPrior(const FrameInput& frame, const cv::Size& size, const cv::Point2d& centre);
   // The frame's search prior: around the track, widening while lost; the frame's own otherwise.
   void SetSearchPrior(FrameMeta* meta) const;
   // Steps 3: what the track makes of a map fix; updates the filter and the chain.
-  std::string UseMapFix(const Fix& map_fix, FixSource* source);
+  std::string UseMapFix(const Fix& map_fix, const cv::Point2d& centre, FixSource* source);
+  // The map fix's homography as the chain's next link: its ground scale replaced by the one the
+  // altitude implies when the two disagree by more than kScaleAgreement (a fit to a map of
+  // another date can be 30% off in scale, which every later step would carry).
+  cv::Matx33d ChainFrom(const Fix& map_fix, const cv::Point2d& centre) const;
+  static constexpr double kScaleAgreement = 0.1;
 };
 
 FixSource Tracker::Impl::Predict(const FrameMotion& motion, const cv::Point2d& centre,
@@ -152,6 +174,25 @@ FixSource Tracker::Impl::Predict(const FrameMotion& motion, const cv::Point2d& c
       chained = Translation(at) * cv::Matx33d(factor, 0, 0, 0, factor, 0, 0, 0, 1) *
                 Translation(-at) * chained;
     }
+    // Its heading likewise rests on one map fix (off by several degrees on a map of another
+    // date); the compass, noisy frame by frame but unbiased, pulls it back (a Kalman filter of the
+    // chain's heading error). A compass reading more than compass_gate_deg off is ignored (a DJI
+    // gimbal yaw can read the reverse).
+    heading_var = anchor.heading_var + kStepHeadingVariance;
+    if (meta.yaw_deg && options.compass_sigma_deg > 0) {
+      const double off =
+          std::remainder(MapFramePose(map, chained, centre).heading_deg - *meta.yaw_deg, 360.0);
+      if (std::abs(off) <= options.compass_gate_deg) {
+        const double gain =
+            heading_var / (heading_var + options.compass_sigma_deg * options.compass_sigma_deg);
+        const double t = -gain * off * CV_PI / 180;  // turn the chain back, clockwise in y-down
+        const cv::Point2d at = ApplyHomography(chained, centre);
+        chained = Translation(at) *
+                  cv::Matx33d(std::cos(t), -std::sin(t), 0, std::sin(t), std::cos(t), 0, 0, 0, 1) *
+                  Translation(-at) * chained;
+        heading_var *= 1 - gain;
+      }
+    }
     const LatLon from = MapFramePose(map, anchor.map_from_frame, centre).position;
     const LatLon to = MapFramePose(map, chained, centre).position;
     const cv::Point2d step = anchor.filter.ToPlane(to) - anchor.filter.ToPlane(from);
@@ -162,8 +203,8 @@ FixSource Tracker::Impl::Predict(const FrameMotion& motion, const cv::Point2d& c
     // (variance (k D)^2 after D metres), plus each step's own pixel noise.
     const double before = anchor.distance_m;
     distance_m = before + std::hypot(step.x, step.y);
-    const double drift2 = std::pow(options.odometry_noise * distance_m, 2) -
-                          std::pow(options.odometry_noise * before, 2);
+    const double noise = chain_from_prior ? options.dead_reckoning_noise : options.odometry_noise;
+    const double drift2 = std::pow(noise * distance_m, 2) - std::pow(noise * before, 2);
     filter.Move(step, std::sqrt(drift2 + frames * std::pow(options.odometry_floor_m, 2)));
     map_from_frame = chained;
     velocity = step / frames;
@@ -191,6 +232,37 @@ FixSource Tracker::Impl::Predict(const FrameMotion& motion, const cv::Point2d& c
   return FixSource::kPredicted;
 }
 
+bool Tracker::Impl::StartFromPrior(const FrameInput& frame, const cv::Size& size,
+                                   const cv::Point2d& centre) {
+  const FrameMeta& meta = frame.meta;
+  if (!meta.prior_lat || !meta.HasValidPrior() || !meta.rel_alt_m || !meta.yaw_deg ||
+      !(*meta.rel_alt_m > 0)) {
+    return false;
+  }
+  const double sigma = *meta.prior_radius_m / 3;
+  if (sigma > options.lost_sigma_m) return false;
+  std::optional<Camera> camera;
+  try {
+    if (frame.camera) {
+      camera = frame.camera->Resized(size.width, size.height);
+    } else if (meta.focal_35mm) {
+      camera = Camera::FromFocal35mm(size.width, size.height, *meta.focal_35mm);
+    }
+  } catch (const std::invalid_argument&) {
+    return false;  // a camera of another aspect ratio: Localize says so
+  }
+  if (!camera) return false;
+  const LatLon position{*meta.prior_lat, *meta.prior_lon};
+  filter.Reset(position, sigma);
+  map_from_frame = NadirMapFromFrame(localizer.map(), {position, *meta.yaw_deg},
+                                     *meta.rel_alt_m / ((camera->fx + camera->fy) / 2), centre);
+  distance_m = 0;
+  chain_from_prior = true;
+  heading_var = std::pow(options.compass_sigma_deg, 2);  // the chain's heading is the compass's
+  coast_frames = 0;
+  return true;
+}
+
 void Tracker::Impl::SetSearchPrior(FrameMeta* meta) const {
   if (!filter.initialized()) return;  // no track yet: the frame's own prior, if any
   const double gate_radius = std::sqrt(gate2) * AxisSigma(filter.sigma_m());
@@ -205,13 +277,24 @@ void Tracker::Impl::SetSearchPrior(FrameMeta* meta) const {
   meta->prior_radius_m = radius;
 }
 
-std::string Tracker::Impl::UseMapFix(const Fix& map_fix, FixSource* source) {
+cv::Matx33d Tracker::Impl::ChainFrom(const Fix& map_fix, const cv::Point2d& centre) const {
+  const double ratio = map_fix.evidence.scale_ratio;  // the fit's scale over the altitude's
+  if (!(ratio > 0) || std::abs(ratio - 1) <= kScaleAgreement) return map_fix.map_from_frame;
+  const cv::Point2d at = ApplyHomography(map_fix.map_from_frame, centre);
+  return Translation(at) * cv::Matx33d(1 / ratio, 0, 0, 0, 1 / ratio, 0, 0, 0, 1) *
+         Translation(-at) * map_fix.map_from_frame;
+}
+
+std::string Tracker::Impl::UseMapFix(const Fix& map_fix, const cv::Point2d& centre,
+                                     FixSource* source) {
   const LatLon position{map_fix.lat, map_fix.lon};
   const double fit_sigma = FitSigma(map_fix.sigma_m);
   const auto start = [&](const std::string& status) {
     filter.Reset(position, fit_sigma);
-    map_from_frame = map_fix.map_from_frame;
+    map_from_frame = ChainFrom(map_fix, centre);
     distance_m = 0;
+    chain_from_prior = false;
+    heading_var = std::pow(options.map_heading_sigma_deg, 2);
     coast_frames = 0;
     gated_in_row = 0;
     *source = FixSource::kMap;
@@ -233,8 +316,10 @@ std::string Tracker::Impl::UseMapFix(const Fix& map_fix, FixSource* source) {
                                   << ", tracking.gate_risk " << options.gate_risk << ")");
   }
   filter.Update(position, fit_sigma);
-  map_from_frame = map_fix.map_from_frame;
+  map_from_frame = ChainFrom(map_fix, centre);
   distance_m = 0;
+  chain_from_prior = false;
+  heading_var = std::pow(options.map_heading_sigma_deg, 2);
   gated_in_row = 0;
   *source = FixSource::kMap;
   return "used";
@@ -260,6 +345,7 @@ void Tracker::Reset() {
   impl.velocity_yaw_deg.reset();
   impl.coast_frames = impl.frames_since_search = impl.frames_lost = impl.gated_in_row = 0;
   impl.failed_searches = 0;
+  impl.chain_from_prior = false;
 }
 
 FrameResult Tracker::Track(const cv::Mat& image, const FrameInput& frame) {
@@ -285,6 +371,9 @@ FrameResult Tracker::Track(const cv::Mat& image, const FrameInput& frame) {
   result.source = FixSource::kNone;
   if (impl.filter.initialized()) {
     result.source = impl.Predict(motion, centre, frame.meta);
+  } else if (options.start_from_prior && !image.empty() &&
+             impl.StartFromPrior(frame, image.size(), centre)) {
+    result.source = FixSource::kPrior;
   }
   ++impl.frames_since_search;
 
@@ -301,7 +390,8 @@ FrameResult Tracker::Track(const cv::Mat& image, const FrameInput& frame) {
                                                : options.map_interval;
   const bool search =
       !image.empty() && (impl.frames_since_search >= interval ||
-                         (impl.Tracked() && result.source == FixSource::kPredicted));
+                         (impl.Tracked() && (result.source == FixSource::kPredicted ||
+                                             result.source == FixSource::kPrior)));
   if (search) {
     FrameInput input = frame;
     impl.SetSearchPrior(&input.meta);
@@ -317,7 +407,7 @@ FrameResult Tracker::Track(const cv::Mat& image, const FrameInput& frame) {
     const bool blank = result.map_fix.reason.rfind("blank frame", 0) == 0;
     impl.failed_searches = result.map_fix.success || blank ? 0 : impl.failed_searches + 1;
     if (result.map_fix.success) {
-      result.map_status = impl.UseMapFix(result.map_fix, &result.source);
+      result.map_status = impl.UseMapFix(result.map_fix, centre, &result.source);
     } else {
       result.map_status = result.map_fix.rejected ? result.map_fix.reason
                                                   : "no fix: " + result.map_fix.reason;
@@ -335,6 +425,7 @@ FrameResult Tracker::Track(const cv::Mat& image, const FrameInput& frame) {
     impl.anchor.map_from_frame = impl.map_from_frame;
     impl.anchor.distance_m = impl.distance_m;
     impl.anchor.altitude_m = frame.meta.rel_alt_m;
+    impl.anchor.heading_var = impl.heading_var;
   }
 
   // 4. The report: the track's estimate.

@@ -5,7 +5,9 @@
 // matches the map of another date poorly. For each frame the tracker
 //   1. measures the motion from the previous frame and chains it onto that frame's frame -> map
 //      homography, which puts the motion in metres on the ground (its scale held to the
-//      altitudes' ratio when both frames have one); the filter (TrackFilter) moves by it, or, with
+//      altitudes' ratio when both frames have one, and to the altitude's own after a map fix more
+//      than 10% off it; its heading pulled towards the compass's); the
+//      filter (TrackFilter) moves by it, or, with
 //      no motion measured (a blank or unmatched frame), by the last velocity turned by the
 //      compass's change since (FrameMeta::yaw_deg), with an uncertainty that grows linearly with
 //      the frames coasted;
@@ -71,6 +73,24 @@ struct TrackingOptions {
   // cheap matcher (10 times faster on the benchmark's cross-date flights, and more fixes).
   // False: every search as a cold one, within the prior circle.
   bool local_search = true;
+  // Start the track from a frame's position prior (a last GNSS fix: --prior, meta.csv's
+  // prior_* columns) when its sigma (radius / 3) is at most lost_sigma_m and the frame has an
+  // altitude, a camera (or EXIF focal length) and a heading: the first frames then get the
+  // prior's position and the motion from it ("prior", then "odometry") before any map fix, and
+  // the first map search is a local one around it. The chain's scale then rests on the altitude
+  // and its turn on the compass, so its drift is dead_reckoning_noise times the distance flown
+  // (instead of odometry_noise) until the first map fix.
+  bool start_from_prior = true;
+  double dead_reckoning_noise = 0.15;
+  // The compass (FrameMeta::yaw_deg) holds the chain's heading: a Kalman filter of the chain's
+  // heading error, which starts at map_heading_sigma_deg after a map fix (the heading of a fit
+  // to a map of another date is off by several degrees), grows a little with each step, and is
+  // pulled towards each compass reading of compass_sigma_deg (0: the compass is not used). A
+  // reading more than compass_gate_deg from the chain is ignored (a DJI gimbal yaw can read the
+  // reverse of the image's up).
+  double compass_sigma_deg = 5;
+  double compass_gate_deg = 30;
+  double map_heading_sigma_deg = 4;
   // The frame-to-frame motion (`odometry` block).
   OdometryOptions odometry;
 

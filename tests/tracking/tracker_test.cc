@@ -164,6 +164,61 @@ TEST_CASE("Tracker: a coast turns with the compass", "[tracking]") {
   }
 }
 
+TEST_CASE("Tracker: a track starts from a tight position prior before any map fix",
+          "[tracking]") {
+  Flight f;
+  // A map whose area the frames do not show (a map that never matches), the frames' own
+  // synthetic ground elsewhere: only the prior and the motion can place them.
+  test::TempDir other;
+  const GeoMap elsewhere = WriteSyntheticMap(other.File("map.tif"), {900, 760}, 0.5, 99);
+  const Localizer blind(elsewhere,
+                        ResolveConfig(Config::Parse("preset: sift\n"
+                                                    "index: {tiling: {size: 150, stride: 75}}\n")));
+  Config config;
+  Tracker tracker(blind, TrackingOptions::FromConfig(config));
+  for (int i = 0; i < 6; ++i) {
+    const cv::Point2d at = f.Centre(4.0 * i, 40);
+    FrameInput input = f.Input(i);
+    input.meta.yaw_deg = 0;
+    if (i == 0) {  // the last GNSS fix: 2 m east of the truth, sigma 3 m
+      const LatLon gnss = GeodesicDestination(elsewhere.PixelToWgs84(at), 90, 2);
+      input.meta.prior_lat = gnss.lat;
+      input.meta.prior_lon = gnss.lon;
+      input.meta.prior_radius_m = 9;
+    }
+    const FrameResult r = tracker.Track(f.View(at), input);
+    INFO("frame " << i << ": " << FixSourceName(r.source) << ", " << r.map_status << ", "
+                  << r.fix.reason);
+    REQUIRE(r.fix.success);
+    CHECK(r.source == (i == 0 ? FixSource::kPrior : FixSource::kOdometry));
+    // The views are of the first map's ground, placed by the prior on the second's pixels.
+    const double error = GeodesicDistance({r.fix.lat, r.fix.lon}, elsewhere.PixelToWgs84(at));
+    CHECK(error < std::max(2.5, 3 * r.fix.sigma_m));
+    CHECK(r.fix.sigma_m >= 3.0);
+    if (i == 0) CHECK(r.map_searched);  // the first search is local, around the prior
+  }
+  // A prior too loose to track (sigma 333 m) does not start a track.
+  Tracker loose(blind, TrackingOptions::FromConfig(config));
+  FrameInput input = f.Input(0);
+  input.meta.yaw_deg = 0;
+  input.meta.prior_lat = 60.4;
+  input.meta.prior_lon = 22.3;
+  input.meta.prior_radius_m = 1000;
+  CHECK(loose.Track(f.View(f.Centre(0, 40)), input).source == FixSource::kNone);
+}
+
+TEST_CASE("NadirMapFromFrame: the inverse of MapFramePose for a nadir view", "[tracking]") {
+  test::TempDir dir;
+  const GeoMap map = WriteSyntheticMap(dir.File("map.tif"), {400, 300}, 0.5, 1);
+  const FramePose pose{map.PixelToWgs84({210.5, 140.25}), 33.0};
+  const cv::Point2d centre(319.5, 239.5);
+  const cv::Matx33d h = NadirMapFromFrame(map, pose, 0.2, centre);
+  const FramePose back = MapFramePose(map, h, centre);
+  CHECK(GeodesicDistance(back.position, pose.position) < 1e-6);
+  CHECK(back.heading_deg == Approx(33.0).margin(1e-6));
+  CHECK(HomographyScale(h, centre) * map.meters_per_pixel() == Approx(0.2));
+}
+
 TEST_CASE("TrackingOptions: config errors name the key", "[tracking]") {
   RegisterBuiltinPlugins();
   Config config = Config::Parse("tracking: {map_interval: 0}\n", "run.yaml");

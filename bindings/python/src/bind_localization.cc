@@ -291,7 +291,7 @@ void BindLocalization(py::module_& m) {
                      "What is reported: the map fix (cold start) or the track's estimate.")
       .def_property_readonly(
           "source", [](const FrameResult& r) { return std::string(FixSourceName(r.source)); },
-          "Where fix comes from: 'map', 'odometry', 'predicted' or 'none'.")
+          "Where fix comes from: 'map', 'odometry', 'predicted', 'prior' or 'none'.")
       .def_readonly("map_searched", &FrameResult::map_searched,
                     "False when tracking did not search the map for this frame.")
       .def_readonly("map_fix", &FrameResult::map_fix,
