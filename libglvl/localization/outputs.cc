@@ -108,7 +108,7 @@ void WriteTrackGeoJson(const std::string& path, const std::vector<FrameResult>& 
                   ", \"heading_deg\": %.2f, \"sigma_m\": %.3f, \"pl_m\": %.3f, "
                   "\"confidence\": %.4f, \"inliers\": %d",
                   r.fix.heading_deg, r.fix.sigma_m, r.fix.pl_m, r.fix.confidence, r.fix.inliers);
-    out << buffer;
+    out << buffer << ", \"source\": " << JsonString(FixSourceName(r.source));
     if (r.has_truth) {
       std::snprintf(buffer, sizeof(buffer), ", \"error_m\": %.3f", r.error_m);
       out << buffer;
@@ -120,6 +120,21 @@ void WriteTrackGeoJson(const std::string& path, const std::vector<FrameResult>& 
     out << (first ? "\n" : ",\n")
         << "  {\"type\": \"Feature\", \"geometry\": {\"type\": \"LineString\", \"coordinates\": ["
         << line << "]}, \"properties\": {\"name\": \"track\"}}";
+    first = false;
+  }
+  // Tracked: each frame's own map fix, where it is not the reported point itself.
+  for (const FrameResult& r : results) {
+    const Fix& m = r.map_fix;
+    if (!m.success || (r.fix.success && m.lat == r.fix.lat && m.lon == r.fix.lon)) continue;
+    std::snprintf(buffer, sizeof(buffer), "[%.9f, %.9f]", m.lon, m.lat);
+    out << (first ? "\n" : ",\n")
+        << "  {\"type\": \"Feature\", \"geometry\": {\"type\": \"Point\", \"coordinates\": "
+        << buffer << "}, \"properties\": {\"frame\": " << JsonString(r.frame)
+        << ", \"kind\": \"map_fix\", \"map_status\": " << JsonString(r.map_status);
+    std::snprintf(buffer, sizeof(buffer), ", \"sigma_m\": %.3f, \"confidence\": %.4f}}",
+                  m.sigma_m, m.confidence);
+    out << buffer;
+    first = false;
   }
   out << "\n]}\n";
   GLVL_CHECK_IO(out.good(), "error writing '" << path << "'");
@@ -145,7 +160,7 @@ void WriteTrackPlot(const std::string& path, const GeoMap& map,
     return cv::Point(cvRound((px.x + 0.5) * zoom - 0.5), cvRound((px.y + 0.5) * zoom - 0.5));
   };
   const double px_per_m = zoom / map.meters_per_pixel();
-  const cv::Scalar red(40, 40, 230), green(60, 200, 60), yellow(0, 220, 255);
+  const cv::Scalar red(40, 40, 230), green(60, 200, 60), yellow(0, 220, 255), blue(230, 120, 30);
   std::vector<cv::Point> truth_line, fix_line;
   for (const FrameResult& r : results) {
     const auto t = truth.find(r.frame);
@@ -154,6 +169,7 @@ void WriteTrackPlot(const std::string& path, const GeoMap& map,
   }
   if (truth_line.size() > 1) cv::polylines(canvas, truth_line, false, green, 2, cv::LINE_AA);
   if (fix_line.size() > 1) cv::polylines(canvas, fix_line, false, red, 1, cv::LINE_AA);
+  bool map_fixes_drawn = false;
   for (const FrameResult& r : results) {
     const auto t = truth.find(r.frame);
     if (r.fix.success) {
@@ -163,11 +179,20 @@ void WriteTrackPlot(const std::string& path, const GeoMap& map,
       cv::circle(canvas, p, 3, red, -1, cv::LINE_AA);
     }
     if (t != truth.end()) cv::circle(canvas, to_canvas(t->second), 3, green, -1, cv::LINE_AA);
+    // Tracked: the frame's own map fix, where the track did not report it as it is.
+    const Fix& m = r.map_fix;
+    if (m.success && !(r.fix.success && m.lat == r.fix.lat && m.lon == r.fix.lon)) {
+      map_fixes_drawn = true;
+      cv::drawMarker(canvas, to_canvas({m.lat, m.lon}), blue, cv::MARKER_TILTED_CROSS, 9, 1,
+                     cv::LINE_AA);
+    }
   }
-  cv::putText(canvas, "green: truth   red: fix with 1-sigma circle", {10, 22},
-              cv::FONT_HERSHEY_SIMPLEX, 0.55, cv::Scalar(255, 255, 255), 2, cv::LINE_AA);
-  cv::putText(canvas, "green: truth   red: fix with 1-sigma circle", {10, 22},
-              cv::FONT_HERSHEY_SIMPLEX, 0.55, cv::Scalar(20, 20, 20), 1, cv::LINE_AA);
+  const std::string legend = std::string("green: truth   red: fix with 1-sigma circle") +
+                             (map_fixes_drawn ? "   blue x: the frame's own map fix" : "");
+  cv::putText(canvas, legend, {10, 22}, cv::FONT_HERSHEY_SIMPLEX, 0.55, cv::Scalar(255, 255, 255),
+              2, cv::LINE_AA);
+  cv::putText(canvas, legend, {10, 22}, cv::FONT_HERSHEY_SIMPLEX, 0.55, cv::Scalar(20, 20, 20), 1,
+              cv::LINE_AA);
   GLVL_CHECK_IO(cv::imwrite(path, canvas), "cannot write '" << path << "'");
 }
 

@@ -161,7 +161,20 @@ TEST_CASE("Outputs: fixes.csv reads back with the same values", "[localization]"
   CHECK(geojson.find("\"coordinates\": [22.500000000, 60.123456789]") != std::string::npos);
   CHECK(geojson.find("\"frame\": \"a, b.jpg\"") != std::string::npos);
   CHECK(geojson.find("\"pl_m\": 4.600, \"confidence\": 0.9875") != std::string::npos);
+  CHECK(geojson.find("\"source\": \"map\"") != std::string::npos);
+  CHECK(geojson.find("\"source\": \"odometry\"") != std::string::npos);
   CHECK(geojson.find("c.jpg") == std::string::npos);
+  CHECK(geojson.find("map_fix") == std::string::npos);  // cold: each map fix is the point itself
+  // Tracked, a frame whose map fix was gated: that fix is a point of its own.
+  results[3].map_fix = results[3].fix;
+  results[3].map_fix.lat = 60.2001;
+  results[3].map_status = "gated: 11 m from the track";
+  WriteTrackGeoJson(dir.File("tracked.geojson"), results);
+  std::ifstream tracked_in(dir.File("tracked.geojson"));
+  const std::string tracked((std::istreambuf_iterator<char>(tracked_in)), {});
+  CHECK(tracked.find("\"coordinates\": [22.500000000, 60.200100000]}, \"properties\": "
+                     "{\"frame\": \"e.jpg\", \"kind\": \"map_fix\", \"map_status\": \"gated: "
+                     "11 m from the track\"") != std::string::npos);
   CHECK(geojson.find("d.jpg") == std::string::npos);
 }
 
