@@ -49,7 +49,8 @@ TrackingStats Tracking(const Scene& scene, const RowResult& row) {
   for (const FrameRecord& r : row.records) {
     stats.from_map += r.source == static_cast<int>(FixSource::kMap);
     stats.from_odometry += r.source == static_cast<int>(FixSource::kOdometry);
-    stats.from_predicted += r.source == static_cast<int>(FixSource::kPredicted);
+    stats.from_predicted += r.source == static_cast<int>(FixSource::kPredicted) ||
+                            r.source == static_cast<int>(FixSource::kPrior);
     if (r.success) {
       stats.max_error_m = std::max(stats.max_error_m, r.error_m);
       stats.over_10m += r.error_m > 10;
