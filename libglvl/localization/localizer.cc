@@ -971,7 +971,8 @@ cv::Matx33d NadirMapFromFrame(const GeoMap& map, const FramePose& pose, double f
   const cv::Point2d at = map.Wgs84ToPixel(pose.position);
   const double map_up = GeodesicAzimuth(pose.position, map.PixelToWgs84(at + cv::Point2d(0, -10)));
   // Turned clockwise (y down) by the heading less the map's up there, scaled, moved onto `at`.
-  const double t = (pose.heading_deg - map_up) * CV_PI / 180, s = frame_mpp / map.meters_per_pixel();
+  const double t = (pose.heading_deg - map_up) * CV_PI / 180;
+  const double s = frame_mpp / map.meters_per_pixel();
   const cv::Matx33d to_origin(1, 0, -centre.x, 0, 1, -centre.y, 0, 0, 1);
   const cv::Matx33d turn(s * std::cos(t), -s * std::sin(t), 0, s * std::sin(t), s * std::cos(t),
                          0, 0, 0, 1);

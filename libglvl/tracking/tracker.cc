@@ -267,7 +267,9 @@ void Tracker::Impl::SetSearchPrior(FrameMeta* meta) const {
   if (!filter.initialized()) return;  // no track yet: the frame's own prior, if any
   const double gate_radius = std::sqrt(gate2) * AxisSigma(filter.sigma_m());
   double radius = std::max(options.min_search_radius_m, 2 * gate_radius);
-  if (!Tracked()) radius = std::max(radius, options.min_search_radius_m * std::pow(2.0, frames_lost));
+  if (!Tracked()) {
+    radius = std::max(radius, options.min_search_radius_m * std::pow(2.0, frames_lost));
+  }
   if (radius >= map_reach_m) {  // the whole map: only the frame's own prior limits it
     return;
   }
@@ -289,15 +291,19 @@ std::string Tracker::Impl::UseMapFix(const Fix& map_fix, const cv::Point2d& cent
                                      FixSource* source) {
   const LatLon position{map_fix.lat, map_fix.lon};
   const double fit_sigma = FitSigma(map_fix.sigma_m);
-  const auto start = [&](const std::string& status) {
-    filter.Reset(position, fit_sigma);
+  // The chain rests on this fix from now on.
+  const auto rest_on_fix = [&] {
     map_from_frame = ChainFrom(map_fix, centre);
     distance_m = 0;
     chain_from_prior = false;
     heading_var = std::pow(options.map_heading_sigma_deg, 2);
-    coast_frames = 0;
     gated_in_row = 0;
     *source = FixSource::kMap;
+  };
+  const auto start = [&](const std::string& status) {
+    filter.Reset(position, fit_sigma);
+    coast_frames = 0;
+    rest_on_fix();
     return status;
   };
   if (!Tracked()) return start(filter.initialized() ? "track resumed" : "track started");
@@ -305,7 +311,8 @@ std::string Tracker::Impl::UseMapFix(const Fix& map_fix, const cv::Point2d& cent
   if (d2 > gate2) {
     if (++gated_in_row >= options.max_gated) {
       return start(GLVL_MESSAGE("track reset: " << gated_in_row
-                                                << " trusted map fixes in a row disagreed with it"));
+                                                << " trusted map fixes in a row disagreed "
+                                                   "with it"));
     }
     const double off = GeodesicDistance(filter.position(), position);
     return GLVL_MESSAGE("gated: " << std::lround(off) << " m from the track (sigma "
@@ -316,12 +323,7 @@ std::string Tracker::Impl::UseMapFix(const Fix& map_fix, const cv::Point2d& cent
                                   << ", tracking.gate_risk " << options.gate_risk << ")");
   }
   filter.Update(position, fit_sigma);
-  map_from_frame = ChainFrom(map_fix, centre);
-  distance_m = 0;
-  chain_from_prior = false;
-  heading_var = std::pow(options.map_heading_sigma_deg, 2);
-  gated_in_row = 0;
-  *source = FixSource::kMap;
+  rest_on_fix();
   return "used";
 }
 
