@@ -87,6 +87,12 @@ cv::Matx33d Translation(const cv::Point2d& shift) {
   return cv::Matx33d(1, 0, shift.x, 0, 1, shift.y, 0, 0, 1);
 }
 
+// Scales by `scale` and turns by `turn_rad` (clockwise on the y-down image) about map pixel `at`.
+cv::Matx33d AboutPoint(const cv::Point2d& at, double scale, double turn_rad) {
+  const double c = scale * std::cos(turn_rad), s = scale * std::sin(turn_rad);
+  return Translation(at) * cv::Matx33d(c, -s, 0, s, c, 0, 0, 0, 1) * Translation(-at);
+}
+
 }  // namespace
 
 struct Tracker::Impl {
@@ -169,10 +175,9 @@ FixSource Tracker::Impl::Predict(const FrameMotion& motion, const cv::Point2d& c
     if (altitude_m && anchor.altitude_m && *altitude_m > 0 && *anchor.altitude_m > 0) {
       const double expected =
           HomographyScale(anchor.map_from_frame, centre) * *altitude_m / *anchor.altitude_m;
-      const double factor = expected / HomographyScale(chained, centre);
-      const cv::Point2d at = ApplyHomography(chained, centre);
-      chained = Translation(at) * cv::Matx33d(factor, 0, 0, 0, factor, 0, 0, 0, 1) *
-                Translation(-at) * chained;
+      chained = AboutPoint(ApplyHomography(chained, centre),
+                           expected / HomographyScale(chained, centre), 0) *
+                chained;
     }
     // Its heading likewise rests on one map fix (off by several degrees on a map of another
     // date); the compass, noisy frame by frame but unbiased, pulls it back (a Kalman filter of the
@@ -185,11 +190,9 @@ FixSource Tracker::Impl::Predict(const FrameMotion& motion, const cv::Point2d& c
       if (std::abs(off) <= options.compass_gate_deg) {
         const double gain =
             heading_var / (heading_var + options.compass_sigma_deg * options.compass_sigma_deg);
-        const double t = -gain * off * CV_PI / 180;  // turn the chain back, clockwise in y-down
-        const cv::Point2d at = ApplyHomography(chained, centre);
-        chained = Translation(at) *
-                  cv::Matx33d(std::cos(t), -std::sin(t), 0, std::sin(t), std::cos(t), 0, 0, 0, 1) *
-                  Translation(-at) * chained;
+        // Turned back by the gain's share of the difference.
+        chained = AboutPoint(ApplyHomography(chained, centre), 1, -gain * off * CV_PI / 180) *
+                  chained;
         heading_var *= 1 - gain;
       }
     }
@@ -282,9 +285,8 @@ void Tracker::Impl::SetSearchPrior(FrameMeta* meta) const {
 cv::Matx33d Tracker::Impl::ChainFrom(const Fix& map_fix, const cv::Point2d& centre) const {
   const double ratio = map_fix.evidence.scale_ratio;  // the fit's scale over the altitude's
   if (!(ratio > 0) || std::abs(ratio - 1) <= kScaleAgreement) return map_fix.map_from_frame;
-  const cv::Point2d at = ApplyHomography(map_fix.map_from_frame, centre);
-  return Translation(at) * cv::Matx33d(1 / ratio, 0, 0, 0, 1 / ratio, 0, 0, 0, 1) *
-         Translation(-at) * map_fix.map_from_frame;
+  return AboutPoint(ApplyHomography(map_fix.map_from_frame, centre), 1 / ratio, 0) *
+         map_fix.map_from_frame;
 }
 
 std::string Tracker::Impl::UseMapFix(const Fix& map_fix, const cv::Point2d& centre,
