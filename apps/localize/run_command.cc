@@ -6,6 +6,7 @@
 #include <iostream>
 #include <map>
 #include <memory>
+#include <opencv2/core/utility.hpp>
 #include <optional>
 #include <sstream>
 #include <system_error>
@@ -35,6 +36,7 @@ struct RunArgs {
   std::optional<double> map_accuracy, min_confidence;  // over the config's
   std::string prior;                                    // LAT,LON[,RADIUS_M]
   bool no_tracking = false;
+  int threads = 0;  // 0: OpenCV's default (every core)
 };
 
 // --prior LAT,LON[,RADIUS_M] as the FrameMeta fields every frame starts from.
@@ -71,6 +73,7 @@ void PrepareOutput(const std::string& folder) {
 }
 
 int Run(const RunArgs& args) {
+  if (args.threads > 0) cv::setNumThreads(args.threads);
   RegisterBuiltinPlugins();
   const GeoMap map = args.map.Open();
   if (!map.missing_tiles().empty()) {
@@ -166,6 +169,10 @@ std::function<int()> AddRunCommand(CLI::App* app) {
                   "prior_lon, prior_sigma_m (radius 3 sigma), which take precedence. A prior of "
                   "at most 150 m (sigma 50) starts the track when the frame has an altitude, a "
                   "camera and a heading");
+  run->add_option("--threads", args->threads,
+                  "Threads for OpenCV's parallel loops (matching, DNN inference); default: every "
+                  "core. The fixes do not depend on it")
+      ->check(CLI::NonNegativeNumber);
   run->add_flag("--no-tracking", args->no_tracking,
                "Localize every frame cold, as a set of unordered photos (tracking.enabled: "
                "false). By default the frames are a flight in name order: a track follows them "

@@ -118,6 +118,23 @@ case "$case_name" in
     expect 2 "truth.csv: no column lat or latitude" "$localize" run --map "$data/map/odm_orthophoto.tif" \
       --frames "$data/frames" --truth "$work/truth.csv" --output "$work/o5"
     ;;
+  run_deterministic)
+    # The same frames, config and seed give the same fixes.csv (but for the wall-clock times)
+    # whatever the thread count: OpenCV's parallel loops on 1 thread, then on 3 (more than the
+    # machine's 2 cores). Tracked (the default), the default preset's learned plugins included.
+    for threads in 1 3; do
+      expect 0 "localized +1[0-9] " "$localize" run --threads $threads \
+        --map "$data/map/odm_orthophoto.tif" --frames "$data/frames" --camera "$data/camera.yaml" \
+        --truth "$data/truth_centre.csv" --output "$work/threads-$threads"
+      # Every column but time_s (reasons hold commas: read as CSV).
+      python3 -c 'import csv, sys
+rows = list(csv.DictReader(open(sys.argv[1])))
+for row in rows: row.pop("time_s")
+print(rows)' "$work/threads-$threads/fixes.csv" > "$work/fixes-$threads.txt"
+    done
+    [ -s "$work/fixes-1.txt" ] || fail "fixes.csv not read"
+    cmp "$work/fixes-1.txt" "$work/fixes-3.txt" || fail "fixes.csv differs between 1 and 3 threads"
+    ;;
   *)
     fail "unknown case $case_name"
     ;;

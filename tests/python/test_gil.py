@@ -49,3 +49,38 @@ def test_localizers_can_be_built_and_used_from_several_threads():
     for name, fix in results.items():
         expected = serial.localize_file(FRAMES / name, camera=CAMERA_PATH)
         assert (fix.success, fix.lat, fix.lon) == (expected.success, expected.lat, expected.lon)
+
+
+def test_one_localizer_serves_several_threads_at_once():
+    # One localizer (its index built once) shared by four threads, each tracking a flight and
+    # localizing single frames at the same time: every result is the serial one.
+    localizer = glvl.Localizer(glvl.GeoMap(MAP_PATH), "sift")
+    frames = sorted(FRAMES.glob("*.JPG"))[-6:]
+
+    def key(results):
+        return [(r.frame, r.source, r.map_status, r.fix.success, r.fix.lat, r.fix.lon)
+                for r in results]
+
+    serial_flight = key(localizer.localize_many(frames, camera=CAMERA_PATH))
+    serial_frame = localizer.localize_file(frames[0], camera=CAMERA_PATH)
+    outcomes, errors = [], []
+
+    def run():
+        try:
+            flight = key(localizer.localize_many(frames, camera=CAMERA_PATH))
+            frame = localizer.localize_file(frames[0], camera=CAMERA_PATH)
+            outcomes.append((flight, (frame.success, frame.lat, frame.lon)))
+        except Exception as error:  # reported below, with the thread's failure
+            errors.append(error)
+
+    threads = [threading.Thread(target=run) for _ in range(4)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    assert errors == []
+    assert len(outcomes) == 4
+    for flight, frame in outcomes:
+        assert flight == serial_flight
+        assert frame == (serial_frame.success, serial_frame.lat, serial_frame.lon)
+    assert any(source == "odometry" for _, source, *_ in serial_flight)  # it was tracked
