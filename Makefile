@@ -19,7 +19,7 @@ DEBIAN_PACKAGES = cmake ninja-build g++ make pkg-config \
   libcli11-dev pybind11-dev catch2 python3-dev python3-numpy python3-pytest python3-venv \
   libmatio-dev
 
-.PHONY: all deps configure build test demo bench train-deps train export-xfeat export-lighterglue clean
+.PHONY: all deps configure build test sanitize demo bench train-deps train export-xfeat export-lighterglue clean
 
 all: build
 
@@ -49,6 +49,23 @@ build: configure
 
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
+
+# The C++ suite built with AddressSanitizer and UndefinedBehaviorSanitizer (in build-sanitize):
+# any memory error or undefined behaviour fails its test. Leak reports are off (OpenCV's and
+# GDAL's caches live until exit); the Python tests are left out (the module would need the
+# sanitizer runtime preloaded into the interpreter), and so is install/find_package (its
+# consumer project links the installed, instrumented libraries without the sanitizer runtime).
+SANITIZE_BUILD ?= build-sanitize
+SANITIZE_FLAGS = -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
+sanitize: deps
+	@[ -f $(SANITIZE_BUILD)/build.ninja ] || \
+	  cmake -S . -B $(SANITIZE_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DGLVL_BUILD_PYTHON=OFF \
+	    -DCMAKE_CXX_FLAGS="$(SANITIZE_FLAGS)" -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" \
+	    $(CMAKE_ARGS)
+	cmake --build $(SANITIZE_BUILD) -j $(JOBS)
+	cd $(SANITIZE_BUILD) && ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 \
+	  UBSAN_OPTIONS=print_stacktrace=1 ctest --output-on-failure -j $(JOBS) -LE network \
+	  -E '^install/'
 
 # The demo: the 18 bundled brighton frames localized on the orthophoto of the same flight, whose
 # own accuracy against the flight (1 m: README, "Data notes") goes into every sigma_m.
