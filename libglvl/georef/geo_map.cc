@@ -418,6 +418,17 @@ GeoBounds GeoMap::extent() const {
   return bounds;
 }
 
+bool GeoMap::MayHaveData(const cv::Rect& window) const {
+  const cv::Rect on_map = window & cv::Rect(0, 0, width(), height());
+  if (on_map.empty()) return false;
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  GdalErrorScope errors;
+  GDALRasterBand* band = impl_->dataset->GetRasterBand(impl_->bands.front());
+  const int status = band->GetDataCoverageStatus(on_map.x, on_map.y, on_map.width,
+                                                 on_map.height, 0, nullptr);
+  return status != GDAL_DATA_COVERAGE_STATUS_EMPTY;
+}
+
 MapPatch GeoMap::Read(const cv::Rect& window, const cv::Size& size) const {
   GLVL_CHECK_ARG(window.width > 0 && window.height > 0,
                  "map '" << path() << "': empty read window " << window);

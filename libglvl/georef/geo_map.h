@@ -114,6 +114,11 @@ class GeoMap {
   // GDAL fails to read.
   MapPatch Read(const cv::Rect& window, const cv::Size& size) const;
   MapPatch Read(const cv::Rect& window) const { return Read(window, window.size()); }
+  // False when GDAL knows, without reading a pixel, that `window` holds no data (off the map,
+  // or only blocks of a sparse GeoTIFF that were never written: GDALGetDataCoverageStatus);
+  // true otherwise, also when the format cannot tell. What the index build uses to skip the empty
+  // parts of a huge, mostly empty map cheaply.
+  bool MayHaveData(const cv::Rect& window) const;
 
  private:
   struct Impl;

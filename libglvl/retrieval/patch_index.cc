@@ -182,9 +182,13 @@ PatchIndex PatchIndex::Build(const GeoMap& map, const IndexOptions& options,
   for (std::size_t i = 0; i < patches.size(); ++i) {
     Entry entry;
     entry.patch = patches[i];
-    const PatchRead read = ReadGeometry(patches[i], index.scale_);
-    const MapPatch pixels = map.Read(patches[i].window, read.size);
-    entry.empty = cv::countNonZero(pixels.mask) == 0;
+    // A patch GDAL knows to be empty (a sparse GeoTIFF's unwritten blocks) is not read at all.
+    entry.empty = !map.MayHaveData(patches[i].window);
+    MapPatch pixels;
+    if (!entry.empty) {
+      pixels = map.Read(patches[i].window, ReadGeometry(patches[i], index.scale_).size);
+      entry.empty = cv::countNonZero(pixels.mask) == 0;
+    }
     if (!entry.empty) {
       grays[i] = ToGray(pixels.image);
       // Keep features off the edge of the valid area, where the mask boundary makes corners.

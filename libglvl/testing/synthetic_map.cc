@@ -1,11 +1,15 @@
 #include "libglvl/testing/synthetic_map.h"
 
+#include <gdal_priv.h>
+#include <ogr_spatialref.h>
+
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 #include <vector>
 
 #include "libglvl/georef/raster_writer.h"
 #include "libglvl/testing/detector_conformance.h"
+#include "libglvl/util/check.h"
 
 namespace glvl {
 
@@ -37,6 +41,29 @@ cv::Matx33d NadirMapFromFrame(cv::Size frame_size, cv::Point2d centre,
                            0, 0, 0, 1);
   const cv::Matx33d move(1, 0, centre.x, 0, 1, centre.y, 0, 0, 1);
   return move * rotate * tilt * to_origin;
+}
+
+GeoMap WriteSparseMap(const std::string& path, cv::Size size, const cv::Rect& block) {
+  GDALAllRegister();
+  char** options = CSLSetNameValue(nullptr, "TILED", "YES");
+  options = CSLSetNameValue(options, "SPARSE_OK", "TRUE");
+  GDALDataset* ds = GetGDALDriverManager()->GetDriverByName("GTiff")->Create(
+      path.c_str(), size.width, size.height, 1, GDT_Byte, options);
+  CSLDestroy(options);
+  GLVL_CHECK_IO(ds != nullptr, "cannot create '" << path << "'");
+  double transform[6] = {300000, 0.5, 0, 6700000, 0, -0.5};
+  ds->SetGeoTransform(transform);
+  OGRSpatialReference utm;
+  utm.importFromEPSG(32635);
+  ds->SetSpatialRef(&utm);
+  cv::Mat pixels(block.size(), CV_8UC1);
+  cv::randu(pixels, 1, 255);
+  const CPLErr status = ds->GetRasterBand(1)->RasterIO(
+      GF_Write, block.x, block.y, block.width, block.height, pixels.data, block.width,
+      block.height, GDT_Byte, 0, 0, nullptr);
+  GDALClose(ds);
+  GLVL_CHECK_IO(status == CE_None, "cannot write '" << path << "'");
+  return GeoMap::Open(path);
 }
 
 cv::Mat RenderView(const GeoMap& map, const cv::Matx33d& map_from_frame, cv::Size frame_size) {

@@ -15,6 +15,11 @@ namespace glvl {
 GeoMap WriteSyntheticMap(const std::string& path, cv::Size size, double meters_per_pixel,
                          std::uint64_t seed);
 
+// Writes a `size` px single-band GeoTIFF at `path`, tiled 256 x 256 and sparse (SPARSE_OK): only
+// the 256-aligned `block` gets (random, non-zero) pixels, every other block is never written, as
+// in a huge, mostly empty map. Same georeference as WriteSyntheticMap() at 0.5 m/px. Opens it.
+GeoMap WriteSparseMap(const std::string& path, cv::Size size, const cv::Rect& block);
+
 // The homography map_from_frame of a nadir camera: the frame (of `frame_size`) is centred on map
 // pixel `centre`, one frame pixel covers `map_pixels_per_frame_pixel` map pixels, and the frame's
 // up edge points `heading_deg` clockwise from the map's up. `perspective` (e.g. 1e-4) adds a

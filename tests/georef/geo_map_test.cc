@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "libglvl/georef/raster_writer.h"
+#include "libglvl/testing/synthetic_map.h"
 #include "tests/test_util.h"
 
 namespace glvl {
@@ -272,6 +273,24 @@ TEST_CASE("GeoMap: turku satellite tiles from ../shared/data", "[georef][shared]
   CHECK(cv::countNonZero(data.mask) == 64);
 }
 #endif
+
+}  // namespace
+}  // namespace glvl
+
+namespace glvl {
+namespace {
+
+TEST_CASE("GeoMap: the empty blocks of a sparse GeoTIFF are known empty without a read",
+          "[georef]") {
+  // 4096 x 4096 px, tiled 256 x 256, SPARSE_OK: only the one block written has data.
+  test::TempDir dir;
+  const GeoMap map = WriteSparseMap(dir.File("sparse.tif"), {4096, 4096}, {512, 768, 256, 256});
+  CHECK(map.MayHaveData({512, 768, 256, 256}));
+  CHECK(map.MayHaveData({400, 700, 200, 200}));  // overlaps the written block
+  CHECK_FALSE(map.MayHaveData({2048, 2048, 512, 512}));
+  CHECK_FALSE(map.MayHaveData({5000, 0, 100, 100}));  // off the map
+  CHECK(map.Read({600, 800, 16, 16}).image.at<uchar>(0, 0) > 0);
+}
 
 }  // namespace
 }  // namespace glvl

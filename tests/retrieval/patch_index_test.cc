@@ -83,6 +83,31 @@ TEST_CASE("PatchIndex: a map of more patches than index.max_patches is refused u
                     "IndexOptions.max_patches = -1, must be >= 0");
 }
 
+TEST_CASE("PatchIndex: the empty blocks of a sparse map are not read", "[retrieval]") {
+  // 8192 x 8192 px (16 km2 at 0.5 m/px), data in one 256 px block: 256 patches of 512 px, of
+  // which only the one holding the block is read and described.
+  RegisterBuiltinPlugins();
+  test::TempDir dir;
+  const GeoMap map = WriteSparseMap(dir.File("sparse.tif"), {8192, 8192}, {1024, 1024, 256, 256});
+  IndexOptions options;
+  options.tiling.size = options.tiling.stride = 256;  // metres: 512 px
+  Config sift = Config::Parse("name: sift\nmax_features: 300\n");
+  const std::unique_ptr<Detector> detector = DetectorRegistry().Create(sift);
+  Config vlad = Config::Parse("name: exhaustive\n");
+  const std::unique_ptr<GlobalDescriptor> retriever = GlobalDescriptorRegistry().Create(vlad);
+  const PatchIndex index = PatchIndex::Build(map, options, *detector, retriever.get(), "sparse");
+  REQUIRE(index.entries().size() == 256);
+  int with_data = 0;
+  for (const PatchIndex::Entry& entry : index.entries()) {
+    if (!entry.empty) {
+      ++with_data;
+      CHECK(entry.patch.window.contains({1024, 1024}));
+      CHECK(entry.features.size() > 0);
+    }
+  }
+  CHECK(with_data == 1);
+}
+
 TEST_CASE("PatchIndex: save and load round trip exactly", "[retrieval]") {
   Fixture f;
   const PatchIndex index =
