@@ -1,5 +1,6 @@
 // glvl-localize run: localize a folder of frames on a map and write fixes, track and plots.
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -15,11 +16,12 @@
 #include "apps/localize/commands.h"
 #include "libglvl/camera/camera.h"
 #include "libglvl/camera/frame_meta.h"
+#include "libglvl/georef/tiling.h"
 #include "libglvl/localization/evaluation.h"
-#include "libglvl/tracking/flight.h"
-#include "libglvl/tracking/tracker.h"
 #include "libglvl/localization/localizer.h"
 #include "libglvl/localization/presets.h"
+#include "libglvl/tracking/flight.h"
+#include "libglvl/tracking/tracker.h"
 #include "libglvl/util/check.h"
 #include "libglvl/util/progress.h"
 #include "libglvl/util/strings.h"
@@ -97,8 +99,26 @@ int Run(const RunArgs& args) {
 
   const bool interactive = ProgressBar::IsTerminal(2);
   ProgressBar index_bar(std::cerr, "index ", interactive);
-  Localizer localizer(map, config, args.index,
-                      [&](std::size_t done, std::size_t total) { index_bar.Update(done, total); });
+  // Before a build (the first progress call), what it will do; the bar then shows the time left.
+  bool announced = false;
+  const auto announce = [&] {
+    Config copy = Config::Parse(config.ToYaml(), "the run's config");
+    const IndexOptions index = LocalizerOptions::FromConfig(copy).index;
+    const std::size_t patches = TileMap(map, index.tiling).size();
+    const double km2 = map.width() * map.height() * std::pow(map.meters_per_pixel(), 2) / 1e6;
+    std::cerr << "glvl-localize: building the patch index: " << patches
+              << (patches == 1 ? " patch" : " patches") << " of "
+              << index.tiling.size << " " << index.tiling.unit << " over "
+              << std::round(km2 * 100) / 100 << " km2 (" << map.width() << " x " << map.height()
+              << " px at " << std::round(map.meters_per_pixel() * 1000) / 1000
+              << " m/px); unwritten blocks of a sparse GeoTIFF are skipped"
+              << (args.index.empty() ? "" : "; saved to " + args.index) << "\n";
+  };
+  Localizer localizer(map, config, args.index, [&](std::size_t done, std::size_t total) {
+    if (!announced) announce();
+    announced = true;
+    index_bar.Update(done, total);
+  });
   index_bar.Finish();
   localizer.config().Save((fs::path(args.output) / "config.yaml").string());
   if (!localizer.index_rebuild_reason().empty()) {

@@ -1,5 +1,6 @@
 # The command-line tools, driven as a user would: exit codes, messages and output files.
-set(cases help info presets run_brighton run_bad_frames run_bad_input run_deterministic)
+set(cases help info presets run_brighton run_bad_frames run_bad_input run_deterministic
+          run_announce)
 if(GLVL_HAVE_SHARED_DATA)
   list(APPEND cases info_turku)
 endif()

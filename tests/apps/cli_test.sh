@@ -84,6 +84,16 @@ case "$case_name" in
     expect 105 "min-confidence: Value 2 not in range" "$localize" run --map "$data/map/odm_orthophoto.tif" \
       --frames "$data/frames" --min-confidence 2 --output "$work/o6"
     ;;
+  run_announce)
+    # Before an index build, what it will do; none when the index file is loaded.
+    expect 0 "building the patch index: 1 patch of 150 m over 0.01 km2 \(212 x 212 px at 0.5 m/px\)" \
+      "$localize" run --map "$data/map/odm_orthophoto.tif" --frames "$data/frames" --preset sift \
+      --index "$work/map.idx" --output "$work/o1"
+    output="$("$localize" run --map "$data/map/odm_orthophoto.tif" --frames "$data/frames" \
+      --preset sift --index "$work/map.idx" --output "$work/o2" 2>&1)"
+    grep -q "building the patch index" <<< "$output" && fail "announced a build for a loaded index"
+    grep -q "index loaded from" <<< "$output" || fail "the index was not loaded"
+    ;;
   run_bad_frames)
     mkdir -p "$work/frames"
     cp "$data/frames/DJI_0031.JPG" "$work/frames/"
