@@ -3,14 +3,14 @@
 // Cold start (Localizer::Localize) treats every frame as the first. A flight is a sequence: a
 // frame overlaps the one before by 80-95% and matches it easily (FrameOdometry) even where it
 // matches the map of another date poorly. For each frame the tracker
+//   0. starts the track, before any map fix, from a tight position prior (start_from_prior);
 //   1. measures the motion from the previous frame and chains it onto that frame's frame -> map
 //      homography, which puts the motion in metres on the ground (its scale held to the
 //      altitudes' ratio when both frames have one, and to the altitude's own after a map fix more
-//      than 10% off it; its heading pulled towards the compass's); the
-//      filter (TrackFilter) moves by it, or, with
-//      no motion measured (a blank or unmatched frame), by the last velocity turned by the
-//      compass's change since (FrameMeta::yaw_deg), with an uncertainty that grows linearly with
-//      the frames coasted;
+//      than 10% off it; its heading pulled towards the compass's); the filter (TrackFilter) moves
+//      by it, or, with no motion measured (a blank or unmatched frame), by the last velocity
+//      turned by the compass's change since (FrameMeta::yaw_deg), with an uncertainty that grows
+//      linearly with the frames coasted;
 //   2. searches the map when the track needs it (every map_interval frames, twice as often while
 //      its sigma exceeds search_sigma_m, after a frame without motion; while it has no track on
 //      every frame, backing off to every map_interval-th after repeated failures), only around
@@ -19,7 +19,8 @@
 //      chi-square gate at gate_risk; inside, the Kalman update; outside, the fix is "gated" and
 //      reported as such, and max_gated trusted fixes in a row outside the gate reset the track to
 //      the last of them (the track, not the map, was wrong);
-//   4. reports the filtered estimate with its sigma and its source (map, odometry, predicted).
+//   4. reports the filtered estimate with its sigma and its source (map, odometry, predicted,
+//      prior).
 // The filter works in the map's frame: half the variance of the map's own accuracy
 // (map.accuracy_m) is taken as an offset shared by every fix on that map, left out of the fixes'
 // sigmas there (fusing two fixes does not halve it) and added back to the sigma reported.
