@@ -406,13 +406,7 @@ FrameSetup Localizer::Impl::Setup(const cv::Mat& image, const FrameInput& frame)
   }
   const cv::Mat& gray = setup.gray;
   try {
-    if (frame.camera) {
-      setup.camera = (frame.camera->width == gray.cols && frame.camera->height == gray.rows)
-                         ? *frame.camera
-                         : frame.camera->Resized(gray.cols, gray.rows);
-    } else if (frame.meta.focal_35mm) {
-      setup.camera = Camera::FromFocal35mm(gray.cols, gray.rows, *frame.meta.focal_35mm);
-    }
+    setup.camera = FrameCamera(frame, gray.size());
   } catch (const std::invalid_argument& e) {
     setup.failure = e.what();
     return setup;
@@ -978,6 +972,14 @@ cv::Matx33d NadirMapFromFrame(const GeoMap& map, const FramePose& pose, double f
                          0, 0, 0, 1);
   const cv::Matx33d move(1, 0, at.x, 0, 1, at.y, 0, 0, 1);
   return move * turn * to_origin;
+}
+
+std::optional<Camera> FrameCamera(const FrameInput& frame, const cv::Size& size) {
+  if (frame.camera) return frame.camera->Resized(size.width, size.height);  // itself at its size
+  if (frame.meta.focal_35mm) {
+    return Camera::FromFocal35mm(size.width, size.height, *frame.meta.focal_35mm);
+  }
+  return std::nullopt;
 }
 
 cv::Point2d PrincipalPoint(const std::optional<Camera>& camera, const cv::Size& size) {

@@ -152,6 +152,10 @@ FramePose MapFramePose(const GeoMap& map, const cv::Matx33d& map_from_frame,
 // gives `pose` back. What a track starts from when it has a position prior but no map fix yet.
 cv::Matx33d NadirMapFromFrame(const GeoMap& map, const FramePose& pose, double frame_mpp,
                               const cv::Point2d& centre);
+// The intrinsics of a frame of `size` px: FrameInput::camera resized to it, else one from the EXIF
+// 35 mm focal length (FrameMeta::focal_35mm), else none. Throws std::invalid_argument when the
+// camera's aspect ratio is not the image's.
+std::optional<Camera> FrameCamera(const FrameInput& frame, const cv::Size& size);
 // The frame centre the localizer reports: the principal point of `camera` resized to `size`, or
 // the image centre without one. Throws std::invalid_argument when the aspect ratios differ.
 cv::Point2d PrincipalPoint(const std::optional<Camera>& camera, const cv::Size& size);

@@ -246,11 +246,7 @@ bool Tracker::Impl::StartFromPrior(const FrameInput& frame, const cv::Size& size
   if (sigma > options.lost_sigma_m) return false;
   std::optional<Camera> camera;
   try {
-    if (frame.camera) {
-      camera = frame.camera->Resized(size.width, size.height);
-    } else if (meta.focal_35mm) {
-      camera = Camera::FromFocal35mm(size.width, size.height, *meta.focal_35mm);
-    }
+    camera = FrameCamera(frame, size);
   } catch (const std::invalid_argument&) {
     return false;  // a camera of another aspect ratio: Localize says so
   }
@@ -340,16 +336,9 @@ Tracker::~Tracker() = default;
 bool Tracker::tracking() const { return impl_->Tracked(); }
 
 void Tracker::Reset() {
-  Impl& impl = *impl_;
-  impl.odometry.Reset();
-  impl.filter = TrackFilter();
-  impl.anchor = Anchor();
-  impl.index = -1;
-  impl.velocity = {0, 0};
-  impl.velocity_yaw_deg.reset();
-  impl.coast_frames = impl.frames_since_search = impl.frames_lost = impl.gated_in_row = 0;
-  impl.failed_searches = 0;
-  impl.chain_from_prior = false;
+  // A fresh state, every field at its initial value (a list of fields to reset by hand had
+  // missed the chain's distance and heading variance).
+  impl_ = std::make_unique<Impl>(impl_->localizer, impl_->options);
 }
 
 FrameResult Tracker::Track(const cv::Mat& image, const FrameInput& frame) {
@@ -408,8 +397,9 @@ FrameResult Tracker::Track(const cv::Mat& image, const FrameInput& frame) {
     result.map_searched = true;
     impl.frames_since_search = 0;
     // 3. The map fix against the track.
-    const bool blank = result.map_fix.reason.rfind("blank frame", 0) == 0;
-    impl.failed_searches = result.map_fix.success || blank ? 0 : impl.failed_searches + 1;
+    // A frame without features (blank) says nothing of the map: it resets the count.
+    const bool textured = impl.odometry.last_frame_kept();
+    impl.failed_searches = result.map_fix.success || !textured ? 0 : impl.failed_searches + 1;
     if (result.map_fix.success) {
       result.map_status = impl.UseMapFix(result.map_fix, centre, &result.source);
     } else {

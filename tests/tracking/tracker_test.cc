@@ -97,6 +97,10 @@ TEST_CASE("Tracker: odometry between map fixes, a blackout coasted, a lost track
   CHECK(tracker.tracking());
   tracker.Reset();
   CHECK_FALSE(tracker.tracking());
+  // A new flight: its first frame starts a track of its own.
+  const FrameResult again = tracker.Track(f.View(f.Centre(0, 60)), f.Input(0));
+  CHECK(again.map_status == "track started");
+  CHECK(again.source == FixSource::kMap);
 }
 
 TEST_CASE("Tracker: map fixes inconsistent with the track are gated, then reset it",
