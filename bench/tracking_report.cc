@@ -7,6 +7,7 @@
 
 #include "bench/report.h"
 #include "libglvl/localization/evaluation.h"
+#include "libglvl/localization/integrity.h"
 #include "libglvl/util/check.h"
 
 namespace glvl::bench {
@@ -54,6 +55,7 @@ TrackingStats Tracking(const Scene& scene, const RowResult& row) {
     if (r.success) {
       stats.max_error_m = std::max(stats.max_error_m, r.error_m);
       stats.over_10m += r.error_m > 10;
+      stats.false_fixes += IsFalseFix(r.error_m, r.sigma_m);
     }
     if (scene.blackout_end > 0) {
       const int number = FrameNumber(r.frame);
@@ -96,11 +98,13 @@ std::string TrackingSection(const std::vector<Scene>& scenes, const std::vector<
             "filter with a Mahalanobis gate, re-localization when lost. Errors are of the "
             "reported (filtered) position; `cold` is the same preset localizing each frame on "
             "its own (tracking off) on the same flights.\n\n"
+            "`false fixes`: off by more than max(5 m, 3 sigma_m). "
             "`matched flights`: the flights with at least one trusted map fix, and the share "
             "of their frames within 5 m (a flight whose map never matches cannot be tracked).\n\n"
             "| scene | method | frames | within 5 m | matched flights | worst error | > 10 m | "
-            "within 1 sigma | map / odometry / predicted | frames/s | cold frames/s | speed-up | "
-            "after blackout |\n|---|---|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|---|\n";
+            "false fixes | within 1 sigma | map / odometry / predicted | frames/s | cold "
+            "frames/s | speed-up | after blackout |\n"
+            "|---|---|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|---|\n";
       any = true;
     }
     const Scene& scene = FindScene(scenes, row.scene);
@@ -129,7 +133,7 @@ std::string TrackingSection(const std::vector<Scene>& scenes, const std::vector<
     md << "| " << row.scene << " | " << row.method << " | " << t.frames << " | "
        << Pct(t.within_5m_pct) << " | " << t.matched_flights << " of " << t.flights << ": "
        << Pct(t.matched_within_5m_pct) << " | " << Fmt(t.max_error_m, 1) << " m | " << t.over_10m
-       << " | " << Pct(t.within_sigma_pct) << " | " << t.from_map << " / " << t.from_odometry
+       << " | " << t.false_fixes << " | " << Pct(t.within_sigma_pct) << " | " << t.from_map << " / " << t.from_odometry
        << " / " << t.from_predicted << " | " << Fmt(t.frames_per_s, 1) << " | "
        << (cold ? Fmt(cold_fps, 1) : "-") << " | "
        << (cold && cold_fps > 0 ? Fmt(t.frames_per_s / cold_fps, 1) + "x" : "-") << " | "

@@ -17,6 +17,7 @@ struct TrackingStats {
   double within_5m_pct = 0;  // of all frames (no position counts as not within)
   double max_error_m = 0;    // of the reported positions
   int over_10m = 0;          // reported positions more than 10 m off
+  int false_fixes = 0;       // reported positions off by more than max(5 m, 3 sigma_m)
   double within_sigma_pct = 0;
   int from_map = 0, from_odometry = 0, from_predicted = 0;
   double frames_per_s = 0;  // frames over the sum of their times
