@@ -19,7 +19,7 @@ DEBIAN_PACKAGES = cmake ninja-build g++ make pkg-config \
   libcli11-dev pybind11-dev catch2 python3-dev python3-numpy python3-pytest python3-venv \
   libmatio-dev
 
-.PHONY: all deps configure build test sanitize demo bench train-deps train export-xfeat export-lighterglue clean
+.PHONY: all deps configure build test sanitize fuzz demo bench train-deps train export-xfeat export-lighterglue clean
 
 all: build
 
@@ -66,6 +66,24 @@ sanitize: deps
 	cd $(SANITIZE_BUILD) && ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 \
 	  UBSAN_OPTIONS=print_stacktrace=1 ctest --output-on-failure -j $(JOBS) -LE network \
 	  -E '^install/'
+
+# The loaders fuzzed (tests/fuzz/README.md): the libraries and the libFuzzer targets built with
+# clang, ASan and UBSan in build-fuzz, then each target run FUZZ_SECONDS from its committed corpus,
+# JOBS at a time. A finding fails the run and is kept in build-fuzz/fuzz-findings.
+FUZZ_BUILD ?= build-fuzz
+FUZZ_SECONDS ?= 60
+FUZZ_DEBIAN_PACKAGES = clang-14 libclang-rt-14-dev
+FUZZ_FLAGS = -fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer \
+  -fno-sanitize-recover=undefined
+fuzz: deps
+	$(call install-debian,$(FUZZ_DEBIAN_PACKAGES))
+	@[ -f $(FUZZ_BUILD)/build.ninja ] || \
+	  cmake -S . -B $(FUZZ_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+	    -DCMAKE_CXX_COMPILER=clang++-14 -DGLVL_BUILD_FUZZERS=ON -DGLVL_BUILD_TESTS=OFF \
+	    -DGLVL_BUILD_APPS=OFF -DGLVL_BUILD_PYTHON=OFF -DCMAKE_CXX_FLAGS="$(FUZZ_FLAGS)" \
+	    -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" $(CMAKE_ARGS)
+	cmake --build $(FUZZ_BUILD) -j $(JOBS) --target glvl_fuzzers
+	tests/fuzz/run_fuzzers.sh $(FUZZ_BUILD) $(FUZZ_SECONDS) $(JOBS)
 
 # The demo: the 18 bundled brighton frames localized on the orthophoto of the same flight, whose
 # own accuracy against the flight (1 m: README, "Data notes") goes into every sigma_m.

@@ -70,7 +70,8 @@ std::vector<cv::KeyPoint> MatToKeypoints(const cv::Mat& mat) {
   std::vector<cv::KeyPoint> keypoints(mat.rows);
   for (int i = 0; i < mat.rows; ++i) {
     const float* row = mat.ptr<float>(i);
-    keypoints[i] = cv::KeyPoint(row[0], row[1], row[2], row[3], row[4], static_cast<int>(row[5]));
+    keypoints[i] =
+        cv::KeyPoint(row[0], row[1], row[2], row[3], row[4], cv::saturate_cast<int>(row[5]));
   }
   return keypoints;
 }
@@ -87,6 +88,37 @@ std::string FirstDifference(const std::string& a, const std::string& b) {
     if (!more_b) lb = "(nothing)";
     if (la != lb) return "the index has '" + Trim(la) + "', this run '" + Trim(lb) + "'";
   }
+}
+
+// One entry of an index file, checked against what Save() writes: keypoints N x 6 floats, N
+// descriptors of the norm's type, a global descriptor 1 x D floats or none, all finite. `where`
+// ("index 'x.idx': patch 3") prefixes the refusal.
+PatchIndex::Entry ReadEntry(BinaryReader* in, const Patch& patch, const std::string& where) {
+  PatchIndex::Entry entry;
+  entry.patch = patch;
+  entry.empty = in->ReadI32() != 0;
+  entry.features.norm = in->ReadI32() != 0 ? DescriptorNorm::kHamming : DescriptorNorm::kL2;
+  const cv::Mat keypoints = in->ReadMat();
+  cv::Mat descriptors = in->ReadMat();
+  cv::Mat descriptor = in->ReadMat();
+  const int type = DescriptorType(entry.features.norm);
+  const auto finite = [](const cv::Mat& mat) {
+    return mat.empty() || mat.depth() != CV_32F || cv::checkRange(mat);
+  };
+  GLVL_CHECK_IO((keypoints.rows == 0 || (keypoints.cols == 6 && keypoints.type() == CV_32F)) &&
+                    descriptors.rows == keypoints.rows &&
+                    (descriptors.empty() || descriptors.type() == type) &&
+                    (descriptor.empty() || (descriptor.rows == 1 && descriptor.type() == CV_32F)) &&
+                    finite(keypoints) && finite(descriptors) && finite(descriptor),
+                where << " is corrupt (" << keypoints.rows << " x " << keypoints.cols
+                      << " keypoint values, " << descriptors.rows << " x " << descriptors.cols
+                      << " descriptors, a " << descriptor.rows << " x " << descriptor.cols
+                      << " global descriptor)");
+  entry.features.keypoints = MatToKeypoints(keypoints);
+  entry.features.descriptors = std::move(descriptors);
+  entry.features.extent = WindowExtent(entry.patch);
+  entry.descriptor = std::move(descriptor);
+  return entry;
 }
 
 }  // namespace
@@ -269,23 +301,23 @@ PatchIndex PatchIndex::Load(const std::string& path, const GeoMap& map, const In
   index.resolution_m_ = in.ReadF64();
   index.scale_ = in.ReadF64();
   index.build_seconds_ = in.ReadF64();
+  GLVL_CHECK_IO(std::isfinite(index.resolution_m_) && index.resolution_m_ > 0 &&
+                    std::isfinite(index.scale_) && index.scale_ > 0,
+                "index '" << path << "' is corrupt (resolution " << index.resolution_m_
+                          << " m/px, scale " << index.scale_ << ")");
   const std::vector<Patch> patches = TileMap(map, options.tiling);
   const int count = in.ReadI32();
   GLVL_CHECK_IO(count == static_cast<int>(patches.size()), "index '" << path << "' has " << count
                                                                      << " patches, the tiling "
                                                                      << patches.size());
   for (int i = 0; i < count; ++i) {
-    Entry entry;
-    entry.patch = patches[i];
-    entry.empty = in.ReadI32() != 0;
-    entry.features.norm = in.ReadI32() != 0 ? DescriptorNorm::kHamming : DescriptorNorm::kL2;
-    entry.features.keypoints = MatToKeypoints(in.ReadMat());
-    entry.features.descriptors = in.ReadMat();
-    entry.features.extent = WindowExtent(entry.patch);
-    entry.descriptor = in.ReadMat();
-    GLVL_CHECK_IO(entry.features.descriptors.rows == static_cast<int>(entry.features.size()),
-                  "index '" << path << "' is corrupt (patch " << i << ")");
-    index.entries_.push_back(std::move(entry));
+    index.entries_.push_back(ReadEntry(&in, patches[i], GLVL_MESSAGE("index '" << path
+                                                                     << "': patch " << i)));
+    const cv::Mat& descriptor = index.entries_.back().descriptor;
+    const cv::Mat& first = index.entries_.front().descriptor;
+    GLVL_CHECK_IO(descriptor.empty() || first.empty() || descriptor.cols == first.cols,
+                  "index '" << path << "' is corrupt (patch " << i << ": a global descriptor of "
+                            << descriptor.cols << " values, patch 0's has " << first.cols << ")");
   }
   retriever->Load(&in);
   GLVL_CHECK_IO(in.AtEnd(), "index '" << path << "' has trailing data; it is corrupt");

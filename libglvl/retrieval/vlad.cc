@@ -127,9 +127,12 @@ class Vlad : public GlobalDescriptor {
   void Save(BinaryWriter* out) const override { out->WriteMat(centres_); }
   void Load(BinaryReader* in) override {
     centres_ = in->ReadMat();
-    GLVL_CHECK_IO(centres_.rows == options_.words && centres_.type() == CV_32F,
-                  "vlad: the index's vocabulary has " << centres_.rows << " words, expected "
-                                                      << options_.words);
+    GLVL_CHECK_IO(centres_.rows == options_.words && centres_.type() == CV_32F &&
+                      centres_.cols > 0 && cv::checkRange(centres_),
+                  "vlad: the index's vocabulary has " << centres_.rows << " words of "
+                                                      << centres_.cols
+                                                      << " values, expected " << options_.words
+                                                      << " words of finite floats");
     Prepare();
   }
 

@@ -6,12 +6,6 @@
 #include "libglvl/util/check.h"
 
 namespace glvl {
-namespace {
-// Refuse absurd sizes from a corrupt file instead of allocating them.
-constexpr std::uint32_t kMaxStringBytes = 1u << 28;
-constexpr std::int64_t kMaxMatBytes = std::int64_t{1} << 34;
-}  // namespace
-
 BinaryWriter::BinaryWriter(const std::string& path)
     : path_(path), partial_(path + ".partial"), out_(partial_, std::ios::binary) {
   GLVL_CHECK_IO(out_.good(), "cannot write '" << partial_ << "' (for '" << path << "')");
@@ -57,12 +51,18 @@ void BinaryWriter::Close() {
 
 BinaryReader::BinaryReader(const std::string& path) : path_(path), in_(path, std::ios::binary) {
   GLVL_CHECK_IO(in_.good(), "cannot read '" << path << "'");
+  std::error_code error;
+  const std::uintmax_t size = std::filesystem::file_size(path, error);
+  GLVL_CHECK_IO(!error, "cannot read '" << path << "': " << error.message());
+  remaining_ = size;
 }
 
 void BinaryReader::ReadBytes(void* data, std::size_t size) {
+  GLVL_CHECK_IO(size <= remaining_, "'" << path_ << "' is truncated or corrupt");
   in_.read(static_cast<char*>(data), static_cast<std::streamsize>(size));
   GLVL_CHECK_IO(in_.gcount() == static_cast<std::streamsize>(size),
                 "'" << path_ << "' is truncated or corrupt");
+  remaining_ -= size;
 }
 
 std::uint32_t BinaryReader::ReadU32() {
@@ -85,8 +85,8 @@ double BinaryReader::ReadF64() {
 
 std::string BinaryReader::ReadString() {
   const std::uint32_t size = ReadU32();
-  GLVL_CHECK_IO(size <= kMaxStringBytes,
-                "'" << path_ << "' is corrupt (string of " << size << " bytes)");
+  GLVL_CHECK_IO(size <= remaining_, "'" << path_ << "' is truncated or corrupt (a string of "
+                                          << size << " bytes, " << remaining_ << " left)");
   std::string text(size, '\0');
   ReadBytes(text.data(), size);
   return text;
@@ -94,9 +94,13 @@ std::string BinaryReader::ReadString() {
 
 cv::Mat BinaryReader::ReadMat() {
   const int rows = ReadI32(), cols = ReadI32(), type = ReadI32();
-  GLVL_CHECK_IO(rows >= 0 && cols >= 0 && type >= 0 && type < CV_MAKETYPE(CV_DEPTH_MAX, 4) &&
-                    std::int64_t{rows} * cols * CV_ELEM_SIZE(type) <= kMaxMatBytes,
-                "'" << path_ << "' is corrupt (matrix " << rows << " x " << cols << ")");
+  GLVL_CHECK_IO(rows >= 0 && cols >= 0 && type >= 0 && type < CV_MAKETYPE(CV_DEPTH_MAX, 4),
+                "'" << path_ << "' is corrupt (a matrix of " << rows << " x " << cols
+                    << ", type " << type << ")");
+  const std::uintmax_t row_bytes = std::uintmax_t(cols) * CV_ELEM_SIZE(type);  // < 2^37
+  GLVL_CHECK_IO(rows == 0 || row_bytes <= remaining_ / std::uintmax_t(rows),
+                "'" << path_ << "' is truncated or corrupt (a matrix of " << rows << " x " << cols
+                    << " of " << CV_ELEM_SIZE(type) << " bytes, " << remaining_ << " bytes left)");
   cv::Mat mat(rows, cols, type);
   if (mat.total() > 0) ReadBytes(mat.data, mat.total() * mat.elemSize());
   return mat;

@@ -36,8 +36,12 @@ class BinaryWriter {
   bool closed_ = false;
 };
 
+// Reads what BinaryWriter wrote. Every read that runs past the end of the file throws
+// std::runtime_error naming the file; a string or matrix whose stored size is more than the bytes
+// left is refused before anything is allocated, so a damaged file costs no huge allocation.
 class BinaryReader {
  public:
+  // Throws std::runtime_error naming `path` when it cannot be read.
   explicit BinaryReader(const std::string& path);
   std::uint32_t ReadU32();
   std::int32_t ReadI32();
@@ -51,6 +55,7 @@ class BinaryReader {
   void ReadBytes(void* data, std::size_t size);
   std::string path_;
   std::ifstream in_;
+  std::uintmax_t remaining_ = 0;  // bytes not read yet
 };
 
 }  // namespace glvl

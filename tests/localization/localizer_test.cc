@@ -512,7 +512,8 @@ TEST_CASE("Localizer: an index file is built once, then loaded", "[localization]
   std::ofstream(index, std::ios::trunc) << "not an index";
   Localizer fourth(map, Config::Parse(config.ToYaml()), index);
   CHECK_FALSE(fourth.index_loaded());
-  CHECK(fourth.index_rebuild_reason().find("map.glvlindex' is corrupt") != std::string::npos);
+  CHECK(fourth.index_rebuild_reason().find("map.glvlindex' is truncated or corrupt") !=
+        std::string::npos);
 }
 
 }  // namespace

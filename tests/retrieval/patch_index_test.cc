@@ -184,6 +184,19 @@ TEST_CASE("PatchIndex: a corrupt or foreign file is an I/O error", "[retrieval]"
   GLVL_CHECK_THROWS(PatchIndex::Load(f.dir.File("absent.glvl"), f.map, f.options, f.retriever.get(),
                                      f.Signature()),
                     std::runtime_error, "cannot read");
+  // Patch 0's keypoints (after the header, three doubles, the count, two flags, rows and cols)
+  // said to be ints (CV_32S, as large as floats) instead of floats: refused, naming the patch.
+  std::uint32_t magic_size = 0;
+  bytes.copy(reinterpret_cast<char*>(&magic_size), 4);
+  const std::size_t type_at =
+      4 + magic_size + 4 + 4 + f.Signature().size() + 3 * 8 + 4 + 2 * 4 + 2 * 4;
+  std::string damaged = bytes;
+  const std::int32_t ints = CV_32S;
+  damaged.replace(type_at, 4, reinterpret_cast<const char*>(&ints), 4);
+  test::WriteText(f.dir.File("damaged.glvl"), damaged);
+  GLVL_CHECK_THROWS(PatchIndex::Load(f.dir.File("damaged.glvl"), f.map, f.options,
+                                     f.retriever.get(), f.Signature()),
+                    std::runtime_error, "damaged.glvl': patch 0 is corrupt (");
 }
 
 TEST_CASE("PatchIndex: holes in a tile set are never candidates", "[retrieval]") {

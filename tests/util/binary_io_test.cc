@@ -43,5 +43,44 @@ TEST_CASE("BinaryWriter: the file appears only complete; an abandoned write leav
                     "cannot write '");
 }
 
+TEST_CASE("BinaryReader: sizes beyond the file's end are refused before any allocation",
+          "[util]") {
+  test::TempDir dir;
+  const std::string path = dir.File("damaged.idx");
+  {
+    BinaryWriter out(path);
+    out.WriteI32(1 << 30);  // rows
+    out.WriteI32(1 << 30);  // cols: 2^60 doubles claimed, 8 bytes follow
+    out.WriteI32(CV_64F);
+    out.WriteF64(1.0);
+    out.Close();
+  }
+  // (GLVL_CHECK_THROWS evaluates its expression twice: a fresh reader each time.)
+  GLVL_CHECK_THROWS(BinaryReader(path).ReadMat(), std::runtime_error,
+                    "damaged.idx' is truncated or corrupt (a matrix of 1073741824 x 1073741824 "
+                    "of 8 bytes, 8 bytes left)");
+  // The first field read as a string's length: 2^30 bytes, 16 left.
+  GLVL_CHECK_THROWS(BinaryReader(path).ReadString(), std::runtime_error,
+                    "is truncated or corrupt (a string of 1073741824 bytes, 16 left)");
+  {
+    BinaryReader in(path);
+    in.ReadI32();
+    in.ReadI32();
+    in.ReadI32();
+    CHECK(in.ReadF64() == 1.0);
+    CHECK(in.AtEnd());
+    CHECK_THROWS_WITH(in.ReadU32(), Catch::Contains("damaged.idx' is truncated or corrupt"));
+  }
+  {
+    BinaryWriter out(path);
+    out.WriteI32(2);
+    out.WriteI32(3);
+    out.WriteI32(-4);  // not an OpenCV type
+    out.Close();
+  }
+  GLVL_CHECK_THROWS(BinaryReader(path).ReadMat(), std::runtime_error,
+                    "is corrupt (a matrix of 2 x 3, type -4)");
+}
+
 }  // namespace
 }  // namespace glvl

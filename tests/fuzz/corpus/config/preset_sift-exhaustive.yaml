@@ -1,0 +1,5 @@
+detector: {name: sift, max_features: 2500, contrast_threshold: 0.01}
+matcher: {name: bruteforce, ratio: 0.9, mutual: false}
+retriever: {name: exhaustive}
+ransac: {min_inliers: 10}
+localizer: {top_k: 0}
