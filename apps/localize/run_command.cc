@@ -99,20 +99,37 @@ int Run(const RunArgs& args) {
 
   const bool interactive = ProgressBar::IsTerminal(2);
   ProgressBar index_bar(std::cerr, "index ", interactive);
-  // Before a build (the first progress call), what it will do; the bar then shows the time left.
+  // Before a build (the first progress call), what it will do and, from a few patches read ahead,
+  // about how long it takes and what its features take on disk; the bar then shows the time left.
   bool announced = false;
   const auto announce = [&] {
     Config copy = Config::Parse(config.ToYaml(), "the run's config");
     const IndexOptions index = LocalizerOptions::FromConfig(copy).index;
-    const std::size_t patches = TileMap(map, index.tiling).size();
+    Config detector_block = copy.Block("detector");
+    const std::unique_ptr<Detector> detector = DetectorRegistry().Create(detector_block);
+    const std::vector<IndexOptions> levels = index.Levels(map);
+    IndexEstimate total;
+    for (const IndexOptions& level : levels) {
+      const std::size_t patches = TileMap(map, level.tiling).size();
+      const int samples = static_cast<int>(std::clamp<std::size_t>(patches / 25, 1, 8));
+      const IndexEstimate estimate = PatchIndex::Estimate(map, level, *detector, samples);
+      total.patches += estimate.patches;
+      total.with_data += estimate.with_data;
+      total.sampled += estimate.sampled;
+      total.seconds += estimate.seconds;
+      total.bytes += estimate.bytes;
+    }
     const double km2 = map.width() * map.height() * std::pow(map.meters_per_pixel(), 2) / 1e6;
-    std::cerr << "glvl-localize: building the patch index: " << patches
-              << (patches == 1 ? " patch" : " patches") << " of "
-              << index.tiling.size << " " << index.tiling.unit << " over "
+    std::cerr << "glvl-localize: building the patch index: " << total.patches
+              << (total.patches == 1 ? " patch" : " patches") << " of " << index.tiling.size
+              << " " << index.tiling.unit << (levels.size() > 1 ? " in 2 levels" : "") << " over "
               << std::round(km2 * 100) / 100 << " km2 (" << map.width() << " x " << map.height()
-              << " px at " << std::round(map.meters_per_pixel() * 1000) / 1000
-              << " m/px); unwritten blocks of a sparse GeoTIFF are skipped"
-              << (args.index.empty() ? "" : "; saved to " + args.index) << "\n";
+              << " px at " << std::round(map.meters_per_pixel() * 1000) / 1000 << " m/px)";
+    if (total.with_data < total.patches) std::cerr << ", " << total.with_data << " with data";
+    std::cerr << "; about " << HumanSeconds(total.seconds) << " and "
+              << HumanBytes(total.bytes) << " of features on disk (from "
+              << total.sampled << (total.sampled == 1 ? " patch" : " patches")
+              << " read ahead)" << (args.index.empty() ? "" : "; saved to " + args.index) << "\n";
   };
   Localizer localizer(map, config, args.index, [&](std::size_t done, std::size_t total) {
     if (!announced) announce();

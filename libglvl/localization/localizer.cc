@@ -324,12 +324,7 @@ Localizer::Localizer(const GeoMap& map, Config config, const std::string& index_
   };
   // The main level, and the fine one when the index options ask for it (each its own cache file,
   // "<index>-fine.idx", and its own retriever: VLAD learns its vocabulary on its index).
-  std::vector<IndexOptions> level_options = {impl.options.index};
-  if (impl.options.index.fine_upsample > 0) {
-    level_options.push_back(impl.options.index);
-    level_options.back().upsample = impl.options.index.fine_upsample;
-    level_options.back().fine_upsample = 0;
-  }
+  const std::vector<IndexOptions> level_options = impl.options.index.Levels(map);
   impl.index_loaded = true;
   for (std::size_t l = 0; l < level_options.size(); ++l) {
     IndexLevel level;

@@ -90,6 +90,36 @@ std::string FirstDifference(const std::string& a, const std::string& b) {
   }
 }
 
+// Reads `patch` at `scale` map pixels per read pixel and detects its features (off the edge of its
+// valid area, where the mask boundary makes corners): false, with `*features` empty, for a patch
+// without map data. A patch GDAL knows to be empty (a sparse GeoTIFF's unwritten blocks) is not
+// read at all.
+bool ReadPatch(const GeoMap& map, const Patch& patch, double scale, const Detector& detector,
+               cv::Mat* gray, Features* features) {
+  MapPatch pixels;
+  bool has_data = map.MayHaveData(patch.window);
+  if (has_data) {
+    pixels = map.Read(patch.window, ReadGeometry(patch, scale).size);
+    has_data = cv::countNonZero(pixels.mask) > 0;
+  }
+  if (!has_data) {
+    *features = Features();
+    features->norm = detector.Norm();
+    features->descriptors = cv::Mat(0, 0, DescriptorType(detector.Norm()));
+    return false;
+  }
+  *gray = ToGray(pixels.image);
+  cv::Mat mask;
+  cv::erode(pixels.mask, mask, cv::Mat(), cv::Point(-1, -1), 2);
+  *features = detector.Detect(*gray, mask);
+  return true;
+}
+
+// The resolution of an index level: the map's divided by `upsample`, no finer than the minimum.
+double IndexResolution(const GeoMap& map, const IndexOptions& options) {
+  return std::max(map.meters_per_pixel() / options.upsample, options.min_resolution_m);
+}
+
 // One entry of an index file, checked against what Save() writes: keypoints N x 6 floats, N
 // descriptors of the norm's type, a global descriptor 1 x D floats or none, all finite. `where`
 // ("index 'x.idx': patch 3") prefixes the refusal.
@@ -167,6 +197,50 @@ IndexOptions IndexOptions::FromConfig(Config& block) {
   return options;
 }
 
+std::vector<IndexOptions> IndexOptions::Levels(const GeoMap& map) const {
+  std::vector<IndexOptions> levels = {*this};
+  if (fine_upsample > 0) {
+    IndexOptions fine = *this;
+    fine.upsample = fine_upsample;
+    fine.fine_upsample = 0;
+    if (IndexResolution(map, fine) < IndexResolution(map, *this)) levels.push_back(fine);
+  }
+  return levels;
+}
+
+IndexEstimate PatchIndex::Estimate(const GeoMap& map, const IndexOptions& options,
+                                   const Detector& detector, int samples) {
+  ThrowIfInvalid(options);
+  const std::vector<Patch> patches = TileMap(map, options.tiling);
+  std::vector<std::size_t> with_data;
+  for (std::size_t i = 0; i < patches.size(); ++i) {
+    if (map.MayHaveData(patches[i].window)) with_data.push_back(i);
+  }
+  IndexEstimate estimate;
+  estimate.patches = patches.size();
+  estimate.with_data = with_data.size();
+  const std::size_t count = std::min<std::size_t>(std::max(samples, 0), with_data.size());
+  if (count == 0) return estimate;
+  const double scale = IndexResolution(map, options) / map.meters_per_pixel();
+  double seconds = 0, bytes = 0;
+  for (std::size_t s = 0; s < count; ++s) {
+    // Evenly spread: the middle of each of `count` equal runs of the patches with data.
+    const Patch& patch = patches[with_data[(2 * s + 1) * with_data.size() / (2 * count)]];
+    Timer timer;
+    cv::Mat gray;
+    Features features;
+    ReadPatch(map, patch, scale, detector, &gray, &features);
+    seconds += timer.Seconds();
+    // As Save() writes them: a keypoint is 6 floats, a descriptor its row.
+    bytes += features.size() * 6.0 * sizeof(float) +
+             features.descriptors.total() * features.descriptors.elemSize();
+  }
+  estimate.sampled = static_cast<int>(count);
+  estimate.seconds = seconds / count * with_data.size();
+  estimate.bytes = bytes / count * with_data.size();
+  return estimate;
+}
+
 std::string PatchIndex::Signature(const GeoMap& map, const IndexOptions& options,
                                   const std::string& detector_yaml,
                                   const std::string& retriever_yaml) {
@@ -193,8 +267,7 @@ PatchIndex PatchIndex::Build(const GeoMap& map, const IndexOptions& options,
   Timer timer;
   PatchIndex index;
   index.signature_ = signature;
-  index.resolution_m_ =
-      std::max(map.meters_per_pixel() / options.upsample, options.min_resolution_m);
+  index.resolution_m_ = IndexResolution(map, options);
   index.scale_ = index.resolution_m_ / map.meters_per_pixel();
   const std::vector<Patch> patches = TileMap(map, options.tiling);
   GLVL_CHECK_ARG(options.max_patches == 0 ||
@@ -214,23 +287,7 @@ PatchIndex PatchIndex::Build(const GeoMap& map, const IndexOptions& options,
   for (std::size_t i = 0; i < patches.size(); ++i) {
     Entry entry;
     entry.patch = patches[i];
-    // A patch GDAL knows to be empty (a sparse GeoTIFF's unwritten blocks) is not read at all.
-    entry.empty = !map.MayHaveData(patches[i].window);
-    MapPatch pixels;
-    if (!entry.empty) {
-      pixels = map.Read(patches[i].window, ReadGeometry(patches[i], index.scale_).size);
-      entry.empty = cv::countNonZero(pixels.mask) == 0;
-    }
-    if (!entry.empty) {
-      grays[i] = ToGray(pixels.image);
-      // Keep features off the edge of the valid area, where the mask boundary makes corners.
-      cv::Mat mask;
-      cv::erode(pixels.mask, mask, cv::Mat(), cv::Point(-1, -1), 2);
-      features[i] = detector.Detect(grays[i], mask);
-    } else {
-      features[i].norm = detector.Norm();
-      features[i].descriptors = cv::Mat(0, 0, DescriptorType(detector.Norm()));
-    }
+    entry.empty = !ReadPatch(map, patches[i], index.scale_, detector, &grays[i], &features[i]);
     index.entries_.push_back(std::move(entry));
     if (progress) progress(i + 1, total);
   }

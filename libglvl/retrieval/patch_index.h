@@ -50,6 +50,19 @@ struct IndexOptions {
   bool IsValid(std::string* error) const;
   // Reads the fields and a `tiling` block.
   static IndexOptions FromConfig(Config& block);
+  // The options of each level the Localizer builds for `map`: these, and with fine_upsample > 0
+  // the fine level (upsample = fine_upsample, no further level) unless min_resolution_m makes it
+  // as coarse as the main one (a map finer than min_resolution_m: both would be the same index).
+  std::vector<IndexOptions> Levels(const GeoMap& map) const;
+};
+
+// What building an index will take, extrapolated from a few of its patches (PatchIndex::Estimate).
+struct IndexEstimate {
+  std::size_t patches = 0;    // the tiling's
+  std::size_t with_data = 0;  // those GDAL does not know to be empty (GeoMap::MayHaveData)
+  int sampled = 0;            // patches read and detected for the estimate
+  double seconds = 0;         // reading and detecting every patch with data, about
+  double bytes = 0;           // the local features the index file holds, about
 };
 
 // One ranked patch.
@@ -73,6 +86,13 @@ class PatchIndex {
   static PatchIndex Build(const GeoMap& map, const IndexOptions& options, const Detector& detector,
                           GlobalDescriptor* retriever, const std::string& signature,
                           const ProgressCallback& progress = {});
+
+  // Reads and detects up to `samples` patches, spread evenly over those that may have data, and
+  // extrapolates the build's time (the reading and detection, most of it; a learning retriever's
+  // training and the global descriptors come on top) and the size of its local features on disk.
+  // Costs `samples` patches of the build; nothing is kept.
+  static IndexEstimate Estimate(const GeoMap& map, const IndexOptions& options,
+                                const Detector& detector, int samples = 8);
 
   // Loads an index saved by Save(). Throws std::invalid_argument when the file was built for
   // another map, tiling, detector or retriever than `signature` describes (the message shows

@@ -5,6 +5,8 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <iomanip>
+#include <sstream>
 
 namespace glvl {
 
@@ -35,6 +37,38 @@ bool ParseDouble(const std::string& text, double* value) {
   if (errno != 0 || end != trimmed.c_str() + trimmed.size() || !std::isfinite(parsed)) return false;
   *value = parsed;
   return true;
+}
+
+namespace {
+
+// `value` to two significant figures below 10, as a whole number from 10 up, then `unit`.
+std::string TwoFigures(double value, const char* unit) {
+  std::ostringstream out;
+  if (value < 10) {
+    out << std::setprecision(2) << value;
+  } else {
+    out << std::fixed << std::setprecision(0) << value;
+  }
+  out << " " << unit;
+  return out.str();
+}
+
+}  // namespace
+
+std::string HumanSeconds(double seconds) {
+  if (seconds < 60) return TwoFigures(seconds, "s");
+  if (seconds < 3600) return TwoFigures(seconds / 60, "min");
+  return TwoFigures(seconds / 3600, "h");
+}
+
+std::string HumanBytes(double bytes) {
+  static const char* const kUnits[] = {"B", "kB", "MB", "GB", "TB"};
+  int unit = 0;
+  while (bytes >= 1000 && unit < 4) {
+    bytes /= 1000;
+    ++unit;
+  }
+  return TwoFigures(bytes, kUnits[unit]);
 }
 
 }  // namespace glvl

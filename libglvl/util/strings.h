@@ -33,4 +33,10 @@ bool EndsWithNoCase(const std::string& text, const std::string& suffix);
 // leaving *value unchanged, on an empty string, trailing characters, overflow, NaN or infinity.
 bool ParseDouble(const std::string& text, double* value);
 
+// A duration for people, two significant figures below 10, whole from 10 up: "0.5 s", "45 s",
+// "3.5 min", "12 h".
+std::string HumanSeconds(double seconds);
+// A size for people in powers of 1000, figures as HumanSeconds(): "640 kB", "1.2 GB".
+std::string HumanBytes(double bytes);
+
 }  // namespace glvl

@@ -83,6 +83,37 @@ TEST_CASE("PatchIndex: a map of more patches than index.max_patches is refused u
                     "IndexOptions.max_patches = -1, must be >= 0");
 }
 
+TEST_CASE("PatchIndex::Estimate: from every patch, the features' bytes of the build exactly",
+          "[retrieval]") {
+  Fixture f;
+  const PatchIndex index =
+      PatchIndex::Build(f.map, f.options, *f.detector, f.retriever.get(), f.Signature());
+  double bytes = 0;
+  for (const PatchIndex::Entry& entry : index.entries()) {
+    bytes += entry.features.size() * 24.0 + entry.features.descriptors.total() * 4.0;
+  }
+  const IndexEstimate all = PatchIndex::Estimate(f.map, f.options, *f.detector, 100);
+  CHECK(all.patches == 35);
+  CHECK(all.with_data == 35);
+  CHECK(all.sampled == 35);  // no more than there are
+  CHECK(all.bytes == Approx(bytes));
+  CHECK(all.seconds > 0);
+  const IndexEstimate few = PatchIndex::Estimate(f.map, f.options, *f.detector, 3);
+  CHECK(few.sampled == 3);
+  CHECK(few.bytes == Approx(bytes).epsilon(0.3));  // the map's texture is uniform
+  CHECK(PatchIndex::Estimate(f.map, f.options, *f.detector, 0).sampled == 0);
+  // The fine level's options: 0.5 m/px read at 0.25 m/px; none when min_resolution_m (0.5)
+  // would make it the main level again.
+  f.options.fine_upsample = 2;
+  CHECK(f.options.Levels(f.map).size() == 1);
+  f.options.min_resolution_m = 0.25;
+  const std::vector<IndexOptions> levels = f.options.Levels(f.map);
+  REQUIRE(levels.size() == 2);
+  CHECK(levels[1].upsample == 2);
+  CHECK(levels[1].fine_upsample == 0);
+  CHECK(levels[0].upsample == 1);
+}
+
 TEST_CASE("PatchIndex: the empty blocks of a sparse map are not read", "[retrieval]") {
   // 8192 x 8192 px (16 km2 at 0.5 m/px), data in one 256 px block: 256 patches of 512 px, of
   // which only the one holding the block is read and described.
@@ -106,6 +137,11 @@ TEST_CASE("PatchIndex: the empty blocks of a sparse map are not read", "[retriev
     }
   }
   CHECK(with_data == 1);
+  // The estimate counts, and samples, only that patch.
+  const IndexEstimate estimate = PatchIndex::Estimate(map, options, *detector);
+  CHECK(estimate.patches == 256);
+  CHECK(estimate.with_data == 1);
+  CHECK(estimate.sampled == 1);
 }
 
 TEST_CASE("PatchIndex: save and load round trip exactly", "[retrieval]") {
