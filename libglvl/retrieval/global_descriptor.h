@@ -35,6 +35,10 @@ class GlobalDescriptor {
   // Learns from the local features of the map's patches; deterministic for a given `seed`.
   virtual void Train(const std::vector<Features>& /*patch_features*/, int /*seed*/) {}
 
+  // False when Describe() reads only the local features, never the image (VLAD): an index build
+  // then keeps no patch pixels for the pass after Train().
+  virtual bool DescribesPixels() const { return true; }
+
   // Describes one image (8-bit gray) given its local features: an L2-normalised CV_32F row, so
   // that the dot product of two descriptors is their cosine similarity. An empty Mat means the
   // retriever does not rank: every patch is a candidate.

@@ -120,6 +120,31 @@ double IndexResolution(const GeoMap& map, const IndexOptions& options) {
   return std::max(map.meters_per_pixel() / options.upsample, options.min_resolution_m);
 }
 
+// The entries' global descriptors as the rows of one matrix, for TopK(): zeros for an entry
+// without one; empty when none has one (an exhaustive retriever). Descriptors of different
+// lengths (a damaged file, a retriever that changes its mind) throw std::runtime_error naming
+// `where` and the patches.
+cv::Mat StackDescriptors(const std::vector<PatchIndex::Entry>& entries,
+                         const std::string& where) {
+  cv::Mat stacked;
+  int first = -1;
+  for (std::size_t i = 0; i < entries.size(); ++i) {
+    const cv::Mat& descriptor = entries[i].descriptor;
+    if (descriptor.empty()) continue;
+    if (stacked.empty()) {
+      first = static_cast<int>(i);
+      stacked = cv::Mat::zeros(static_cast<int>(entries.size()), descriptor.cols, CV_32F);
+    }
+    GLVL_CHECK_IO(descriptor.rows == 1 && descriptor.cols == stacked.cols &&
+                      descriptor.type() == CV_32F,
+                  where << ": patch " << i << " has a global descriptor of " << descriptor.rows
+                        << " x " << descriptor.cols << " values, patch " << first << " one of "
+                        << stacked.cols << " floats");
+    descriptor.copyTo(stacked.row(static_cast<int>(i)));
+  }
+  return stacked;
+}
+
 // One entry of an index file, checked against what Save() writes: keypoints N x 6 floats, N
 // descriptors of the norm's type, a global descriptor 1 x D floats or none, all finite. `where`
 // ("index 'x.idx': patch 3") prefixes the refusal.
@@ -281,40 +306,41 @@ PatchIndex PatchIndex::Build(const GeoMap& map, const IndexOptions& options,
                          << options.max_patches
                          << ": raise it (0: no limit), use a coarser index.tiling, or crop the "
                             "map");
-  std::vector<cv::Mat> grays(patches.size());
+  // A retriever that learns from the map (VLAD) describes in a second pass, after Train(); the
+  // patches' pixels are kept for it only when it describes pixels. Otherwise each patch is
+  // described as soon as it is read, so the build holds no map pixels beyond the patch at hand,
+  // only the features that the index keeps anyway.
+  const bool two_passes = retriever->NeedsTraining();
+  const bool keep_pixels = two_passes && retriever->DescribesPixels();
+  std::vector<cv::Mat> grays(keep_pixels ? patches.size() : 0);
   std::vector<Features> features(patches.size());
-  const std::size_t total = patches.size() * (retriever->NeedsTraining() ? 2 : 1);
+  const std::size_t total = patches.size() * (two_passes ? 2 : 1);
   for (std::size_t i = 0; i < patches.size(); ++i) {
     Entry entry;
     entry.patch = patches[i];
-    entry.empty = !ReadPatch(map, patches[i], index.scale_, detector, &grays[i], &features[i]);
+    cv::Mat gray;
+    entry.empty = !ReadPatch(map, patches[i], index.scale_, detector, &gray, &features[i]);
+    if (!entry.empty && !two_passes) entry.descriptor = retriever->Describe(gray, features[i]);
+    if (keep_pixels) grays[i] = std::move(gray);
     index.entries_.push_back(std::move(entry));
     if (progress) progress(i + 1, total);
   }
-  if (retriever->NeedsTraining()) retriever->Train(features, options.seed);
+  if (two_passes) {
+    retriever->Train(features, options.seed);
+    for (std::size_t i = 0; i < patches.size(); ++i) {
+      Entry& entry = index.entries_[i];
+      if (!entry.empty) {
+        entry.descriptor = retriever->Describe(keep_pixels ? grays[i] : cv::Mat(), features[i]);
+      }
+      if (progress) progress(patches.size() + i + 1, total);
+    }
+  }
   for (std::size_t i = 0; i < patches.size(); ++i) {
     Entry& entry = index.entries_[i];
-    if (!entry.empty) entry.descriptor = retriever->Describe(grays[i], features[i]);
     ToMapPixels(entry.patch, ReadGeometry(entry.patch, index.scale_), &features[i]);
     entry.features = std::move(features[i]);
-    if (progress && retriever->NeedsTraining()) progress(patches.size() + i + 1, total);
   }
-  // One matrix of descriptors for TopK.
-  for (const Entry& entry : index.entries_) {
-    if (!entry.descriptor.empty()) {
-      index.descriptors_.create(static_cast<int>(index.entries_.size()), entry.descriptor.cols,
-                                CV_32F);
-      break;
-    }
-  }
-  if (!index.descriptors_.empty()) {
-    index.descriptors_.setTo(0);
-    for (std::size_t i = 0; i < index.entries_.size(); ++i) {
-      if (!index.entries_[i].descriptor.empty()) {
-        index.entries_[i].descriptor.copyTo(index.descriptors_.row(static_cast<int>(i)));
-      }
-    }
-  }
+  index.descriptors_ = StackDescriptors(index.entries_, "retriever '" + retriever->Name() + "'");
   index.build_seconds_ = timer.Seconds();
   return index;
 }
@@ -370,24 +396,10 @@ PatchIndex PatchIndex::Load(const std::string& path, const GeoMap& map, const In
   for (int i = 0; i < count; ++i) {
     index.entries_.push_back(ReadEntry(&in, patches[i], GLVL_MESSAGE("index '" << path
                                                                      << "': patch " << i)));
-    const cv::Mat& descriptor = index.entries_.back().descriptor;
-    const cv::Mat& first = index.entries_.front().descriptor;
-    GLVL_CHECK_IO(descriptor.empty() || first.empty() || descriptor.cols == first.cols,
-                  "index '" << path << "' is corrupt (patch " << i << ": a global descriptor of "
-                            << descriptor.cols << " values, patch 0's has " << first.cols << ")");
   }
   retriever->Load(&in);
   GLVL_CHECK_IO(in.AtEnd(), "index '" << path << "' has trailing data; it is corrupt");
-  for (const Entry& entry : index.entries_) {
-    if (!entry.descriptor.empty()) {
-      index.descriptors_ = cv::Mat::zeros(count, entry.descriptor.cols, CV_32F);
-      break;
-    }
-  }
-  for (int i = 0; i < count && !index.descriptors_.empty(); ++i) {
-    if (!index.entries_[i].descriptor.empty())
-      index.entries_[i].descriptor.copyTo(index.descriptors_.row(i));
-  }
+  index.descriptors_ = StackDescriptors(index.entries_, "index '" + path + "' is corrupt");
   return index;
 }
 

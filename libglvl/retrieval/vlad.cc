@@ -57,6 +57,7 @@ class Vlad : public GlobalDescriptor {
 
   std::string Name() const override { return "vlad"; }
   bool NeedsTraining() const override { return true; }
+  bool DescribesPixels() const override { return false; }
 
   void Train(const std::vector<Features>& patch_features, int seed) override {
     // Sample descriptors uniformly over all patches, reproducibly.

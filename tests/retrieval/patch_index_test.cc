@@ -65,6 +65,40 @@ TEST_CASE("PatchIndex: patches, features in map pixels and self-retrieval", "[re
   CHECK(all[7].patch == 7);
 }
 
+// A retriever that records what Describe() is given: its descriptor is (1, image pixels).
+class RecordingRetriever : public GlobalDescriptor {
+ public:
+  RecordingRetriever(bool trains, bool pixels) : trains_(trains), pixels_(pixels) {}
+  std::string Name() const override { return "recording"; }
+  bool NeedsTraining() const override { return trains_; }
+  bool DescribesPixels() const override { return pixels_; }
+  void Train(const std::vector<Features>& patches, int) override { trained_on = patches.size(); }
+  cv::Mat Describe(const cv::Mat& image, const Features&) const override {
+    ++described;
+    return (cv::Mat_<float>(1, 2) << 1.f, static_cast<float>(image.total()));
+  }
+  std::size_t trained_on = 0;
+  mutable int described = 0;
+
+ private:
+  bool trains_, pixels_;
+};
+
+TEST_CASE("PatchIndex: the build gives Describe() the patch's pixels only when it reads them",
+          "[retrieval]") {
+  Fixture f;
+  for (const auto& [trains, pixels] : {std::pair{false, true}, {true, true}, {true, false}}) {
+    RecordingRetriever retriever(trains, pixels);
+    const PatchIndex index = PatchIndex::Build(f.map, f.options, *f.detector, &retriever, "x");
+    CHECK(retriever.trained_on == (trains ? 35u : 0u));
+    CHECK(retriever.described == 35);
+    // 200 x 200 px patches at the index resolution (0.5 m/px): 40000 pixels, or none at all.
+    for (const PatchIndex::Entry& entry : index.entries()) {
+      CHECK(entry.descriptor.at<float>(1) == (pixels ? 40000.f : 0.f));
+    }
+  }
+}
+
 TEST_CASE("PatchIndex: a map of more patches than index.max_patches is refused up front",
           "[retrieval]") {
   Fixture f;
