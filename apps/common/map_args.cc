@@ -1,5 +1,8 @@
 #include "apps/common/map_args.h"
 
+#include <cpl_conv.h>
+#include <gdal.h>
+
 #include <vector>
 
 #include "libglvl/util/check.h"
@@ -22,7 +25,15 @@ void MapArgs::AddTo(CLI::App* command) {
                       "(lower-left and upper-right, WGS 84 degrees)");
 }
 
+long long SetToolGdalCache() {
+  if (CPLGetConfigOption("GDAL_CACHEMAX", nullptr) == nullptr) {
+    GDALSetCacheMax64(kToolGdalCacheBytes);
+  }
+  return GDALGetCacheMax64();
+}
+
 GeoMap MapArgs::Open() const {
+  SetToolGdalCache();
   if (corners.empty()) return GeoMap::Open(map, GeoMapOptions{crs});
   GLVL_CHECK_ARG(crs.empty(), "--map-crs and --map-corners exclude each other: corners are WGS 84");
   std::vector<double> values;

@@ -48,6 +48,7 @@ std::function<int()> AddInfoCommand(CLI::App* app) {
       std::printf("tiles       %d listed, %zu missing (holes in the map)%s%s\n", map.tile_count(),
                   missing.size(), missing.empty() ? "" : ": ", Join(missing).c_str());
     }
+    std::printf("gdal cache  %lld MiB (GDAL_CACHEMAX to change it)\n", SetToolGdalCache() >> 20);
     return 0;
   };
 }

@@ -29,6 +29,9 @@ case "$case_name" in
   info)
     expect 0 "WGS 84 / UTM zone 15N \(EPSG:32615\)" "$localize" info --map "$data/map/odm_orthophoto.tif"
     expect 0 "resolution  0\.50[0-9]* m/px" "$localize" info --map "$data/map/odm_orthophoto.tif"
+    # The tools' GDAL block cache: 512 MiB, unless GDAL_CACHEMAX says otherwise.
+    expect 0 "gdal cache  512 MiB" "$localize" info --map "$data/map/odm_orthophoto.tif"
+    GDAL_CACHEMAX=64 expect 0 "gdal cache  64 MiB" "$localize" info --map "$data/map/odm_orthophoto.tif"
     expect 2 "error: map '.*absent.tif': no such file" "$localize" info --map "$work/absent.tif"
     printf 'not a tiff' > "$work/corrupt.tif"
     expect 2 "corrupt.tif': not a readable raster" "$localize" info --map "$work/corrupt.tif"
