@@ -29,34 +29,46 @@ std::string RejectionReason(const Fix& fix, double min_confidence) {
 
 }  // namespace
 
-Localizer::Localizer(const GeoMap& map, Config config, const std::string& index_path,
-                     const ProgressCallback& progress)
-    : impl_(std::make_unique<Impl>(map)) {
-  Impl& impl = *impl_;
+LocalizerComponents LocalizerComponents::FromConfig(Config& config) {
+  LocalizerComponents components;
   Config detector_block = config.Block("detector");
-  impl.detector = DetectorRegistry().Create(detector_block);
+  components.detector = DetectorRegistry().Create(detector_block);
   Config matcher_block = config.Block("matcher");
-  impl.matcher = MatcherRegistry().Create(matcher_block);
+  components.matcher = MatcherRegistry().Create(matcher_block);
   Config retriever_block = config.Block("retriever");
-  impl.retriever = GlobalDescriptorRegistry().Create(retriever_block);
-  impl.options = LocalizerOptions::FromConfig(config);
-  if (impl.options.screen_keep > 0) {
-    // Mutual nearest neighbours without a ratio test unless the config names another matcher.
+  components.retriever = GlobalDescriptorRegistry().Create(retriever_block);
+  components.options = LocalizerOptions::FromConfig(config);
+  if (components.options.screen_keep > 0) {
     Config block = config.Block("screen").Block("matcher");
     if (!block.Has("name")) {
       block.Set("name", std::string("bruteforce"));
       if (!block.Has("ratio")) block.Set("ratio", 1.0);
       if (!block.Has("mutual")) block.Set("mutual", true);
     }
-    impl.screen_matcher = MatcherRegistry().Create(block);
+    components.screen_matcher = MatcherRegistry().Create(block);
   }
-  const cv::Point2d map_centre((map.width() - 1) / 2.0, (map.height() - 1) / 2.0);
-  impl.map_up_deg = GeodesicAzimuth(map.PixelToWgs84(map_centre),
-                                    map.PixelToWgs84(map_centre + cv::Point2d(0, -10)));
   config.Accept("preset");  // the name of the preset it was resolved from (ResolveConfig())
   config.Accept("tracking");  // the flight runner's (TrackingOptions, libglvl/tracking)
   config.CheckNoUnknownKeys();
+  return components;
+}
+
+Localizer::Localizer(const GeoMap& map, Config config, const std::string& index_path,
+                     const ProgressCallback& progress)
+    : impl_(std::make_unique<Impl>(map)) {
+  Impl& impl = *impl_;
+  LocalizerComponents components = LocalizerComponents::FromConfig(config);
+  impl.detector = std::move(components.detector);
+  impl.matcher = std::move(components.matcher);
+  impl.screen_matcher = std::move(components.screen_matcher);
+  impl.retriever = std::move(components.retriever);
+  impl.options = components.options;
+  const cv::Point2d map_centre((map.width() - 1) / 2.0, (map.height() - 1) / 2.0);
+  impl.map_up_deg = GeodesicAzimuth(map.PixelToWgs84(map_centre),
+                                    map.PixelToWgs84(map_centre + cv::Point2d(0, -10)));
   impl.config = config;
+  const Config detector_block = config.Block("detector");
+  const Config retriever_block = config.Block("retriever");
   // The config blocks, and for learned plugins the model files they load.
   const auto described = [](const Config& block, const std::string& fingerprint) {
     return block.ToYaml() + (fingerprint.empty() ? "" : "fingerprint: " + fingerprint + "\n");

@@ -160,6 +160,24 @@ std::optional<Camera> FrameCamera(const FrameInput& frame, const cv::Size& size)
 // the image centre without one. Throws std::invalid_argument when the aspect ratios differ.
 cv::Point2d PrincipalPoint(const std::optional<Camera>& camera, const cv::Size& size);
 
+// What a full config makes of a Localizer before it sees a map: the plugins, each config block
+// given to its registry, and the options, every block read and checked. Unknown keys anywhere are
+// refused with std::invalid_argument naming the file and key, but for `preset` (the name the
+// config was resolved from) and `tracking` (the flight runner's, TrackingOptions). The Localizer's
+// constructor starts with it; checking a config file needs no more.
+struct LocalizerComponents {
+  std::unique_ptr<Detector> detector;
+  std::unique_ptr<Matcher> matcher;
+  // The screen's matcher (`screen.matcher`, mutual nearest neighbours without a ratio test unless
+  // the config names another), when options.screen_keep > 0.
+  std::unique_ptr<Matcher> screen_matcher;
+  std::unique_ptr<GlobalDescriptor> retriever;  // the main index level's
+  LocalizerOptions options;
+
+  // Reads `config`, writing every default into it (Config::Read()).
+  static LocalizerComponents FromConfig(Config& config);
+};
+
 class Localizer {
  public:
   // Builds the localizer for `map` from a full config (detector, matcher, retriever blocks and
