@@ -50,8 +50,7 @@ std::vector<std::string> EvenSubset(const std::vector<std::string>& names, int c
 // The index resolution the sift preset uses on `map` (the naive baseline reads the map there).
 double SiftIndexResolution(const GeoMap& map) {
   Config config = Preset("sift");
-  const LocalizerOptions options = LocalizerOptions::FromConfig(config);
-  return std::max(map.meters_per_pixel() / options.index.upsample, options.index.min_resolution_m);
+  return LocalizerOptions::FromConfig(config).index.Resolution(map);
 }
 
 std::vector<FrameResult> ToFrameResults(const std::vector<FrameRecord>& records,

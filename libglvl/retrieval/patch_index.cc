@@ -115,11 +115,6 @@ bool ReadPatch(const GeoMap& map, const Patch& patch, double scale, const Detect
   return true;
 }
 
-// The resolution of an index level: the map's divided by `upsample`, no finer than the minimum.
-double IndexResolution(const GeoMap& map, const IndexOptions& options) {
-  return std::max(map.meters_per_pixel() / options.upsample, options.min_resolution_m);
-}
-
 // The entries' global descriptors as the rows of one matrix, for TopK(): zeros for an entry
 // without one; empty when none has one (an exhaustive retriever). Descriptors of different
 // lengths (a damaged file, a retriever that changes its mind) throw std::runtime_error naming
@@ -222,13 +217,17 @@ IndexOptions IndexOptions::FromConfig(Config& block) {
   return options;
 }
 
+double IndexOptions::Resolution(const GeoMap& map) const {
+  return std::max(map.meters_per_pixel() / upsample, min_resolution_m);
+}
+
 std::vector<IndexOptions> IndexOptions::Levels(const GeoMap& map) const {
   std::vector<IndexOptions> levels = {*this};
   if (fine_upsample > 0) {
     IndexOptions fine = *this;
     fine.upsample = fine_upsample;
     fine.fine_upsample = 0;
-    if (IndexResolution(map, fine) < IndexResolution(map, *this)) levels.push_back(fine);
+    if (fine.Resolution(map) < Resolution(map)) levels.push_back(fine);
   }
   return levels;
 }
@@ -246,7 +245,7 @@ IndexEstimate PatchIndex::Estimate(const GeoMap& map, const IndexOptions& option
   estimate.with_data = with_data.size();
   const std::size_t count = std::min<std::size_t>(std::max(samples, 0), with_data.size());
   if (count == 0) return estimate;
-  const double scale = IndexResolution(map, options) / map.meters_per_pixel();
+  const double scale = options.Resolution(map) / map.meters_per_pixel();
   double seconds = 0, bytes = 0;
   for (std::size_t s = 0; s < count; ++s) {
     // Evenly spread: the middle of each of `count` equal runs of the patches with data.
@@ -292,7 +291,7 @@ PatchIndex PatchIndex::Build(const GeoMap& map, const IndexOptions& options,
   Timer timer;
   PatchIndex index;
   index.signature_ = signature;
-  index.resolution_m_ = IndexResolution(map, options);
+  index.resolution_m_ = options.Resolution(map);
   index.scale_ = index.resolution_m_ / map.meters_per_pixel();
   const std::vector<Patch> patches = TileMap(map, options.tiling);
   GLVL_CHECK_ARG(options.max_patches == 0 ||

@@ -50,6 +50,9 @@ struct IndexOptions {
   bool IsValid(std::string* error) const;
   // Reads the fields and a `tiling` block.
   static IndexOptions FromConfig(Config& block);
+  // The index resolution on `map`, metres per index pixel: max(map m/px / upsample,
+  // min_resolution_m).
+  double Resolution(const GeoMap& map) const;
   // The options of each level the Localizer builds for `map`: these, and with fine_upsample > 0
   // the fine level (upsample = fine_upsample, no further level) unless min_resolution_m makes it
   // as coarse as the main one (a map finer than min_resolution_m: both would be the same index).
