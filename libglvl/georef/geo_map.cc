@@ -429,6 +429,13 @@ bool GeoMap::MayHaveData(const cv::Rect& window) const {
   return status != GDAL_DATA_COVERAGE_STATUS_EMPTY;
 }
 
+cv::Mat MapPatch::Gray() const {
+  if (image.channels() == 1) return image;
+  cv::Mat gray;
+  cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
+  return gray;
+}
+
 MapPatch GeoMap::Read(const cv::Rect& window, const cv::Size& size) const {
   GLVL_CHECK_ARG(window.width > 0 && window.height > 0,
                  "map '" << path() << "': empty read window " << window);

@@ -42,6 +42,9 @@ struct MapPatch {
   cv::Mat image;
   // CV_8UC1: 255 where the map has data, 0 outside the map, in holes and where alpha is 0.
   cv::Mat mask;
+
+  // The image as 8-bit gray (itself when it has one channel).
+  cv::Mat Gray() const;
 };
 
 // A bounding box in WGS 84 degrees.

@@ -213,9 +213,9 @@ Attempt Localizer::Impl::TryCandidate(const Matcher& with, const FrameSetup& set
   attempt.retrieval_score = candidate.score;
   attempt.candidates_tried = 1;
   const PatchIndex& index = setup.level->index;
-  const PatchIndex::Entry& entry = index.entries()[candidate.patch];
+  const Features features = index.PatchFeatures(candidate.patch);
   const int min_inliers = options.ransac.min_inliers;
-  if (entry.features.empty()) {
+  if (features.empty()) {
     attempt.reason = "the patch has no features";
     attempt.homography.num_inliers = -1;  // never the best failure to report
     return attempt;
@@ -225,12 +225,11 @@ Attempt Localizer::Impl::TryCandidate(const Matcher& with, const FrameSetup& set
   };
   const std::vector<cv::DMatch> matches = max_features > 0
                                               ? with.Match(first(prepared.features),
-                                                           first(entry.features))
-                                              : with.Match(prepared.features, entry.features);
+                                                           first(features))
+                                              : with.Match(prepared.features, features);
   for (const cv::DMatch& match : matches) {
     attempt.source.push_back(prepared.points[match.queryIdx]);
-    attempt.target.push_back(
-        setup.level->IndexFromMap(entry.features.keypoints[match.trainIdx].pt));
+    attempt.target.push_back(index.geometry().IndexFromMap(features.keypoints[match.trainIdx].pt));
   }
   attempt.matches = static_cast<int>(matches.size());
   HomographyReport& report = attempt.homography;

@@ -138,8 +138,8 @@ FixEvidence Localizer::Impl::Evidence(const FrameSetup& setup, const Attempt& be
                                       const std::vector<Sighting>& sightings) const {
   FixEvidence evidence;
   const PatchIndex& index = setup.level->index;
-  const double s = index.map_pixels_per_index_pixel();
-  const double patch_area = index.entries()[best.candidate_patch].features.extent.area() / (s * s);
+  const double s = index.geometry().scale();
+  const double patch_area = index.entries()[best.candidate_patch].patch.window.area() / (s * s);
   if (patch_area > 0) {
     evidence.log10_nfa = HomographyLog10Nfa(best.source, best.target, H, patch_area);
   }
@@ -235,9 +235,7 @@ Fix Localizer::Localize(const cv::Mat& image, const FrameInput& frame) const {
   if (!std::isfinite(centre_index.x) || !std::isfinite(centre_index.y)) {
     return fail("the homography sends the frame centre to infinity");
   }
-  const double s = level.index.map_pixels_per_index_pixel();
-  const cv::Matx33d map_from_index(s, 0, 0.5 * s - 0.5, 0, s, 0.5 * s - 0.5, 0, 0, 1);
-  fix.map_from_frame = map_from_index * H;
+  fix.map_from_frame = level.index.geometry().MapFromIndexMatrix() * H;
   const FramePose pose = MapFramePose(impl.map, fix.map_from_frame, centre);
   const LatLon& position = pose.position;
   if (frame.meta.prior_lat) {  // a patch can reach into the prior's circle, the fit still not

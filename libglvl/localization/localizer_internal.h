@@ -21,16 +21,6 @@ struct IndexLevel {
   GlobalDescriptor* retriever = nullptr;
   std::unique_ptr<GlobalDescriptor> own_retriever;  // the fine level's
 
-  // Index pixels <-> map pixels (both glvl convention; index pixels are s map pixels wide).
-  cv::Point2d MapFromIndex(const cv::Point2d& p) const {
-    const double s = index.map_pixels_per_index_pixel();
-    return {(p.x + 0.5) * s - 0.5, (p.y + 0.5) * s - 0.5};
-  }
-  cv::Point2d IndexFromMap(const cv::Point2d& p) const {
-    const double s = index.map_pixels_per_index_pixel();
-    return {(p.x + 0.5) / s - 0.5, (p.y + 0.5) / s - 0.5};
-  }
-
   // Each patch's ground radius, metres from its centre to its farthest corner: computed once, on
   // the first frame with a position prior (PriorPatches()), shared by every thread after.
   const std::vector<double>& PatchReach() const {

@@ -15,45 +15,8 @@ namespace glvl {
 namespace {
 
 constexpr char kMagic[] = "GLVLINDX";
-constexpr std::uint32_t kFormatVersion = 2;
-
-// Patch geometry at the index resolution.
-struct PatchRead {
-  cv::Size size;      // pixels read
-  cv::Point2d scale;  // map pixels per read pixel
-};
-
-PatchRead ReadGeometry(const Patch& patch, double scale) {
-  PatchRead read;
-  read.size = cv::Size(std::max(1, static_cast<int>(std::lround(patch.window.width / scale))),
-                       std::max(1, static_cast<int>(std::lround(patch.window.height / scale))));
-  read.scale = {static_cast<double>(patch.window.width) / read.size.width,
-                static_cast<double>(patch.window.height) / read.size.height};
-  return read;
-}
-
-// What a patch's features cover, in map pixels: its window (glvl convention, see Features).
-cv::Rect2d WindowExtent(const Patch& patch) {
-  return {patch.window.x - 0.5, patch.window.y - 0.5, static_cast<double>(patch.window.width),
-          static_cast<double>(patch.window.height)};
-}
-
-// Keypoints of a read patch, moved into map pixel coordinates (see GeoMap::Read()).
-void ToMapPixels(const Patch& patch, const PatchRead& read, Features* features) {
-  features->extent = WindowExtent(patch);
-  for (cv::KeyPoint& keypoint : features->keypoints) {
-    keypoint.pt.x = static_cast<float>(patch.window.x + (keypoint.pt.x + 0.5) * read.scale.x - 0.5);
-    keypoint.pt.y = static_cast<float>(patch.window.y + (keypoint.pt.y + 0.5) * read.scale.y - 0.5);
-    keypoint.size *= static_cast<float>(read.scale.x);
-  }
-}
-
-cv::Mat ToGray(const cv::Mat& image) {
-  if (image.channels() == 1) return image;
-  cv::Mat gray;
-  cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
-  return gray;
-}
+// 3: compact descriptors (CompactDescriptors); 2: descriptors as detected.
+constexpr std::uint32_t kFormatVersion = 3;
 
 cv::Mat KeypointsToMat(const std::vector<cv::KeyPoint>& keypoints) {
   cv::Mat mat(static_cast<int>(keypoints.size()), 6, CV_32F);
@@ -94,12 +57,12 @@ std::string FirstDifference(const std::string& a, const std::string& b) {
 // valid area, where the mask boundary makes corners): false, with `*features` empty, for a patch
 // without map data. A patch GDAL knows to be empty (a sparse GeoTIFF's unwritten blocks) is not
 // read at all.
-bool ReadPatch(const GeoMap& map, const Patch& patch, double scale, const Detector& detector,
-               cv::Mat* gray, Features* features) {
+bool ReadPatch(const GeoMap& map, const Patch& patch, const IndexGeometry& geometry,
+               const Detector& detector, cv::Mat* gray, Features* features) {
   MapPatch pixels;
   bool has_data = map.MayHaveData(patch.window);
   if (has_data) {
-    pixels = map.Read(patch.window, ReadGeometry(patch, scale).size);
+    pixels = map.Read(patch.window, geometry.ReadSize(patch.window));
     has_data = cv::countNonZero(pixels.mask) > 0;
   }
   if (!has_data) {
@@ -108,7 +71,7 @@ bool ReadPatch(const GeoMap& map, const Patch& patch, double scale, const Detect
     features->descriptors = cv::Mat(0, 0, DescriptorType(detector.Norm()));
     return false;
   }
-  *gray = ToGray(pixels.image);
+  *gray = pixels.Gray();
   cv::Mat mask;
   cv::erode(pixels.mask, mask, cv::Mat(), cv::Point(-1, -1), 2);
   *features = detector.Detect(*gray, mask);
@@ -143,30 +106,25 @@ cv::Mat StackDescriptors(const std::vector<PatchIndex::Entry>& entries,
 // One entry of an index file, checked against what Save() writes: keypoints N x 6 floats, N
 // descriptors of the norm's type, a global descriptor 1 x D floats or none, all finite. `where`
 // ("index 'x.idx': patch 3") prefixes the refusal.
-PatchIndex::Entry ReadEntry(BinaryReader* in, const Patch& patch, const std::string& where) {
+PatchIndex::Entry ReadEntry(BinaryReader* in, const Patch& patch, DescriptorNorm norm,
+                            const std::string& where) {
   PatchIndex::Entry entry;
   entry.patch = patch;
   entry.empty = in->ReadI32() != 0;
-  entry.features.norm = in->ReadI32() != 0 ? DescriptorNorm::kHamming : DescriptorNorm::kL2;
   const cv::Mat keypoints = in->ReadMat();
-  cv::Mat descriptors = in->ReadMat();
+  entry.descriptors = CompactDescriptors::Load(in, norm, where);
   cv::Mat descriptor = in->ReadMat();
-  const int type = DescriptorType(entry.features.norm);
   const auto finite = [](const cv::Mat& mat) {
     return mat.empty() || mat.depth() != CV_32F || cv::checkRange(mat);
   };
   GLVL_CHECK_IO((keypoints.rows == 0 || (keypoints.cols == 6 && keypoints.type() == CV_32F)) &&
-                    descriptors.rows == keypoints.rows &&
-                    (descriptors.empty() || descriptors.type() == type) &&
+                    entry.descriptors.rows() == keypoints.rows &&
                     (descriptor.empty() || (descriptor.rows == 1 && descriptor.type() == CV_32F)) &&
-                    finite(keypoints) && finite(descriptors) && finite(descriptor),
+                    finite(keypoints) && finite(descriptor),
                 where << " is corrupt (" << keypoints.rows << " x " << keypoints.cols
-                      << " keypoint values, " << descriptors.rows << " x " << descriptors.cols
-                      << " descriptors, a " << descriptor.rows << " x " << descriptor.cols
-                      << " global descriptor)");
-  entry.features.keypoints = MatToKeypoints(keypoints);
-  entry.features.descriptors = std::move(descriptors);
-  entry.features.extent = WindowExtent(entry.patch);
+                      << " keypoint values, " << entry.descriptors.rows() << " descriptors, a "
+                      << descriptor.rows << " x " << descriptor.cols << " global descriptor)");
+  entry.keypoints = MatToKeypoints(keypoints);
   entry.descriptor = std::move(descriptor);
   return entry;
 }
@@ -245,7 +203,7 @@ IndexEstimate PatchIndex::Estimate(const GeoMap& map, const IndexOptions& option
   estimate.with_data = with_data.size();
   const std::size_t count = std::min<std::size_t>(std::max(samples, 0), with_data.size());
   if (count == 0) return estimate;
-  const double scale = options.Resolution(map) / map.meters_per_pixel();
+  const IndexGeometry geometry(options.Resolution(map) / map.meters_per_pixel());
   double seconds = 0, bytes = 0;
   for (std::size_t s = 0; s < count; ++s) {
     // Evenly spread: the middle of each of `count` equal runs of the patches with data.
@@ -253,11 +211,11 @@ IndexEstimate PatchIndex::Estimate(const GeoMap& map, const IndexOptions& option
     Timer timer;
     cv::Mat gray;
     Features features;
-    ReadPatch(map, patch, scale, detector, &gray, &features);
+    ReadPatch(map, patch, geometry, detector, &gray, &features);
     seconds += timer.Seconds();
-    // As Save() writes them: a keypoint is 6 floats, a descriptor its row.
+    // As Save() writes them: a keypoint is 6 floats, the descriptors their compact bytes.
     bytes += features.size() * 6.0 * sizeof(float) +
-             features.descriptors.total() * features.descriptors.elemSize();
+             CompactDescriptors(features.descriptors, features.norm).bytes();
   }
   estimate.sampled = static_cast<int>(count);
   estimate.seconds = seconds / count * with_data.size();
@@ -292,7 +250,8 @@ PatchIndex PatchIndex::Build(const GeoMap& map, const IndexOptions& options,
   PatchIndex index;
   index.signature_ = signature;
   index.resolution_m_ = options.Resolution(map);
-  index.scale_ = index.resolution_m_ / map.meters_per_pixel();
+  index.geometry_ = IndexGeometry(index.resolution_m_ / map.meters_per_pixel());
+  index.norm_ = detector.Norm();
   const std::vector<Patch> patches = TileMap(map, options.tiling);
   GLVL_CHECK_ARG(options.max_patches == 0 ||
                      patches.size() <= static_cast<std::size_t>(options.max_patches),
@@ -318,7 +277,7 @@ PatchIndex PatchIndex::Build(const GeoMap& map, const IndexOptions& options,
     Entry entry;
     entry.patch = patches[i];
     cv::Mat gray;
-    entry.empty = !ReadPatch(map, patches[i], index.scale_, detector, &gray, &features[i]);
+    entry.empty = !ReadPatch(map, patches[i], index.geometry_, detector, &gray, &features[i]);
     if (!entry.empty && !two_passes) entry.descriptor = retriever->Describe(gray, features[i]);
     if (keep_pixels) grays[i] = std::move(gray);
     index.entries_.push_back(std::move(entry));
@@ -336,8 +295,10 @@ PatchIndex PatchIndex::Build(const GeoMap& map, const IndexOptions& options,
   }
   for (std::size_t i = 0; i < patches.size(); ++i) {
     Entry& entry = index.entries_[i];
-    ToMapPixels(entry.patch, ReadGeometry(entry.patch, index.scale_), &features[i]);
-    entry.features = std::move(features[i]);
+    index.geometry_.ToMapPixels(entry.patch.window, &features[i].keypoints);
+    entry.keypoints = std::move(features[i].keypoints);
+    entry.descriptors = CompactDescriptors(features[i].descriptors, detector.Norm());
+    features[i] = Features();
   }
   index.descriptors_ = StackDescriptors(index.entries_, "retriever '" + retriever->Name() + "'");
   index.build_seconds_ = timer.Seconds();
@@ -350,14 +311,14 @@ void PatchIndex::Save(const std::string& path, const GlobalDescriptor& retriever
   out.WriteU32(kFormatVersion);
   out.WriteString(signature_);
   out.WriteF64(resolution_m_);
-  out.WriteF64(scale_);
+  out.WriteF64(geometry_.scale());
   out.WriteF64(build_seconds_);
+  out.WriteI32(norm_ == DescriptorNorm::kHamming ? 1 : 0);
   out.WriteI32(static_cast<int>(entries_.size()));
   for (const Entry& entry : entries_) {
     out.WriteI32(entry.empty ? 1 : 0);
-    out.WriteI32(entry.features.norm == DescriptorNorm::kHamming ? 1 : 0);
-    out.WriteMat(KeypointsToMat(entry.features.keypoints));
-    out.WriteMat(entry.features.descriptors);
+    out.WriteMat(KeypointsToMat(entry.keypoints));
+    entry.descriptors.Save(&out);
     out.WriteMat(entry.descriptor);
   }
   retriever.Save(&out);
@@ -381,25 +342,39 @@ PatchIndex PatchIndex::Load(const std::string& path, const GeoMap& map, const In
                            << "; rebuild it (a Localizer given this path rebuilds and replaces "
                               "it)");
   index.resolution_m_ = in.ReadF64();
-  index.scale_ = in.ReadF64();
+  const double scale = in.ReadF64();
   index.build_seconds_ = in.ReadF64();
   GLVL_CHECK_IO(std::isfinite(index.resolution_m_) && index.resolution_m_ > 0 &&
-                    std::isfinite(index.scale_) && index.scale_ > 0,
+                    std::isfinite(scale) && scale > 0,
                 "index '" << path << "' is corrupt (resolution " << index.resolution_m_
-                          << " m/px, scale " << index.scale_ << ")");
+                          << " m/px, scale " << scale << ")");
+  index.geometry_ = IndexGeometry(scale);
+  index.norm_ = in.ReadI32() != 0 ? DescriptorNorm::kHamming : DescriptorNorm::kL2;
   const std::vector<Patch> patches = TileMap(map, options.tiling);
   const int count = in.ReadI32();
   GLVL_CHECK_IO(count == static_cast<int>(patches.size()), "index '" << path << "' has " << count
                                                                      << " patches, the tiling "
                                                                      << patches.size());
   for (int i = 0; i < count; ++i) {
-    index.entries_.push_back(ReadEntry(&in, patches[i], GLVL_MESSAGE("index '" << path
-                                                                     << "': patch " << i)));
+    index.entries_.push_back(ReadEntry(&in, patches[i], index.norm_,
+                                       GLVL_MESSAGE("index '" << path << "': patch " << i)));
   }
   retriever->Load(&in);
   GLVL_CHECK_IO(in.AtEnd(), "index '" << path << "' has trailing data; it is corrupt");
   index.descriptors_ = StackDescriptors(index.entries_, "index '" + path + "' is corrupt");
   return index;
+}
+
+Features PatchIndex::PatchFeatures(int patch) const {
+  GLVL_CHECK_ARG(patch >= 0 && patch < static_cast<int>(entries_.size()),
+                 "PatchFeatures: patch " << patch << " of " << entries_.size());
+  const Entry& entry = entries_[patch];
+  Features features;
+  features.keypoints = entry.keypoints;
+  features.descriptors = entry.descriptors.Decode();
+  features.norm = norm_;
+  features.extent = WindowExtent(entry.patch.window);
+  return features;
 }
 
 std::vector<Candidate> PatchIndex::TopK(const cv::Mat& descriptor, int k,

@@ -11,11 +11,13 @@
 #include <string>
 #include <vector>
 
+#include "libglvl/feature/compact_descriptors.h"
 #include "libglvl/feature/detector.h"
 #include "libglvl/feature/features.h"
 #include "libglvl/georef/geo_map.h"
 #include "libglvl/georef/tiling.h"
 #include "libglvl/retrieval/global_descriptor.h"
+#include "libglvl/retrieval/index_geometry.h"
 #include "libglvl/util/config.h"
 #include "libglvl/util/progress.h"
 
@@ -77,8 +79,11 @@ struct Candidate {
 class PatchIndex {
  public:
   struct Entry {
-    Patch patch;         // geometry: window in map pixels, WGS 84 footprint
-    Features features;   // keypoints in map pixel coordinates
+    Patch patch;  // geometry: window in map pixels, WGS 84 footprint
+    // The patch's local features: keypoints in map pixel coordinates, strongest first, and their
+    // descriptors, compact (PatchFeatures() decodes them for a matcher).
+    std::vector<cv::KeyPoint> keypoints;
+    CompactDescriptors descriptors;
     cv::Mat descriptor;  // global descriptor (empty for "exhaustive")
     bool empty = false;  // the patch has no map data (a hole in a tile set): never a candidate
   };
@@ -116,9 +121,12 @@ class PatchIndex {
                               const std::vector<char>& allowed = {}) const;
 
   const std::vector<Entry>& entries() const { return entries_; }
-  // Metres per pixel the patches were read at, and its ratio to the map's pixels.
+  // Patch `patch`'s local features as a detector returns them: keypoints in map pixels, strongest
+  // first, descriptors decoded, extent the patch's window.
+  Features PatchFeatures(int patch) const;
+  // Metres per pixel the patches were read at, and the index <-> map pixel conversions.
   double resolution_m() const { return resolution_m_; }
-  double map_pixels_per_index_pixel() const { return scale_; }
+  const IndexGeometry& geometry() const { return geometry_; }
   // Seconds Build() took (for a loaded index, when it was built).
   double build_seconds() const { return build_seconds_; }
   const std::string& signature() const { return signature_; }
@@ -127,7 +135,8 @@ class PatchIndex {
   std::vector<Entry> entries_;
   cv::Mat descriptors_;  // one row per entry (empty rows for holes), for TopK
   double resolution_m_ = 0;
-  double scale_ = 1;
+  IndexGeometry geometry_;
+  DescriptorNorm norm_ = DescriptorNorm::kL2;
   double build_seconds_ = 0;
   std::string signature_;
 };

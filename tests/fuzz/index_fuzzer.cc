@@ -73,8 +73,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const PatchIndex index =
         PatchIndex::Load(path, setup->map, setup->options, setup->retriever.get(),
                          setup->signature);
-    for (const PatchIndex::Entry& entry : index.entries()) {
+    for (std::size_t i = 0; i < index.entries().size(); ++i) {
+      const PatchIndex::Entry& entry = index.entries()[i];
       if (!entry.descriptor.empty()) index.TopK(entry.descriptor, 1);
+      index.PatchFeatures(static_cast<int>(i));
     }
   });
   return 0;

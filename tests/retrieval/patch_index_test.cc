@@ -42,14 +42,23 @@ TEST_CASE("PatchIndex: patches, features in map pixels and self-retrieval", "[re
   // 800 x 600 px at 0.5 m/px, 200 px patches every 100 px: 7 x 5.
   REQUIRE(index.entries().size() == 35);
   CHECK(index.resolution_m() == Approx(0.5));
-  for (const PatchIndex::Entry& entry : index.entries()) {
+  for (std::size_t i = 0; i < index.entries().size(); ++i) {
+    const PatchIndex::Entry& entry = index.entries()[i];
     CHECK_FALSE(entry.empty);
-    CHECK(entry.features.size() > 30);
-    for (const cv::KeyPoint& keypoint : entry.features.keypoints) {
-      REQUIRE(entry.patch.Contains(keypoint.pt));
+    const Features features = index.PatchFeatures(static_cast<int>(i));
+    CHECK(features.size() > 30);
+    CHECK(features.extent == WindowExtent(entry.patch.window));
+    CHECK(features.descriptors.type() == CV_32F);
+    CHECK(entry.descriptors.rows() == static_cast<int>(features.size()));
+    for (std::size_t k = 0; k < features.size(); ++k) {
+      REQUIRE(entry.patch.Contains(features.keypoints[k].pt));
+      if (k > 0) REQUIRE_FALSE(StrongerKeypoint(features.keypoints[k], features.keypoints[k - 1]));
     }
     CHECK(cv::norm(entry.descriptor) == Approx(1.0).epsilon(1e-5));
   }
+  // The descriptors held are compact: 128 bytes and two floats a SIFT descriptor, not 512 bytes.
+  CHECK(index.entries()[0].descriptors.bytes() ==
+        index.entries()[0].descriptors.rows() * (128 + 2 * sizeof(float)));
   // Each patch's own descriptor retrieves it first.
   int self_first = 0;
   for (std::size_t i = 0; i < index.entries().size(); ++i) {
@@ -124,7 +133,7 @@ TEST_CASE("PatchIndex::Estimate: from every patch, the features' bytes of the bu
       PatchIndex::Build(f.map, f.options, *f.detector, f.retriever.get(), f.Signature());
   double bytes = 0;
   for (const PatchIndex::Entry& entry : index.entries()) {
-    bytes += entry.features.size() * 24.0 + entry.features.descriptors.total() * 4.0;
+    bytes += entry.keypoints.size() * 24.0 + entry.descriptors.bytes();
   }
   const IndexEstimate all = PatchIndex::Estimate(f.map, f.options, *f.detector, 100);
   CHECK(all.patches == 35);
@@ -167,7 +176,7 @@ TEST_CASE("PatchIndex: the empty blocks of a sparse map are not read", "[retriev
     if (!entry.empty) {
       ++with_data;
       CHECK(entry.patch.window.contains({1024, 1024}));
-      CHECK(entry.features.size() > 0);
+      CHECK(entry.keypoints.size() > 0);
     }
   }
   CHECK(with_data == 1);
@@ -188,17 +197,27 @@ TEST_CASE("PatchIndex: save and load round trip exactly", "[retrieval]") {
   const PatchIndex loaded =
       PatchIndex::Load(path, f.map, f.options, retriever.get(), f.Signature());
   REQUIRE(loaded.entries().size() == index.entries().size());
+  CHECK(loaded.geometry().scale() == index.geometry().scale());
   for (std::size_t i = 0; i < index.entries().size(); ++i) {
     const auto& a = index.entries()[i];
     const auto& b = loaded.entries()[i];
-    REQUIRE(a.features.size() == b.features.size());
+    const Features fa = index.PatchFeatures(static_cast<int>(i));
+    const Features fb = loaded.PatchFeatures(static_cast<int>(i));
+    REQUIRE(fa.size() == fb.size());
     CHECK(a.patch.window == b.patch.window);
-    CHECK(cv::norm(a.features.descriptors, b.features.descriptors, cv::NORM_INF) == 0);
+    CHECK(a.empty == b.empty);
+    CHECK(cv::norm(fa.descriptors, fb.descriptors, cv::NORM_INF) == 0);
     CHECK(cv::norm(a.descriptor, b.descriptor, cv::NORM_INF) == 0);
-    CHECK(a.features.keypoints.front().pt == b.features.keypoints.front().pt);
+    for (std::size_t k = 0; k < fa.size(); ++k) {
+      REQUIRE(fa.keypoints[k].pt == fb.keypoints[k].pt);
+      REQUIRE(fa.keypoints[k].size == fb.keypoints[k].size);
+      REQUIRE(fa.keypoints[k].angle == fb.keypoints[k].angle);
+      REQUIRE(fa.keypoints[k].response == fb.keypoints[k].response);
+      REQUIRE(fa.keypoints[k].octave == fb.keypoints[k].octave);
+    }
   }
   // The loaded retriever describes like the one that built the index.
-  const Features& features = index.entries()[3].features;
+  const Features features = index.PatchFeatures(3);
   CHECK(cv::norm(f.retriever->Describe({}, features), retriever->Describe({}, features),
                  cv::NORM_INF) == 0);
 }
@@ -254,12 +273,13 @@ TEST_CASE("PatchIndex: a corrupt or foreign file is an I/O error", "[retrieval]"
   GLVL_CHECK_THROWS(PatchIndex::Load(f.dir.File("absent.glvl"), f.map, f.options, f.retriever.get(),
                                      f.Signature()),
                     std::runtime_error, "cannot read");
-  // Patch 0's keypoints (after the header, three doubles, the count, two flags, rows and cols)
-  // said to be ints (CV_32S, as large as floats) instead of floats: refused, naming the patch.
+  // Patch 0's keypoints (after the header: three doubles, the norm, the count, the empty flag,
+  // then the matrix's rows and cols) said to be ints (CV_32S, as large as floats) instead of
+  // floats: refused, naming the patch.
   std::uint32_t magic_size = 0;
   bytes.copy(reinterpret_cast<char*>(&magic_size), 4);
   const std::size_t type_at =
-      4 + magic_size + 4 + 4 + f.Signature().size() + 3 * 8 + 4 + 2 * 4 + 2 * 4;
+      4 + magic_size + 4 + 4 + f.Signature().size() + 3 * 8 + 4 + 4 + 4 + 2 * 4;
   std::string damaged = bytes;
   const std::int32_t ints = CV_32S;
   damaged.replace(type_at, 4, reinterpret_cast<const char*>(&ints), 4);

@@ -1,0 +1,82 @@
+#include "libglvl/feature/compact_descriptors.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "libglvl/util/check.h"
+
+namespace glvl {
+
+CompactDescriptors::CompactDescriptors(const cv::Mat& descriptors, DescriptorNorm norm)
+    : norm_(norm) {
+  GLVL_CHECK_ARG(descriptors.empty() || descriptors.type() == DescriptorType(norm),
+                 "CompactDescriptors: " << DescriptorNormName(norm) << " descriptors must be of "
+                                        << "type " << DescriptorType(norm) << ", got "
+                                        << descriptors.type());
+  if (norm == DescriptorNorm::kHamming) {
+    codes_ = descriptors.empty() ? cv::Mat(0, descriptors.cols, CV_8U) : descriptors.clone();
+    return;
+  }
+  codes_.create(descriptors.rows, descriptors.cols, CV_8U);
+  ranges_.create(descriptors.rows, 2, CV_32F);
+  for (int r = 0; r < descriptors.rows; ++r) {
+    const float* values = descriptors.ptr<float>(r);
+    const auto [low, high] = std::minmax_element(values, values + descriptors.cols);
+    const float step = (*high - *low) / 255.f;
+    const float inverse = step > 0 ? 1.f / step : 0.f;
+    uchar* codes = codes_.ptr<uchar>(r);
+    for (int c = 0; c < descriptors.cols; ++c) {
+      codes[c] = cv::saturate_cast<uchar>((values[c] - *low) * inverse);
+    }
+    ranges_.at<float>(r, 0) = *low;
+    ranges_.at<float>(r, 1) = step;
+  }
+}
+
+void CompactDescriptors::DecodeRow(int row, cv::Mat out) const {
+  const uchar* codes = codes_.ptr<uchar>(row);
+  if (norm_ == DescriptorNorm::kHamming) {
+    std::copy(codes, codes + codes_.cols, out.ptr<uchar>());
+    return;
+  }
+  const float low = ranges_.at<float>(row, 0), step = ranges_.at<float>(row, 1);
+  float* values = out.ptr<float>();
+  for (int c = 0; c < codes_.cols; ++c) values[c] = low + step * codes[c];
+}
+
+cv::Mat CompactDescriptors::Decode() const {
+  cv::Mat decoded(codes_.rows, codes_.cols, DescriptorType(norm_));
+  for (int r = 0; r < codes_.rows; ++r) DecodeRow(r, decoded.row(r));
+  return decoded;
+}
+
+void CompactDescriptors::Save(BinaryWriter* out) const {
+  out->WriteMat(codes_);
+  out->WriteMat(ranges_);
+}
+
+CompactDescriptors CompactDescriptors::Load(BinaryReader* in, DescriptorNorm norm,
+                                            const std::string& where) {
+  CompactDescriptors compact;
+  compact.norm_ = norm;
+  compact.codes_ = in->ReadMat();
+  compact.ranges_ = in->ReadMat();
+  const cv::Mat& codes = compact.codes_;
+  const cv::Mat& ranges = compact.ranges_;
+  const bool ranges_ok =
+      norm == DescriptorNorm::kHamming
+          ? ranges.empty()
+          : codes.rows == 0 || (ranges.rows == codes.rows && ranges.cols == 2 &&
+                                ranges.type() == CV_32F && cv::checkRange(ranges));
+  GLVL_CHECK_IO((codes.rows == 0 || codes.type() == CV_8U) && ranges_ok,
+                where << " is corrupt (" << codes.rows << " x " << codes.cols
+                      << " descriptor codes, " << ranges.rows << " x " << ranges.cols
+                      << " ranges for " << DescriptorNormName(norm) << " descriptors)");
+  if (codes.rows == 0) {
+    compact.codes_ = cv::Mat(0, codes.cols, CV_8U);
+    if (norm == DescriptorNorm::kL2) compact.ranges_ = cv::Mat(0, 2, CV_32F);
+  }
+  return compact;
+}
+
+}  // namespace glvl

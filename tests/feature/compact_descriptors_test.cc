@@ -1,0 +1,73 @@
+#include "libglvl/feature/compact_descriptors.h"
+
+#include <stdexcept>
+
+#include "tests/test_util.h"
+
+namespace glvl {
+namespace {
+
+TEST_CASE("CompactDescriptors: float rows within half a step, binary rows exact", "[feature]") {
+  cv::Mat floats(50, 128, CV_32F);
+  cv::randu(floats, -0.3, 0.7);
+  floats.row(7).setTo(0.25f);  // a constant row: step 0, decoded exactly
+  const CompactDescriptors compact(floats, DescriptorNorm::kL2);
+  CHECK(compact.rows() == 50);
+  CHECK(compact.cols() == 128);
+  CHECK(compact.bytes() == 50 * (128 + 2 * sizeof(float)));  // a quarter of 50 x 512, and more
+  const cv::Mat decoded = compact.Decode();
+  REQUIRE(decoded.type() == CV_32F);
+  for (int r = 0; r < floats.rows; ++r) {
+    double low, high;
+    cv::minMaxLoc(floats.row(r), &low, &high);
+    const double step = (high - low) / 255;
+    CHECK(cv::norm(floats.row(r), decoded.row(r), cv::NORM_INF) <= step / 2 + 1e-6);
+  }
+  CHECK(cv::norm(decoded.row(7), cv::Mat(1, 128, CV_32F, cv::Scalar(0.25f)), cv::NORM_INF) == 0);
+  // One row into a row of another matrix.
+  cv::Mat row(1, 128, CV_32F);
+  compact.DecodeRow(3, row);
+  CHECK(cv::norm(row, decoded.row(3), cv::NORM_INF) == 0);
+
+  cv::Mat bits(20, 32, CV_8U);
+  cv::randu(bits, 0, 256);
+  const CompactDescriptors binary(bits, DescriptorNorm::kHamming);
+  CHECK(binary.bytes() == 20 * 32);
+  CHECK(cv::norm(binary.Decode(), bits, cv::NORM_INF) == 0);
+
+  GLVL_CHECK_THROWS(CompactDescriptors(bits, DescriptorNorm::kL2), std::invalid_argument,
+                    "L2 descriptors must be of type 5, got 0");
+}
+
+TEST_CASE("CompactDescriptors: save and load round trip exactly; damage is refused", "[feature]") {
+  test::TempDir dir;
+  cv::Mat floats(10, 64, CV_32F);
+  cv::randn(floats, 0, 0.1);
+  const CompactDescriptors compact(floats, DescriptorNorm::kL2);
+  {
+    BinaryWriter out(dir.File("c.bin"));
+    compact.Save(&out);
+    CompactDescriptors(cv::Mat(0, 64, CV_32F), DescriptorNorm::kL2).Save(&out);
+    // Ranges of the wrong shape for 10 rows.
+    out.WriteMat(cv::Mat(10, 64, CV_8U, cv::Scalar(1)));
+    out.WriteMat(cv::Mat(9, 2, CV_32F, cv::Scalar(1)));
+    out.Close();
+  }
+  BinaryReader in(dir.File("c.bin"));
+  const CompactDescriptors loaded = CompactDescriptors::Load(&in, DescriptorNorm::kL2, "x");
+  CHECK(cv::norm(loaded.Decode(), compact.Decode(), cv::NORM_INF) == 0);
+  const CompactDescriptors none = CompactDescriptors::Load(&in, DescriptorNorm::kL2, "x");
+  CHECK(none.rows() == 0);
+  CHECK(none.Decode().type() == CV_32F);
+  // Load() reads on, so it is called once (not through GLVL_CHECK_THROWS).
+  try {
+    CompactDescriptors::Load(&in, DescriptorNorm::kL2, "cell 4");
+    FAIL("damaged ranges were accepted");
+  } catch (const std::runtime_error& e) {
+    CHECK_THAT(e.what(), Catch::Contains("cell 4 is corrupt (10 x 64 descriptor codes, 9 x 2 "
+                                         "ranges for L2 descriptors)"));
+  }
+}
+
+}  // namespace
+}  // namespace glvl
