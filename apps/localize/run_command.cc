@@ -99,7 +99,7 @@ int Run(const RunArgs& args) {
 
   const bool interactive = ProgressBar::IsTerminal(2);
   ProgressBar index_bar(std::cerr, "index ", interactive);
-  // Before a build (the first progress call), what it will do and, from a few patches read ahead,
+  // Before a build (the first progress call), what it will do and, from a few cells read ahead,
   // about how long it takes and what its features take on disk; the bar then shows the time left.
   bool announced = false;
   const auto announce = [&] {
@@ -110,10 +110,13 @@ int Run(const RunArgs& args) {
     const std::vector<IndexOptions> levels = index.Levels(map);
     IndexEstimate total;
     for (const IndexOptions& level : levels) {
+      // About 1% of the patches, at most 8 cells: 4% or less of a build by cells (a quarter as
+      // many cells as patches), 1% of one by patches.
       const std::size_t patches = TileMap(map, level.tiling).size();
-      const int samples = static_cast<int>(std::clamp<std::size_t>(patches / 25, 1, 8));
+      const int samples = static_cast<int>(std::clamp<std::size_t>(patches / 100, 1, 8));
       const IndexEstimate estimate = PatchIndex::Estimate(map, level, *detector, samples);
       total.patches += estimate.patches;
+      total.cells += estimate.cells;
       total.with_data += estimate.with_data;
       total.sampled += estimate.sampled;
       total.seconds += estimate.seconds;
@@ -125,11 +128,13 @@ int Run(const RunArgs& args) {
               << " " << index.tiling.unit << (levels.size() > 1 ? " in 2 levels" : "") << " over "
               << std::round(km2 * 100) / 100 << " km2 (" << map.width() << " x " << map.height()
               << " px at " << std::round(map.meters_per_pixel() * 1000) / 1000 << " m/px)";
-    if (total.with_data < total.patches) std::cerr << ", " << total.with_data << " with data";
-    std::cerr << "; about " << HumanSeconds(total.seconds) << " and "
-              << HumanBytes(total.bytes) << " of features on disk (from "
-              << total.sampled << (total.sampled == 1 ? " patch" : " patches")
-              << " read ahead)" << (args.index.empty() ? "" : "; saved to " + args.index) << "\n";
+    std::cerr << ", features detected in " << total.cells
+              << (total.cells == 1 ? " cell" : " cells");
+    if (total.with_data < total.cells) std::cerr << " (" << total.with_data << " with data)";
+    std::cerr << "; about " << HumanSeconds(total.seconds) << " and " << HumanBytes(total.bytes)
+              << " of features on disk (from " << total.sampled
+              << (total.sampled == 1 ? " cell" : " cells") << " read ahead)"
+              << (args.index.empty() ? "" : "; saved to " + args.index) << "\n";
   };
   Localizer localizer(map, config, args.index, [&](std::size_t done, std::size_t total) {
     if (!announced) announce();

@@ -47,6 +47,13 @@ class Detector {
   // (north up) before detecting with a detector that is not, and otherwise searches rotations
   // (LocalizerOptions::rotation_step_deg).
   virtual bool RotationInvariant() const { return true; }
+  // How far the pixels that a feature depends on reach from it, in image pixels, when that is
+  // local: an image's features are then those of its pieces read with this much margin (SIFT: 32,
+  // its octaves 0 to 2; ORB: its edge threshold at its coarsest level), and a patch index detects
+  // the map once per cell of a grid and gathers each patch's features from its cells
+  // (FeatureCells). 0 (the default) for a detector that normalises its image as a whole (XFeat's
+  // instance normalisation): the index then detects each patch on its own.
+  virtual int ContextPx() const { return 0; }
   // What the features depend on beyond the config block, for the index cache: "" for SIFT and
   // ORB; the dnn plugin's model files' hash (a retrained model must not reuse an index).
   virtual std::string Fingerprint() const { return ""; }

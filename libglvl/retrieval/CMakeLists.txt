@@ -1,5 +1,5 @@
 glvl_add_library(retrieval
-  SOURCES global_descriptor.cc index_geometry.cc patch_index.cc vlad.cc
-  HEADERS global_descriptor.h index_geometry.h patch_index.h vlad.h
+  SOURCES feature_cells.cc global_descriptor.cc index_geometry.cc patch_index.cc vlad.cc
+  HEADERS feature_cells.h global_descriptor.h index_geometry.h patch_index.h vlad.h
   PUBLIC_DEPS glvl_feature glvl_georef glvl_util opencv_core
   PRIVATE_DEPS opencv_imgproc)

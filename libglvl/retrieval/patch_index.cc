@@ -15,28 +15,23 @@ namespace glvl {
 namespace {
 
 constexpr char kMagic[] = "GLVLINDX";
-// 3: compact descriptors (CompactDescriptors); 2: descriptors as detected.
-constexpr std::uint32_t kFormatVersion = 3;
+// 4: local features in FeatureCells (grid or per patch); 3: per patch, compact descriptors; 2: per
+// patch, descriptors as detected.
+constexpr std::uint32_t kFormatVersion = 4;
 
-cv::Mat KeypointsToMat(const std::vector<cv::KeyPoint>& keypoints) {
-  cv::Mat mat(static_cast<int>(keypoints.size()), 6, CV_32F);
-  for (int i = 0; i < mat.rows; ++i) {
-    const cv::KeyPoint& k = keypoints[i];
-    float* row = mat.ptr<float>(i);
-    row[0] = k.pt.x, row[1] = k.pt.y, row[2] = k.size, row[3] = k.angle, row[4] = k.response;
-    row[5] = static_cast<float>(k.octave);
+// The feature cells of a detector of context `context_px` (Detector::ContextPx()) on `map` cut
+// into `patches`: a grid of cells the patches' side (the first patch is a full one, or the whole
+// map) read with that margin when it is local, else the patches' own windows.
+FeatureCells MakeCells(const GeoMap& map, const std::vector<Patch>& patches, int context_px,
+                       DescriptorNorm norm) {
+  const cv::Size size(map.width(), map.height());
+  if (context_px > 0) {
+    const int side = std::max(patches.front().window.width, patches.front().window.height);
+    return FeatureCells(size, side, context_px, norm);
   }
-  return mat;
-}
-
-std::vector<cv::KeyPoint> MatToKeypoints(const cv::Mat& mat) {
-  std::vector<cv::KeyPoint> keypoints(mat.rows);
-  for (int i = 0; i < mat.rows; ++i) {
-    const float* row = mat.ptr<float>(i);
-    keypoints[i] =
-        cv::KeyPoint(row[0], row[1], row[2], row[3], row[4], cv::saturate_cast<int>(row[5]));
-  }
-  return keypoints;
+  std::vector<cv::Rect> windows;
+  for (const Patch& patch : patches) windows.push_back(patch.window);
+  return FeatureCells(size, std::move(windows), norm);
 }
 
 // The first line where two signatures differ, for the refusal message.
@@ -51,31 +46,6 @@ std::string FirstDifference(const std::string& a, const std::string& b) {
     if (!more_b) lb = "(nothing)";
     if (la != lb) return "the index has '" + Trim(la) + "', this run '" + Trim(lb) + "'";
   }
-}
-
-// Reads `patch` at `scale` map pixels per read pixel and detects its features (off the edge of its
-// valid area, where the mask boundary makes corners): false, with `*features` empty, for a patch
-// without map data. A patch GDAL knows to be empty (a sparse GeoTIFF's unwritten blocks) is not
-// read at all.
-bool ReadPatch(const GeoMap& map, const Patch& patch, const IndexGeometry& geometry,
-               const Detector& detector, cv::Mat* gray, Features* features) {
-  MapPatch pixels;
-  bool has_data = map.MayHaveData(patch.window);
-  if (has_data) {
-    pixels = map.Read(patch.window, geometry.ReadSize(patch.window));
-    has_data = cv::countNonZero(pixels.mask) > 0;
-  }
-  if (!has_data) {
-    *features = Features();
-    features->norm = detector.Norm();
-    features->descriptors = cv::Mat(0, 0, DescriptorType(detector.Norm()));
-    return false;
-  }
-  *gray = pixels.Gray();
-  cv::Mat mask;
-  cv::erode(pixels.mask, mask, cv::Mat(), cv::Point(-1, -1), 2);
-  *features = detector.Detect(*gray, mask);
-  return true;
 }
 
 // The entries' global descriptors as the rows of one matrix, for TopK(): zeros for an entry
@@ -101,32 +71,6 @@ cv::Mat StackDescriptors(const std::vector<PatchIndex::Entry>& entries,
     descriptor.copyTo(stacked.row(static_cast<int>(i)));
   }
   return stacked;
-}
-
-// One entry of an index file, checked against what Save() writes: keypoints N x 6 floats, N
-// descriptors of the norm's type, a global descriptor 1 x D floats or none, all finite. `where`
-// ("index 'x.idx': patch 3") prefixes the refusal.
-PatchIndex::Entry ReadEntry(BinaryReader* in, const Patch& patch, DescriptorNorm norm,
-                            const std::string& where) {
-  PatchIndex::Entry entry;
-  entry.patch = patch;
-  entry.empty = in->ReadI32() != 0;
-  const cv::Mat keypoints = in->ReadMat();
-  entry.descriptors = CompactDescriptors::Load(in, norm, where);
-  cv::Mat descriptor = in->ReadMat();
-  const auto finite = [](const cv::Mat& mat) {
-    return mat.empty() || mat.depth() != CV_32F || cv::checkRange(mat);
-  };
-  GLVL_CHECK_IO((keypoints.rows == 0 || (keypoints.cols == 6 && keypoints.type() == CV_32F)) &&
-                    entry.descriptors.rows() == keypoints.rows &&
-                    (descriptor.empty() || (descriptor.rows == 1 && descriptor.type() == CV_32F)) &&
-                    finite(keypoints) && finite(descriptor),
-                where << " is corrupt (" << keypoints.rows << " x " << keypoints.cols
-                      << " keypoint values, " << entry.descriptors.rows() << " descriptors, a "
-                      << descriptor.rows << " x " << descriptor.cols << " global descriptor)");
-  entry.keypoints = MatToKeypoints(keypoints);
-  entry.descriptor = std::move(descriptor);
-  return entry;
 }
 
 }  // namespace
@@ -194,28 +138,27 @@ IndexEstimate PatchIndex::Estimate(const GeoMap& map, const IndexOptions& option
                                    const Detector& detector, int samples) {
   ThrowIfInvalid(options);
   const std::vector<Patch> patches = TileMap(map, options.tiling);
+  const FeatureCells cells = MakeCells(map, patches, detector.ContextPx(), detector.Norm());
   std::vector<std::size_t> with_data;
-  for (std::size_t i = 0; i < patches.size(); ++i) {
-    if (map.MayHaveData(patches[i].window)) with_data.push_back(i);
+  for (std::size_t i = 0; i < cells.size(); ++i) {
+    if (map.MayHaveData(cells.Window(i))) with_data.push_back(i);
   }
   IndexEstimate estimate;
   estimate.patches = patches.size();
+  estimate.cells = cells.size();
   estimate.with_data = with_data.size();
   const std::size_t count = std::min<std::size_t>(std::max(samples, 0), with_data.size());
   if (count == 0) return estimate;
   const IndexGeometry geometry(options.Resolution(map) / map.meters_per_pixel());
   double seconds = 0, bytes = 0;
   for (std::size_t s = 0; s < count; ++s) {
-    // Evenly spread: the middle of each of `count` equal runs of the patches with data.
-    const Patch& patch = patches[with_data[(2 * s + 1) * with_data.size() / (2 * count)]];
+    // Evenly spread: the middle of each of `count` equal runs of the cells with data.
+    const std::size_t i = with_data[(2 * s + 1) * with_data.size() / (2 * count)];
     Timer timer;
-    cv::Mat gray;
-    Features features;
-    ReadPatch(map, patch, geometry, detector, &gray, &features);
+    const FeatureCells::Cell cell = cells.Detect(i, map, geometry, detector);
     seconds += timer.Seconds();
     // As Save() writes them: a keypoint is 6 floats, the descriptors their compact bytes.
-    bytes += features.size() * 6.0 * sizeof(float) +
-             CompactDescriptors(features.descriptors, features.norm).bytes();
+    bytes += cell.keypoints.size() * 6.0 * sizeof(float) + cell.descriptors.bytes();
   }
   estimate.sampled = static_cast<int>(count);
   estimate.seconds = seconds / count * with_data.size();
@@ -251,7 +194,6 @@ PatchIndex PatchIndex::Build(const GeoMap& map, const IndexOptions& options,
   index.signature_ = signature;
   index.resolution_m_ = options.Resolution(map);
   index.geometry_ = IndexGeometry(index.resolution_m_ / map.meters_per_pixel());
-  index.norm_ = detector.Norm();
   const std::vector<Patch> patches = TileMap(map, options.tiling);
   GLVL_CHECK_ARG(options.max_patches == 0 ||
                      patches.size() <= static_cast<std::size_t>(options.max_patches),
@@ -264,45 +206,72 @@ PatchIndex PatchIndex::Build(const GeoMap& map, const IndexOptions& options,
                          << options.max_patches
                          << ": raise it (0: no limit), use a coarser index.tiling, or crop the "
                             "map");
-  // A retriever that learns from the map (VLAD) describes in a second pass, after Train(); the
-  // patches' pixels are kept for it only when it describes pixels. Otherwise each patch is
-  // described as soon as it is read, so the build holds no map pixels beyond the patch at hand,
-  // only the features that the index keeps anyway.
-  const bool two_passes = retriever->NeedsTraining();
-  const bool keep_pixels = two_passes && retriever->DescribesPixels();
-  std::vector<cv::Mat> grays(keep_pixels ? patches.size() : 0);
-  std::vector<Features> features(patches.size());
-  const std::size_t total = patches.size() * (two_passes ? 2 : 1);
-  for (std::size_t i = 0; i < patches.size(); ++i) {
-    Entry entry;
-    entry.patch = patches[i];
+  index.cells_ = MakeCells(map, patches, detector.ContextPx(), detector.Norm());
+  FeatureCells& cells = index.cells_;
+  const bool per_patch = cells.layout() == FeatureCells::Layout::kPatches;
+  const bool trains = retriever->NeedsTraining();
+  const bool read_pixels = retriever->DescribesPixels();
+  const std::size_t total = cells.size() + patches.size();
+  index.entries_.resize(patches.size());
+  // A patch is described from its features and, for a retriever that describes pixels, its
+  // pixels. With a cell per patch and a retriever that does not learn, each patch is described
+  // as soon as it is read (a learned detector and retriever then share one forward pass); else in
+  // a second pass, after Train(), reading the patch again for its pixels. The build holds no map
+  // pixels beyond the cell or patch at hand.
+  const auto describe = [&](std::size_t i, const cv::Mat& gray) {
+    Entry& entry = index.entries_[i];
+    if (!entry.empty) {
+      entry.descriptor = retriever->Describe(gray, index.PatchFeatures(static_cast<int>(i)));
+    }
+  };
+  for (std::size_t i = 0; i < cells.size(); ++i) {
     cv::Mat gray;
-    entry.empty = !ReadPatch(map, patches[i], index.geometry_, detector, &gray, &features[i]);
-    if (!entry.empty && !two_passes) entry.descriptor = retriever->Describe(gray, features[i]);
-    if (keep_pixels) grays[i] = std::move(gray);
-    index.entries_.push_back(std::move(entry));
-    if (progress) progress(i + 1, total);
+    cells.Set(i, cells.Detect(i, map, index.geometry_, detector, &gray));
+    if (per_patch) {
+      index.entries_[i].patch = patches[i];
+      index.entries_[i].empty = cells.cell(i).data.empty();
+      if (!trains) describe(i, gray);
+    }
+    if (progress) progress(i + 1, per_patch && !trains ? patches.size() : total);
   }
-  if (two_passes) {
-    retriever->Train(features, options.seed);
+  if (!per_patch) {
     for (std::size_t i = 0; i < patches.size(); ++i) {
-      Entry& entry = index.entries_[i];
-      if (!entry.empty) {
-        entry.descriptor = retriever->Describe(keep_pixels ? grays[i] : cv::Mat(), features[i]);
-      }
-      if (progress) progress(patches.size() + i + 1, total);
+      index.entries_[i].patch = patches[i];
+      index.entries_[i].empty = !cells.HasData(patches[i].window);
     }
   }
-  for (std::size_t i = 0; i < patches.size(); ++i) {
-    Entry& entry = index.entries_[i];
-    index.geometry_.ToMapPixels(entry.patch.window, &features[i].keypoints);
-    entry.keypoints = std::move(features[i].keypoints);
-    entry.descriptors = CompactDescriptors(features[i].descriptors, detector.Norm());
-    features[i] = Features();
+  if (trains) {
+    std::vector<std::size_t> with_features;
+    for (std::size_t i = 0; i < cells.size(); ++i) {
+      if (!cells.cell(i).keypoints.empty()) with_features.push_back(i);
+    }
+    const std::size_t count = std::min<std::size_t>(kTrainingCells, with_features.size());
+    std::vector<Features> training;
+    for (std::size_t s = 0; s < count; ++s) {  // evenly spread, as Estimate() samples
+      training.push_back(
+          cells.CellFeatures(with_features[(2 * s + 1) * with_features.size() / (2 * count)]));
+    }
+    retriever->Train(training, options.seed);
+  }
+  if (trains || !per_patch) {
+    for (std::size_t i = 0; i < patches.size(); ++i) {
+      const cv::Rect& window = patches[i].window;
+      const bool pixels = read_pixels && !index.entries_[i].empty;
+      describe(i, pixels ? map.Read(window, index.geometry_.ReadSize(window)).Gray() : cv::Mat());
+      if (progress) progress(cells.size() + i + 1, total);
+    }
   }
   index.descriptors_ = StackDescriptors(index.entries_, "retriever '" + retriever->Name() + "'");
   index.build_seconds_ = timer.Seconds();
   return index;
+}
+
+Features PatchIndex::PatchFeatures(int patch) const {
+  GLVL_CHECK_ARG(patch >= 0 && patch < static_cast<int>(entries_.size()),
+                 "PatchFeatures: patch " << patch << " of " << entries_.size());
+  return cells_.layout() == FeatureCells::Layout::kPatches
+             ? cells_.CellFeatures(patch)
+             : cells_.Gather(entries_[patch].patch.window);
 }
 
 void PatchIndex::Save(const std::string& path, const GlobalDescriptor& retriever) const {
@@ -313,14 +282,11 @@ void PatchIndex::Save(const std::string& path, const GlobalDescriptor& retriever
   out.WriteF64(resolution_m_);
   out.WriteF64(geometry_.scale());
   out.WriteF64(build_seconds_);
-  out.WriteI32(norm_ == DescriptorNorm::kHamming ? 1 : 0);
+  out.WriteI32(cells_.norm() == DescriptorNorm::kHamming ? 1 : 0);
+  out.WriteI32(cells_.margin_px());  // 0: a cell per patch
+  cells_.Save(&out);
   out.WriteI32(static_cast<int>(entries_.size()));
-  for (const Entry& entry : entries_) {
-    out.WriteI32(entry.empty ? 1 : 0);
-    out.WriteMat(KeypointsToMat(entry.keypoints));
-    entry.descriptors.Save(&out);
-    out.WriteMat(entry.descriptor);
-  }
+  for (const Entry& entry : entries_) out.WriteMat(entry.descriptor);
   retriever.Save(&out);
   out.Close();
 }
@@ -349,32 +315,36 @@ PatchIndex PatchIndex::Load(const std::string& path, const GeoMap& map, const In
                 "index '" << path << "' is corrupt (resolution " << index.resolution_m_
                           << " m/px, scale " << scale << ")");
   index.geometry_ = IndexGeometry(scale);
-  index.norm_ = in.ReadI32() != 0 ? DescriptorNorm::kHamming : DescriptorNorm::kL2;
+  const DescriptorNorm norm = in.ReadI32() != 0 ? DescriptorNorm::kHamming : DescriptorNorm::kL2;
   const std::vector<Patch> patches = TileMap(map, options.tiling);
+  const int margin_px = in.ReadI32();
+  GLVL_CHECK_IO(margin_px >= 0, "index '" << path << "' is corrupt (feature cells' margin "
+                                          << margin_px << " px)");
+  index.cells_ = MakeCells(map, patches, margin_px, norm);
+  index.cells_.Load(&in, "index '" + path + "'");
   const int count = in.ReadI32();
   GLVL_CHECK_IO(count == static_cast<int>(patches.size()), "index '" << path << "' has " << count
                                                                      << " patches, the tiling "
                                                                      << patches.size());
   for (int i = 0; i < count; ++i) {
-    index.entries_.push_back(ReadEntry(&in, patches[i], index.norm_,
-                                       GLVL_MESSAGE("index '" << path << "': patch " << i)));
+    Entry entry;
+    entry.patch = patches[i];
+    entry.empty = index.cells_.layout() == FeatureCells::Layout::kPatches
+                      ? index.cells_.cell(i).data.empty()
+                      : !index.cells_.HasData(entry.patch.window);
+    entry.descriptor = in.ReadMat();
+    GLVL_CHECK_IO(entry.descriptor.empty() ||
+                      (entry.descriptor.rows == 1 && entry.descriptor.type() == CV_32F &&
+                       cv::checkRange(entry.descriptor)),
+                  "index '" << path << "': patch " << i << " is corrupt (a "
+                            << entry.descriptor.rows << " x " << entry.descriptor.cols
+                            << " global descriptor)");
+    index.entries_.push_back(std::move(entry));
   }
   retriever->Load(&in);
   GLVL_CHECK_IO(in.AtEnd(), "index '" << path << "' has trailing data; it is corrupt");
   index.descriptors_ = StackDescriptors(index.entries_, "index '" + path + "' is corrupt");
   return index;
-}
-
-Features PatchIndex::PatchFeatures(int patch) const {
-  GLVL_CHECK_ARG(patch >= 0 && patch < static_cast<int>(entries_.size()),
-                 "PatchFeatures: patch " << patch << " of " << entries_.size());
-  const Entry& entry = entries_[patch];
-  Features features;
-  features.keypoints = entry.keypoints;
-  features.descriptors = entry.descriptors.Decode();
-  features.norm = norm_;
-  features.extent = WindowExtent(entry.patch.window);
-  return features;
 }
 
 std::vector<Candidate> PatchIndex::TopK(const cv::Mat& descriptor, int k,

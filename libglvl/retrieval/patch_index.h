@@ -11,11 +11,11 @@
 #include <string>
 #include <vector>
 
-#include "libglvl/feature/compact_descriptors.h"
 #include "libglvl/feature/detector.h"
 #include "libglvl/feature/features.h"
 #include "libglvl/georef/geo_map.h"
 #include "libglvl/georef/tiling.h"
+#include "libglvl/retrieval/feature_cells.h"
 #include "libglvl/retrieval/global_descriptor.h"
 #include "libglvl/retrieval/index_geometry.h"
 #include "libglvl/util/config.h"
@@ -64,9 +64,10 @@ struct IndexOptions {
 // What building an index will take, extrapolated from a few of its patches (PatchIndex::Estimate).
 struct IndexEstimate {
   std::size_t patches = 0;    // the tiling's
-  std::size_t with_data = 0;  // those GDAL does not know to be empty (GeoMap::MayHaveData)
-  int sampled = 0;            // patches read and detected for the estimate
-  double seconds = 0;         // reading and detecting every patch with data, about
+  std::size_t cells = 0;      // feature cells (FeatureCells), where the features are detected
+  std::size_t with_data = 0;  // cells GDAL does not know to be empty (GeoMap::MayHaveData)
+  int sampled = 0;            // cells read and detected for the estimate
+  double seconds = 0;         // reading and detecting every cell with data, about
   double bytes = 0;           // the local features the index file holds, about
 };
 
@@ -79,26 +80,27 @@ struct Candidate {
 class PatchIndex {
  public:
   struct Entry {
-    Patch patch;  // geometry: window in map pixels, WGS 84 footprint
-    // The patch's local features: keypoints in map pixel coordinates, strongest first, and their
-    // descriptors, compact (PatchFeatures() decodes them for a matcher).
-    std::vector<cv::KeyPoint> keypoints;
-    CompactDescriptors descriptors;
+    Patch patch;         // geometry: window in map pixels, WGS 84 footprint
     cv::Mat descriptor;  // global descriptor (empty for "exhaustive")
     bool empty = false;  // the patch has no map data (a hole in a tile set): never a candidate
   };
 
-  // Builds the index: tiles `map`, reads each patch at the index resolution, detects local
-  // features (masked to the map's valid pixels), trains `retriever` if it learns, and describes
-  // every patch. `signature` names everything the index depends on (see Signature()).
+  // Builds the index: detects the map's local features once per feature cell (FeatureCells: a
+  // grid of patch-sized cells for a detector with a ContextPx(), else the patches themselves;
+  // read at the index resolution, masked to the map's valid pixels), trains `retriever` if it
+  // learns (on the features of at most kTrainingCells cells, evenly spread), then describes every
+  // patch from its features and, for a retriever that describes pixels, its pixels read at the
+  // index resolution (as they were read for detection, with the patches layout). `signature`
+  // names everything the index depends on (see Signature()). `progress` counts the cells, then
+  // the patches.
   static PatchIndex Build(const GeoMap& map, const IndexOptions& options, const Detector& detector,
                           GlobalDescriptor* retriever, const std::string& signature,
                           const ProgressCallback& progress = {});
 
-  // Reads and detects up to `samples` patches, spread evenly over those that may have data, and
-  // extrapolates the build's time (the reading and detection, most of it; a learning retriever's
-  // training and the global descriptors come on top) and the size of its local features on disk.
-  // Costs `samples` patches of the build; nothing is kept.
+  // Reads and detects up to `samples` feature cells, spread evenly over those that may have data,
+  // and extrapolates the build's time (the reading and detection, most of it; a learning
+  // retriever's training and the global descriptors come on top) and the size of its local
+  // features on disk. Costs `samples` cells of the build; nothing is kept.
   static IndexEstimate Estimate(const GeoMap& map, const IndexOptions& options,
                                 const Detector& detector, int samples = 8);
 
@@ -120,10 +122,15 @@ class PatchIndex {
   std::vector<Candidate> TopK(const cv::Mat& descriptor, int k,
                               const std::vector<char>& allowed = {}) const;
 
+  // Cells whose features train a learning retriever (VLAD) at most: enough for its vocabulary
+  // (VLAD samples 60000 features of them), bounded for a region's map.
+  static constexpr int kTrainingCells = 256;
+
   const std::vector<Entry>& entries() const { return entries_; }
-  // Patch `patch`'s local features as a detector returns them: keypoints in map pixels, strongest
-  // first, descriptors decoded, extent the patch's window.
+  // Patch `patch`'s local features as a detector returns them (keypoints in map pixels, strongest
+  // first, descriptors decoded, extent its window), from the feature cells.
   Features PatchFeatures(int patch) const;
+  const FeatureCells& cells() const { return cells_; }
   // Metres per pixel the patches were read at, and the index <-> map pixel conversions.
   double resolution_m() const { return resolution_m_; }
   const IndexGeometry& geometry() const { return geometry_; }
@@ -133,10 +140,10 @@ class PatchIndex {
 
  private:
   std::vector<Entry> entries_;
+  FeatureCells cells_;
   cv::Mat descriptors_;  // one row per entry (empty rows for holes), for TopK
   double resolution_m_ = 0;
   IndexGeometry geometry_;
-  DescriptorNorm norm_ = DescriptorNorm::kL2;
   double build_seconds_ = 0;
   std::string signature_;
 };

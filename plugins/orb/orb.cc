@@ -105,6 +105,12 @@ class OrbDetector : public Detector {
 
   DescriptorNorm Norm() const override { return DescriptorNorm::kHamming; }
   std::string Name() const override { return "orb"; }
+  // ORB detects and describes nothing within edge_threshold pixels of each level's border, which
+  // at the coarsest level is scale_factor^(levels - 1) image pixels each.
+  int ContextPx() const override {
+    return static_cast<int>(std::ceil(options_.edge_threshold *
+                                      std::pow(options_.scale_factor, options_.levels - 1)));
+  }
 
  private:
   OrbOptions options_;

@@ -87,6 +87,9 @@ class SiftDetector : public Detector {
 
   DescriptorNorm Norm() const override { return DescriptorNorm::kL2; }
   std::string Name() const override { return "sift"; }
+  // SIFT leaves 5 pixels of each octave's image free at its border: 32 px of margin keeps octaves
+  // 0 to 2 (keypoints up to about 30 px, most of them) off it.
+  int ContextPx() const override { return 32; }
 
  private:
   SiftOptions options_;

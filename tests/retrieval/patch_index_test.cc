@@ -2,6 +2,7 @@
 
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
 #include "libglvl/testing/synthetic_map.h"
@@ -48,17 +49,17 @@ TEST_CASE("PatchIndex: patches, features in map pixels and self-retrieval", "[re
     const Features features = index.PatchFeatures(static_cast<int>(i));
     CHECK(features.size() > 30);
     CHECK(features.extent == WindowExtent(entry.patch.window));
-    CHECK(features.descriptors.type() == CV_32F);
-    CHECK(entry.descriptors.rows() == static_cast<int>(features.size()));
     for (std::size_t k = 0; k < features.size(); ++k) {
       REQUIRE(entry.patch.Contains(features.keypoints[k].pt));
       if (k > 0) REQUIRE_FALSE(StrongerKeypoint(features.keypoints[k], features.keypoints[k - 1]));
     }
     CHECK(cv::norm(entry.descriptor) == Approx(1.0).epsilon(1e-5));
   }
-  // The descriptors held are compact: 128 bytes and two floats a SIFT descriptor, not 512 bytes.
-  CHECK(index.entries()[0].descriptors.bytes() ==
-        index.entries()[0].descriptors.rows() * (128 + 2 * sizeof(float)));
+  // SIFT's features are local: 200 px cells, 4 x 3, each feature stored once, in the cell its
+  // pixel lies in.
+  REQUIRE(index.cells().layout() == FeatureCells::Layout::kGrid);
+  REQUIRE(index.cells().size() == 12);
+  CHECK(index.cells().Window(1) == cv::Rect(200, 0, 200, 200));
   // Each patch's own descriptor retrieves it first.
   int self_first = 0;
   for (std::size_t i = 0; i < index.entries().size(); ++i) {
@@ -99,7 +100,7 @@ TEST_CASE("PatchIndex: the build gives Describe() the patch's pixels only when i
   for (const auto& [trains, pixels] : {std::pair{false, true}, {true, true}, {true, false}}) {
     RecordingRetriever retriever(trains, pixels);
     const PatchIndex index = PatchIndex::Build(f.map, f.options, *f.detector, &retriever, "x");
-    CHECK(retriever.trained_on == (trains ? 35u : 0u));
+    CHECK(retriever.trained_on == (trains ? 12u : 0u));  // the 12 feature cells
     CHECK(retriever.described == 35);
     // 200 x 200 px patches at the index resolution (0.5 m/px): 40000 pixels, or none at all.
     for (const PatchIndex::Entry& entry : index.entries()) {
@@ -126,19 +127,22 @@ TEST_CASE("PatchIndex: a map of more patches than index.max_patches is refused u
                     "IndexOptions.max_patches = -1, must be >= 0");
 }
 
-TEST_CASE("PatchIndex::Estimate: from every patch, the features' bytes of the build exactly",
+TEST_CASE("PatchIndex::Estimate: from every cell, the features' bytes of the build exactly",
           "[retrieval]") {
   Fixture f;
   const PatchIndex index =
       PatchIndex::Build(f.map, f.options, *f.detector, f.retriever.get(), f.Signature());
   double bytes = 0;
-  for (const PatchIndex::Entry& entry : index.entries()) {
-    bytes += entry.keypoints.size() * 24.0 + entry.descriptors.bytes();
+  for (std::size_t i = 0; i < index.cells().size(); ++i) {
+    const FeatureCells::Cell& cell = index.cells().cell(i);
+    // 6 floats a keypoint; 128 bytes and two floats a compact SIFT descriptor.
+    bytes += cell.keypoints.size() * 24.0 + cell.descriptors.rows() * (128.0 + 8.0);
   }
   const IndexEstimate all = PatchIndex::Estimate(f.map, f.options, *f.detector, 100);
   CHECK(all.patches == 35);
-  CHECK(all.with_data == 35);
-  CHECK(all.sampled == 35);  // no more than there are
+  CHECK(all.cells == 12);
+  CHECK(all.with_data == 12);
+  CHECK(all.sampled == 12);  // no more than there are
   CHECK(all.bytes == Approx(bytes));
   CHECK(all.seconds > 0);
   const IndexEstimate few = PatchIndex::Estimate(f.map, f.options, *f.detector, 3);
@@ -157,6 +161,68 @@ TEST_CASE("PatchIndex::Estimate: from every patch, the features' bytes of the bu
   CHECK(levels[0].upsample == 1);
 }
 
+// SIFT, but said to normalise its image as a whole (as XFeat does): the index keeps one cell per
+// patch.
+class WholeImageSift : public Detector {
+ public:
+  WholeImageSift() {
+    Config block = Config::Parse("{name: sift, max_features: 600}");
+    sift_ = DetectorRegistry().Create(block);
+  }
+  Features Detect(const cv::Mat& image, const cv::Mat& mask) const override {
+    return sift_->Detect(image, mask);
+  }
+  DescriptorNorm Norm() const override { return sift_->Norm(); }
+  std::string Name() const override { return "whole-image sift"; }
+  int ContextPx() const override { return 0; }
+
+ private:
+  std::unique_ptr<Detector> sift_;
+};
+
+TEST_CASE("PatchIndex: a detector without local support is run on each patch on its own",
+          "[retrieval]") {
+  Fixture f;
+  const WholeImageSift detector;
+  const PatchIndex index =
+      PatchIndex::Build(f.map, f.options, detector, f.retriever.get(), f.Signature());
+  REQUIRE(index.cells().layout() == FeatureCells::Layout::kPatches);
+  REQUIRE(index.cells().size() == 35);
+  for (int i : {0, 8, 34}) {
+    const cv::Rect& window = index.entries()[i].patch.window;
+    CHECK(index.cells().Window(i) == window);
+    // The features of the patch read alone, as the index reads it, exactly (the descriptors
+    // within CompactDescriptors' half step).
+    const MapPatch pixels = f.map.Read(window, index.geometry().ReadSize(window));
+    cv::Mat mask;
+    cv::erode(pixels.mask, mask, cv::Mat(), cv::Point(-1, -1), 2);
+    Features alone = detector.Detect(pixels.Gray(), mask);
+    index.geometry().ToMapPixels(window, &alone.keypoints);
+    const Features features = index.PatchFeatures(i);
+    REQUIRE(features.size() == alone.size());
+    for (std::size_t k = 0; k < features.size(); ++k) {
+      REQUIRE(features.keypoints[k].pt == alone.keypoints[k].pt);
+    }
+    CHECK(cv::norm(features.descriptors, alone.descriptors, cv::NORM_INF) < 0.01);
+  }
+  // Saved and loaded with its layout.
+  const std::string path = f.dir.File("patches.idx");
+  index.Save(path, *f.retriever);
+  auto retriever = GlobalDescriptorRegistry().Create(f.retriever_block);
+  const PatchIndex loaded = PatchIndex::Load(path, f.map, f.options, retriever.get(), f.Signature());
+  REQUIRE(loaded.cells().layout() == FeatureCells::Layout::kPatches);
+  CHECK(cv::norm(loaded.PatchFeatures(8).descriptors, index.PatchFeatures(8).descriptors,
+                 cv::NORM_INF) == 0);
+  // The estimate samples patches: all 35, the bytes of the build exactly.
+  double bytes = 0;
+  for (std::size_t i = 0; i < index.cells().size(); ++i) {
+    bytes += index.cells().cell(i).keypoints.size() * 24.0 + index.cells().cell(i).descriptors.bytes();
+  }
+  const IndexEstimate estimate = PatchIndex::Estimate(f.map, f.options, detector, 100);
+  CHECK(estimate.cells == 35);
+  CHECK(estimate.bytes == Approx(bytes));
+}
+
 TEST_CASE("PatchIndex: the empty blocks of a sparse map are not read", "[retrieval]") {
   // 8192 x 8192 px (16 km2 at 0.5 m/px), data in one 256 px block: 256 patches of 512 px, of
   // which only the one holding the block is read and described.
@@ -172,17 +238,19 @@ TEST_CASE("PatchIndex: the empty blocks of a sparse map are not read", "[retriev
   const PatchIndex index = PatchIndex::Build(map, options, *detector, retriever.get(), "sparse");
   REQUIRE(index.entries().size() == 256);
   int with_data = 0;
-  for (const PatchIndex::Entry& entry : index.entries()) {
+  for (std::size_t i = 0; i < index.entries().size(); ++i) {
+    const PatchIndex::Entry& entry = index.entries()[i];
     if (!entry.empty) {
       ++with_data;
       CHECK(entry.patch.window.contains({1024, 1024}));
-      CHECK(entry.keypoints.size() > 0);
+      CHECK(index.PatchFeatures(static_cast<int>(i)).size() > 0);
     }
   }
   CHECK(with_data == 1);
-  // The estimate counts, and samples, only that patch.
+  // The estimate counts, and samples, only the cell (here the patch) that holds it.
   const IndexEstimate estimate = PatchIndex::Estimate(map, options, *detector);
   CHECK(estimate.patches == 256);
+  CHECK(estimate.cells == 256);
   CHECK(estimate.with_data == 1);
   CHECK(estimate.sampled == 1);
 }
@@ -273,20 +341,20 @@ TEST_CASE("PatchIndex: a corrupt or foreign file is an I/O error", "[retrieval]"
   GLVL_CHECK_THROWS(PatchIndex::Load(f.dir.File("absent.glvl"), f.map, f.options, f.retriever.get(),
                                      f.Signature()),
                     std::runtime_error, "cannot read");
-  // Patch 0's keypoints (after the header: three doubles, the norm, the count, the empty flag,
-  // then the matrix's rows and cols) said to be ints (CV_32S, as large as floats) instead of
-  // floats: refused, naming the patch.
+  // Cell 0's keypoints (after the header: three doubles, the norm, the margin, the count, the
+  // cell's data rectangle, then the matrix's rows and cols) said to be ints (CV_32S, as large as
+  // floats) instead of floats: refused, naming the cell.
   std::uint32_t magic_size = 0;
   bytes.copy(reinterpret_cast<char*>(&magic_size), 4);
   const std::size_t type_at =
-      4 + magic_size + 4 + 4 + f.Signature().size() + 3 * 8 + 4 + 4 + 4 + 2 * 4;
+      4 + magic_size + 4 + 4 + f.Signature().size() + 3 * 8 + 3 * 4 + 4 * 4 + 2 * 4;
   std::string damaged = bytes;
   const std::int32_t ints = CV_32S;
   damaged.replace(type_at, 4, reinterpret_cast<const char*>(&ints), 4);
   test::WriteText(f.dir.File("damaged.glvl"), damaged);
   GLVL_CHECK_THROWS(PatchIndex::Load(f.dir.File("damaged.glvl"), f.map, f.options,
                                      f.retriever.get(), f.Signature()),
-                    std::runtime_error, "damaged.glvl': patch 0 is corrupt (");
+                    std::runtime_error, "damaged.glvl': feature cell 0 is corrupt (");
 }
 
 TEST_CASE("PatchIndex: holes in a tile set are never candidates", "[retrieval]") {

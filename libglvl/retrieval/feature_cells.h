@@ -1,0 +1,100 @@
+// FeatureCells: an index's local features, held once per detection window ("cell") and kept
+// compact, from which every patch's features are taken.
+//
+// Two layouts, chosen by the detector (Detector::ContextPx()):
+//  - kGrid, for a detector whose features depend only on the pixels near them (SIFT, ORB): the
+//    cells are a grid of non-overlapping squares the side of a patch. An index's patches overlap
+//    (150 m every 75 m: each map pixel lies in four of them); detected per patch, every pixel
+//    would be read and detected four times and every feature stored four times. A patch overlaps
+//    at most four cells and gathers about as many features as it would have detected itself (the
+//    detector's max_features per cell). A cell is read with the detector's ContextPx() index
+//    pixels of the map around it, so that features near its edge are found as in the whole map;
+//    only those whose pixel lies in the cell proper are kept.
+//  - kPatches, for a detector that normalises its image as a whole (XFeat): one cell per patch,
+//    read as it is. Gathered from four cells, each normalised on its own, a patch's descriptors
+//    would mix four contexts: on the xBD cross-date scene that cost 11 of 58% of the frames within
+//    5 m and VLAD's recall@1 fell from 66 to 53%.
+// Descriptors are stored as CompactDescriptors.
+#pragma once
+
+#include <cstddef>
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "libglvl/feature/compact_descriptors.h"
+#include "libglvl/feature/detector.h"
+#include "libglvl/georef/geo_map.h"
+#include "libglvl/retrieval/index_geometry.h"
+#include "libglvl/util/binary_io.h"
+
+namespace glvl {
+
+class FeatureCells {
+ public:
+  enum class Layout { kGrid, kPatches };
+
+  struct Cell {
+    cv::Rect data;  // the bounding box of the cell's map pixels with data; empty: none
+    std::vector<cv::KeyPoint> keypoints;  // map pixels, strongest first (StrongerKeypoint)
+    CompactDescriptors descriptors;       // one row per keypoint
+  };
+
+  FeatureCells() = default;
+  // kGrid: cells of `side` map pixels from the top-left corner of a map of `map_size` pixels
+  // (those of the last row and column cut by the map's edge), read with `margin_px` (> 0) index
+  // pixels around them.
+  FeatureCells(cv::Size map_size, int side, int margin_px, DescriptorNorm norm);
+  // kPatches: one cell per window.
+  FeatureCells(cv::Size map_size, std::vector<cv::Rect> windows, DescriptorNorm norm);
+
+  Layout layout() const { return layout_; }
+  // Index pixels read around a cell: 0 with kPatches.
+  int margin_px() const { return margin_px_; }
+  std::size_t size() const { return cells_.size(); }
+  DescriptorNorm norm() const { return norm_; }
+  // Cell i's window in map pixels (kGrid: row-major).
+  cv::Rect Window(std::size_t i) const;
+  const Cell& cell(std::size_t i) const { return cells_[i]; }
+  // kGrid: the cells whose windows overlap `window`.
+  std::vector<std::size_t> Overlapping(const cv::Rect& window) const;
+
+  // Reads cell i of `map` at the index resolution (kGrid: with its margin) and detects its
+  // features, masked to the map's valid pixels (off their edge) and to the cell proper. A cell GDAL
+  // knows to be empty (a sparse GeoTIFF's unwritten blocks) is not read. With `gray`, the gray
+  // pixels read are returned there (empty when none were). Thread-safe as far as `map` and
+  // `detector` are.
+  Cell Detect(std::size_t i, const GeoMap& map, const IndexGeometry& geometry,
+              const Detector& detector, cv::Mat* gray = nullptr) const;
+  void Set(std::size_t i, Cell cell) { cells_[i] = std::move(cell); }
+
+  // Cell i's features, descriptors decoded, extent its window.
+  Features CellFeatures(std::size_t i) const;
+  // kGrid: the features in map window `window`, from every cell it overlaps, strongest first,
+  // descriptors decoded, extent the window's: what the window would have detected.
+  Features Gather(const cv::Rect& window) const;
+  // kGrid: true when the cells have map data inside `window`.
+  bool HasData(const cv::Rect& window) const;
+  // Bytes of the keypoints and descriptors held.
+  std::size_t bytes() const;
+
+  void Save(BinaryWriter* out) const;
+  // Reads the cells Save() wrote into these (constructed with the same layout, map and cells):
+  // throws std::runtime_error naming `where` and the cell when a cell does not have the shapes
+  // Save() writes or its descriptors differ in length from another's.
+  void Load(BinaryReader* in, const std::string& where);
+
+ private:
+  Layout layout_ = Layout::kGrid;
+  cv::Size map_size_;
+  int side_ = 1, cols_ = 0, margin_px_ = 0;  // kGrid
+  std::vector<cv::Rect> windows_;             // kPatches
+  DescriptorNorm norm_ = DescriptorNorm::kL2;
+  std::vector<Cell> cells_;
+};
+
+// Keypoints as N x 6 floats (x, y, size, angle, response, octave), as index files store them.
+cv::Mat KeypointsToMat(const std::vector<cv::KeyPoint>& keypoints);
+std::vector<cv::KeyPoint> MatToKeypoints(const cv::Mat& mat);
+
+}  // namespace glvl
