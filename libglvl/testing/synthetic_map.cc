@@ -4,6 +4,8 @@
 #include <ogr_spatialref.h>
 
 #include <cmath>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <vector>
 
@@ -72,6 +74,16 @@ cv::Mat RenderView(const GeoMap& map, const cv::Matx33d& map_from_frame, cv::Siz
   cv::warpPerspective(whole.image, view, cv::Mat(map_from_frame), frame_size,
                       cv::INTER_CUBIC | cv::WARP_INVERSE_MAP, cv::BORDER_CONSTANT);
   return view;
+}
+
+GeoMap WriteTileSetWithHole(const std::string& dir) {
+  const GeoMap source = WriteSyntheticMap(dir + "/a.tif", {400, 400}, 0.5, 3);
+  GLVL_CHECK(cv::imwrite(dir + "/a.png", source.Read({0, 0, 400, 400}).image));
+  std::ofstream(dir + "/tiles.csv")
+      << "Filename,Top_left_lat,Top_left_lon,Bottom_right_lat,Bottom_right_lon\n"
+         "a.png,60.4020,22.4600,60.4002,22.4636\n"
+         "b.png,60.4020,22.4636,60.4002,22.4672\n";
+  return GeoMap::Open(dir + "/tiles.csv");
 }
 
 }  // namespace glvl

@@ -20,6 +20,11 @@ GeoMap WriteSyntheticMap(const std::string& path, cv::Size size, double meters_p
 // in a huge, mostly empty map. Same georeference as WriteSyntheticMap() at 0.5 m/px. Opens it.
 GeoMap WriteSparseMap(const std::string& path, cv::Size size, const cv::Rect& block);
 
+// Writes, into folder `dir`, a tile set (tiles.csv) of two 400 x 400 px tiles side by side, at
+// about 0.5 m/px: "a.png" (a synthetic map) and "b.png", which is missing, a hole. Opens it: an
+// 800 x 400 px map whose right half has no data.
+GeoMap WriteTileSetWithHole(const std::string& dir);
+
 // The homography map_from_frame of a nadir camera: the frame (of `frame_size`) is centred on map
 // pixel `centre`, one frame pixel covers `map_pixels_per_frame_pixel` map pixels, and the frame's
 // up edge points `heading_deg` clockwise from the map's up. `perspective` (e.g. 1e-4) adds a

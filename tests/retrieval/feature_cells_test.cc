@@ -47,7 +47,9 @@ TEST_CASE("FeatureCells: the grid, and a window's features gathered from its cel
     // A cell's own window gathers exactly its features, in its order.
     const Features own = cells.Gather(cells.Window(i));
     REQUIRE(own.size() == cell.keypoints.size());
-    for (std::size_t k = 0; k < own.size(); ++k) REQUIRE(own.keypoints[k].pt == cell.keypoints[k].pt);
+    for (std::size_t k = 0; k < own.size(); ++k) {
+      REQUIRE(own.keypoints[k].pt == cell.keypoints[k].pt);
+    }
   }
   // A window across four cells: every feature inside it, once, strongest first.
   const cv::Rect window(150, 150, 200, 200);
@@ -111,13 +113,7 @@ TEST_CASE("FeatureCells: a cell's data box, and cells without data", "[retrieval
   // A tile set of two 400 px tiles side by side, the right one missing: a hole.
   RegisterBuiltinPlugins();
   test::TempDir dir;
-  const GeoMap source = WriteSyntheticMap(dir.File("a.tif"), {400, 400}, 0.5, 3);
-  cv::imwrite(dir.File("a.png"), source.Read({0, 0, 400, 400}).image);
-  test::WriteText(dir.File("tiles.csv"),
-                  "Filename,Top_left_lat,Top_left_lon,Bottom_right_lat,Bottom_right_lon\n"
-                  "a.png,60.4020,22.4600,60.4002,22.4636\n"
-                  "b.png,60.4020,22.4636,60.4002,22.4672\n");
-  const GeoMap map = GeoMap::Open(dir.File("tiles.csv"));
+  const GeoMap map = WriteTileSetWithHole(dir.path().string());
   REQUIRE(map.width() == 800);
   REQUIRE(map.height() == 400);
   Config sift = Config::Parse("{name: sift, max_features: 300}");

@@ -209,14 +209,16 @@ TEST_CASE("PatchIndex: a detector without local support is run on each patch on 
   const std::string path = f.dir.File("patches.idx");
   index.Save(path, *f.retriever);
   auto retriever = GlobalDescriptorRegistry().Create(f.retriever_block);
-  const PatchIndex loaded = PatchIndex::Load(path, f.map, f.options, retriever.get(), f.Signature());
+  const PatchIndex loaded =
+      PatchIndex::Load(path, f.map, f.options, retriever.get(), f.Signature());
   REQUIRE(loaded.cells().layout() == FeatureCells::Layout::kPatches);
   CHECK(cv::norm(loaded.PatchFeatures(8).descriptors, index.PatchFeatures(8).descriptors,
                  cv::NORM_INF) == 0);
   // The estimate samples patches: all 35, the bytes of the build exactly.
   double bytes = 0;
   for (std::size_t i = 0; i < index.cells().size(); ++i) {
-    bytes += index.cells().cell(i).keypoints.size() * 24.0 + index.cells().cell(i).descriptors.bytes();
+    const FeatureCells::Cell& cell = index.cells().cell(i);
+    bytes += cell.keypoints.size() * 24.0 + cell.descriptors.bytes();
   }
   const IndexEstimate estimate = PatchIndex::Estimate(f.map, f.options, detector, 100);
   CHECK(estimate.cells == 35);
@@ -359,13 +361,7 @@ TEST_CASE("PatchIndex: a corrupt or foreign file is an I/O error", "[retrieval]"
 
 TEST_CASE("PatchIndex: holes in a tile set are never candidates", "[retrieval]") {
   test::TempDir dir;
-  const GeoMap source = WriteSyntheticMap(dir.File("a.tif"), {400, 400}, 0.5, 3);
-  cv::imwrite(dir.File("a.png"), source.Read({0, 0, 400, 400}).image);
-  test::WriteText(dir.File("tiles.csv"),
-                  "Filename,Top_left_lat,Top_left_lon,Bottom_right_lat,Bottom_right_lon\n"
-                  "a.png,60.4020,22.4600,60.4002,22.4636\n"
-                  "b.png,60.4020,22.4636,60.4002,22.4672\n");
-  const GeoMap map = GeoMap::Open(dir.File("tiles.csv"));
+  const GeoMap map = WriteTileSetWithHole(dir.path().string());
   RegisterBuiltinPlugins();
   Config config = Config::Parse("{name: sift, max_features: 300}");
   auto detector = DetectorRegistry().Create(config);
