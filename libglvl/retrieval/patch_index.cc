@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <iomanip>
+#include <mutex>
 #include <numeric>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
@@ -224,17 +225,30 @@ PatchIndex PatchIndex::Build(const GeoMap& map, const IndexOptions& options,
       entry.descriptor = retriever->Describe(gray, index.PatchFeatures(static_cast<int>(i)));
     }
   };
-  for (std::size_t i = 0; i < cells.size(); ++i) {
-    cv::Mat gray;
-    cells.Set(i, cells.Detect(i, map, index.geometry_, detector, &gray));
-    if (per_patch) {
+  if (per_patch) {
+    for (std::size_t i = 0; i < cells.size(); ++i) {
+      cv::Mat gray;
+      cells.Set(i, cells.Detect(i, map, index.geometry_, detector, &gray));
       index.entries_[i].patch = patches[i];
       index.entries_[i].empty = cells.cell(i).data.empty();
       if (!trains) describe(i, gray);
+      if (progress) progress(i + 1, trains ? total : patches.size());
     }
-    if (progress) progress(i + 1, per_patch && !trains ? patches.size() : total);
-  }
-  if (!per_patch) {
+  } else {
+    // Grid cells are detected in parallel (OpenCV's threads, cv::setNumThreads): a detector with
+    // local features is called from several threads at once (the sift and orb plugins may be),
+    // the map's reads are serialised by GeoMap. Each cell's features depend on it alone, so the
+    // index does not depend on the threads.
+    std::mutex mutex;
+    std::size_t done = 0;
+    cv::parallel_for_(cv::Range(0, static_cast<int>(cells.size())), [&](const cv::Range& range) {
+      for (int i = range.start; i < range.end; ++i) {
+        FeatureCells::Cell cell = cells.Detect(i, map, index.geometry_, detector);
+        std::lock_guard<std::mutex> lock(mutex);
+        cells.Set(i, std::move(cell));
+        if (progress) progress(++done, total);
+      }
+    });
     for (std::size_t i = 0; i < patches.size(); ++i) {
       index.entries_[i].patch = patches[i];
       index.entries_[i].empty = !cells.HasData(patches[i].window);

@@ -109,6 +109,33 @@ TEST_CASE("PatchIndex: the build gives Describe() the patch's pixels only when i
   }
 }
 
+TEST_CASE("PatchIndex: the cells detected on one thread or two give the same index",
+          "[retrieval]") {
+  Fixture f;
+  const int threads = cv::getNumThreads();
+  cv::setNumThreads(1);
+  const PatchIndex one =
+      PatchIndex::Build(f.map, f.options, *f.detector, f.retriever.get(), f.Signature());
+  cv::setNumThreads(2);
+  std::size_t calls = 0, last = 0;
+  const PatchIndex two = PatchIndex::Build(
+      f.map, f.options, *f.detector, f.retriever.get(), f.Signature(),
+      [&](std::size_t done, std::size_t total) {
+        ++calls;
+        CHECK(done == last + 1);  // in order, from whichever thread
+        last = done;
+        CHECK(total == 12 + 35);  // the cells, then the patches
+      });
+  cv::setNumThreads(threads);
+  CHECK(calls == 12 + 35);
+  for (int i = 0; i < 35; ++i) {
+    const Features a = one.PatchFeatures(i), b = two.PatchFeatures(i);
+    REQUIRE(a.size() == b.size());
+    CHECK(cv::norm(a.descriptors, b.descriptors, cv::NORM_INF) == 0);
+    CHECK(cv::norm(one.entries()[i].descriptor, two.entries()[i].descriptor, cv::NORM_INF) == 0);
+  }
+}
+
 TEST_CASE("PatchIndex: a map of more patches than index.max_patches is refused up front",
           "[retrieval]") {
   Fixture f;
