@@ -95,7 +95,7 @@ Localizer::Localizer(const GeoMap& map, Config config, const std::string& index_
     }
     const std::string signature = PatchIndex::Signature(
         map, level_options[l], described(detector_block, impl.detector->Fingerprint()),
-        described(retriever_block, impl.retriever->Fingerprint()));
+        described(retriever_block, impl.retriever->Fingerprint()), impl.detector->ContextPx());
     bool loaded = false;
     if (!path.empty() && std::filesystem::exists(path)) {
       try {

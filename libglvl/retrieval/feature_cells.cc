@@ -1,12 +1,49 @@
 #include "libglvl/retrieval/feature_cells.h"
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <opencv2/imgproc.hpp>
 
 #include "libglvl/util/check.h"
 
 namespace glvl {
+
+class FeatureCells::Source {
+ public:
+  explicit Source(const std::string& path) : path_(path) {
+    fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    GLVL_CHECK_IO(fd_ >= 0, "cannot read '" << path << "': " << std::strerror(errno));
+  }
+  ~Source() { ::close(fd_); }
+  Source(const Source&) = delete;
+  Source& operator=(const Source&) = delete;
+
+  // `size` bytes from `offset` (pread: thread-safe).
+  std::string Read(std::uintmax_t offset, std::uintmax_t size) const {
+    std::string bytes(size, '\0');
+    std::uintmax_t done = 0;
+    while (done < size) {
+      const ssize_t got = ::pread(fd_, bytes.data() + done, size - done,
+                                  static_cast<off_t>(offset + done));
+      if (got < 0 && errno == EINTR) continue;
+      GLVL_CHECK_IO(got > 0, "'" << path_ << "' is truncated or unreadable ("
+                                 << (got < 0 ? std::strerror(errno) : "end of file") << ")");
+      done += static_cast<std::uintmax_t>(got);
+    }
+    return bytes;
+  }
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+  int fd_ = -1;
+};
+
 namespace {
 
 bool InExtent(const cv::Point2f& p, const cv::Rect& window) {
@@ -117,6 +154,12 @@ FeatureCells::Cell FeatureCells::Detect(std::size_t i, const GeoMap& map,
   return cell;
 }
 
+const FeatureCells::Cell& FeatureCells::Held(std::size_t i, std::vector<Cell>* fetched) const {
+  if (!source_) return cells_[i];
+  fetched->push_back(Fetch(i));
+  return fetched->back();
+}
+
 bool FeatureCells::HasData(const cv::Rect& window) const {
   for (std::size_t i : Overlapping(window)) {
     if (!(cells_[i].data & window).empty()) return true;
@@ -132,8 +175,11 @@ Features FeatureCells::Gather(const cv::Rect& window) const {
   };
   std::vector<Item> items;
   int cols = 0;
-  for (std::size_t i : Overlapping(window)) {
-    const Cell& cell = cells_[i];
+  const std::vector<std::size_t> overlapping = Overlapping(window);
+  std::vector<Cell> fetched;
+  fetched.reserve(overlapping.size());  // Held() keeps references into it
+  for (std::size_t i : overlapping) {
+    const Cell& cell = Held(i, &fetched);
     if (cell.descriptors.rows() > 0) cols = cell.descriptors.cols();
     for (std::size_t k = 0; k < cell.keypoints.size(); ++k) {
       if (InExtent(cell.keypoints[k].pt, window)) {
@@ -157,7 +203,8 @@ Features FeatureCells::Gather(const cv::Rect& window) const {
 }
 
 Features FeatureCells::CellFeatures(std::size_t i) const {
-  const Cell& cell = cells_[i];
+  std::vector<Cell> fetched;
+  const Cell& cell = Held(i, &fetched);
   Features features;
   features.keypoints = cell.keypoints;
   features.descriptors = cell.descriptors.Decode();
@@ -185,35 +232,69 @@ void FeatureCells::Save(BinaryWriter* out) const {
   }
 }
 
-void FeatureCells::Load(BinaryReader* in, const std::string& where) {
+namespace {
+
+// One cell's features as Save() writes them, checked: `where` names the cell in the refusal.
+void ReadCellFeatures(BinaryReader* in, DescriptorNorm norm, const cv::Rect& window,
+                      const std::string& where, FeatureCells::Cell* cell) {
+  const cv::Mat keypoints = in->ReadMat();
+  cell->descriptors = CompactDescriptors::Load(in, norm, where);
+  GLVL_CHECK_IO((cell->data.empty() || (cell->data & window) == cell->data) &&
+                    (keypoints.rows == 0 || (keypoints.cols == 6 && keypoints.type() == CV_32F &&
+                                             cv::checkRange(keypoints))) &&
+                    cell->descriptors.rows() == keypoints.rows,
+                where << " is corrupt (data " << cell->data << ", " << keypoints.rows << " x "
+                      << keypoints.cols << " keypoint values, " << cell->descriptors.rows()
+                      << " descriptors)");
+  cell->keypoints = MatToKeypoints(keypoints);
+}
+
+std::string CellName(FeatureCells::Layout layout, std::size_t i) {
+  return GLVL_MESSAGE((layout == FeatureCells::Layout::kGrid ? "feature cell " : "patch ") << i);
+}
+
+}  // namespace
+
+FeatureCells::Cell FeatureCells::Fetch(std::size_t i) const {
+  if (!source_) return cells_[i];
+  Cell cell;
+  cell.data = cells_[i].data;
+  BinaryReader in(source_->path(), source_->Read(spans_[i].first, spans_[i].second));
+  ReadCellFeatures(&in, norm_, Window(i), "index '" + source_->path() + "': " +
+                                              CellName(layout_, i), &cell);
+  return cell;
+}
+
+void FeatureCells::Load(BinaryReader* in, const std::string& where,
+                        const std::string& on_demand_path) {
   const int count = in->ReadI32();
   GLVL_CHECK_IO(count == static_cast<int>(cells_.size()),
                 where << " has " << count << " feature cells, the map and tiling "
                       << cells_.size());
+  if (!on_demand_path.empty()) {
+    source_ = std::make_shared<const Source>(on_demand_path);
+    spans_.resize(cells_.size());
+  }
   int cols = -1, first = -1;
   for (int i = 0; i < count; ++i) {
-    const std::string cell_where = GLVL_MESSAGE(
-        where << (layout_ == Layout::kGrid ? ": feature cell " : ": patch ") << i);
+    const std::string cell_where = where + ": " + CellName(layout_, i);
     Cell& cell = cells_[i];
     int rect[4];
     for (int& value : rect) value = in->ReadI32();
     cell.data = cv::Rect(rect[0], rect[1], rect[2], rect[3]);
-    const cv::Mat keypoints = in->ReadMat();
-    cell.descriptors = CompactDescriptors::Load(in, norm_, cell_where);
-    GLVL_CHECK_IO((cell.data.empty() || (cell.data & Window(i)) == cell.data) &&
-                      (keypoints.rows == 0 || (keypoints.cols == 6 && keypoints.type() == CV_32F &&
-                                               cv::checkRange(keypoints))) &&
-                      cell.descriptors.rows() == keypoints.rows,
-                  cell_where << " is corrupt (data " << cell.data << ", " << keypoints.rows
-                             << " x " << keypoints.cols << " keypoint values, "
-                             << cell.descriptors.rows() << " descriptors)");
+    const std::uintmax_t start = in->Position();
+    ReadCellFeatures(in, norm_, Window(i), cell_where, &cell);
     if (cell.descriptors.rows() > 0) {
       if (cols < 0) cols = cell.descriptors.cols(), first = i;
       GLVL_CHECK_IO(cell.descriptors.cols() == cols,
                     cell_where << " has descriptors of " << cell.descriptors.cols()
-                               << " values, cell " << first << " of " << cols);
+                               << " values, " << CellName(layout_, first) << " of " << cols);
     }
-    cell.keypoints = MatToKeypoints(keypoints);
+    if (source_) {
+      spans_[i] = {start, in->Position() - start};
+      cell.keypoints = {};
+      cell.descriptors = CompactDescriptors(cv::Mat(), norm_);
+    }
   }
 }
 

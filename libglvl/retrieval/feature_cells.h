@@ -18,8 +18,10 @@
 #pragma once
 
 #include <cstddef>
+#include <memory>
 #include <opencv2/core.hpp>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "libglvl/feature/compact_descriptors.h"
@@ -55,6 +57,7 @@ class FeatureCells {
   DescriptorNorm norm() const { return norm_; }
   // Cell i's window in map pixels (kGrid: row-major).
   cv::Rect Window(std::size_t i) const;
+  // Cell i as held: an on-demand store holds only its data box (Fetch() reads the rest).
   const Cell& cell(std::size_t i) const { return cells_[i]; }
   // kGrid: the cells whose windows overlap `window`.
   std::vector<std::size_t> Overlapping(const cv::Rect& window) const;
@@ -81,16 +84,30 @@ class FeatureCells {
   void Save(BinaryWriter* out) const;
   // Reads the cells Save() wrote into these (constructed with the same layout, map and cells):
   // throws std::runtime_error naming `where` and the cell when a cell does not have the shapes
-  // Save() writes or its descriptors differ in length from another's.
-  void Load(BinaryReader* in, const std::string& where);
+  // Save() writes or its descriptors differ in length from another's. With `on_demand_path` (the
+  // file `in` reads), every cell is checked but only its data box kept: its features are read
+  // from the file again when asked for (Fetch(), Gather(), CellFeatures()), so that the store
+  // takes memory only for the cells at hand. The file stays open: replaced (as an index is, by
+  // renaming a new file over it), the store still reads the one it loaded.
+  void Load(BinaryReader* in, const std::string& where, const std::string& on_demand_path = "");
+  // True for a store that reads its cells' features from its file.
+  bool on_demand() const { return source_ != nullptr; }
+  // Cell i, with its features: held, or read from the file.
+  Cell Fetch(std::size_t i) const;
 
  private:
+  class Source;  // the file an on-demand store reads from
+  const Cell& Held(std::size_t i, std::vector<Cell>* fetched) const;
+
   Layout layout_ = Layout::kGrid;
   cv::Size map_size_;
   int side_ = 1, cols_ = 0, margin_px_ = 0;  // kGrid
   std::vector<cv::Rect> windows_;             // kPatches
   DescriptorNorm norm_ = DescriptorNorm::kL2;
   std::vector<Cell> cells_;
+  std::shared_ptr<const Source> source_;
+  // An on-demand store's cells: where each one's features start in the file, and how many bytes.
+  std::vector<std::pair<std::uintmax_t, std::uintmax_t>> spans_;
 };
 
 // Keypoints as N x 6 floats (x, y, size, angle, response, octave), as index files store them.

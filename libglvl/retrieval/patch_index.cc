@@ -169,7 +169,7 @@ IndexEstimate PatchIndex::Estimate(const GeoMap& map, const IndexOptions& option
 
 std::string PatchIndex::Signature(const GeoMap& map, const IndexOptions& options,
                                   const std::string& detector_yaml,
-                                  const std::string& retriever_yaml) {
+                                  const std::string& retriever_yaml, int feature_context_px) {
   std::ostringstream out;
   out << std::setprecision(17);
   out << "format: " << kFormatVersion << "\n";
@@ -182,6 +182,7 @@ std::string PatchIndex::Signature(const GeoMap& map, const IndexOptions& options
   out << "min_resolution_m: " << options.min_resolution_m << "\n";
   out << "upsample: " << options.upsample << "\n";
   out << "seed: " << options.seed << "\n";
+  out << "feature_context_px: " << feature_context_px << "\n";
   out << "detector:\n" << detector_yaml << "retriever:\n" << retriever_yaml;
   return out.str();
 }
@@ -335,7 +336,7 @@ PatchIndex PatchIndex::Load(const std::string& path, const GeoMap& map, const In
   GLVL_CHECK_IO(margin_px >= 0, "index '" << path << "' is corrupt (feature cells' margin "
                                           << margin_px << " px)");
   index.cells_ = MakeCells(map, patches, margin_px, norm);
-  index.cells_.Load(&in, "index '" + path + "'");
+  index.cells_.Load(&in, "index '" + path + "'", path);  // features read on demand
   const int count = in.ReadI32();
   GLVL_CHECK_IO(count == static_cast<int>(patches.size()), "index '" << path << "' has " << count
                                                                      << " patches, the tiling "

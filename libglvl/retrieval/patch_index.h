@@ -104,7 +104,10 @@ class PatchIndex {
   static IndexEstimate Estimate(const GeoMap& map, const IndexOptions& options,
                                 const Detector& detector, int samples = 8);
 
-  // Loads an index saved by Save(). Throws std::invalid_argument when the file was built for
+  // Loads an index saved by Save(), checking all of it, but keeps only its patches and global
+  // descriptors in memory: the local features are read from the file when a patch's are asked
+  // for (PatchFeatures(), FeatureCells::on_demand()), so a region's index takes memory only for
+  // the candidates at hand. Throws std::invalid_argument when the file was built for
   // another map, tiling, detector or retriever than `signature` describes (the message shows
   // what differs), std::runtime_error when it is unreadable or from another glvl format version.
   static PatchIndex Load(const std::string& path, const GeoMap& map, const IndexOptions& options,
@@ -113,8 +116,11 @@ class PatchIndex {
 
   // The text an index is keyed by: map identity (path, size, geotransform, CRS), the index
   // options and the detector and retriever config blocks, as YAML.
+  // `feature_context_px` is the detector's ContextPx(), which decides how the map is detected
+  // (FeatureCells), so that an index is rebuilt when a plugin's context changes.
   static std::string Signature(const GeoMap& map, const IndexOptions& options,
-                               const std::string& detector_yaml, const std::string& retriever_yaml);
+                               const std::string& detector_yaml, const std::string& retriever_yaml,
+                               int feature_context_px = 0);
 
   // The `k` best patches for a frame's global descriptor, best first. With an empty descriptor
   // (exhaustive retrieval) or k <= 0, every non-empty patch, in patch order. With `allowed` (one

@@ -1,6 +1,7 @@
 #include "libglvl/util/binary_io.h"
 
 #include <filesystem>
+#include <sstream>
 #include <system_error>
 
 #include "libglvl/util/check.h"
@@ -49,18 +50,24 @@ void BinaryWriter::Close() {
   closed_ = true;
 }
 
-BinaryReader::BinaryReader(const std::string& path) : path_(path), in_(path, std::ios::binary) {
-  GLVL_CHECK_IO(in_.good(), "cannot read '" << path << "'");
+BinaryReader::BinaryReader(const std::string& path)
+    : path_(path), in_(std::make_unique<std::ifstream>(path, std::ios::binary)) {
+  GLVL_CHECK_IO(in_->good(), "cannot read '" << path << "'");
   std::error_code error;
-  const std::uintmax_t size = std::filesystem::file_size(path, error);
+  size_ = std::filesystem::file_size(path, error);
   GLVL_CHECK_IO(!error, "cannot read '" << path << "': " << error.message());
-  remaining_ = size;
+  remaining_ = size_;
+}
+
+BinaryReader::BinaryReader(const std::string& path, std::string bytes)
+    : path_(path), size_(bytes.size()), remaining_(bytes.size()) {
+  in_ = std::make_unique<std::istringstream>(std::move(bytes), std::ios::binary);
 }
 
 void BinaryReader::ReadBytes(void* data, std::size_t size) {
   GLVL_CHECK_IO(size <= remaining_, "'" << path_ << "' is truncated or corrupt");
-  in_.read(static_cast<char*>(data), static_cast<std::streamsize>(size));
-  GLVL_CHECK_IO(in_.gcount() == static_cast<std::streamsize>(size),
+  in_->read(static_cast<char*>(data), static_cast<std::streamsize>(size));
+  GLVL_CHECK_IO(in_->gcount() == static_cast<std::streamsize>(size),
                 "'" << path_ << "' is truncated or corrupt");
   remaining_ -= size;
 }
@@ -106,6 +113,6 @@ cv::Mat BinaryReader::ReadMat() {
   return mat;
 }
 
-bool BinaryReader::AtEnd() { return in_.peek() == std::char_traits<char>::eof(); }
+bool BinaryReader::AtEnd() { return in_->peek() == std::char_traits<char>::eof(); }
 
 }  // namespace glvl

@@ -3,6 +3,7 @@
 
 #include <cstdint>
 #include <fstream>
+#include <memory>
 #include <opencv2/core.hpp>
 #include <string>
 
@@ -43,6 +44,8 @@ class BinaryReader {
  public:
   // Throws std::runtime_error naming `path` when it cannot be read.
   explicit BinaryReader(const std::string& path);
+  // Reads `bytes` (a part of a file, read by other means), naming `path` in errors.
+  BinaryReader(const std::string& path, std::string bytes);
   std::uint32_t ReadU32();
   std::int32_t ReadI32();
   double ReadF64();
@@ -50,11 +53,14 @@ class BinaryReader {
   cv::Mat ReadMat();
   // True when the whole file has been read.
   bool AtEnd();
+  // Bytes read so far.
+  std::uintmax_t Position() const { return size_ - remaining_; }
 
  private:
   void ReadBytes(void* data, std::size_t size);
   std::string path_;
-  std::ifstream in_;
+  std::unique_ptr<std::istream> in_;
+  std::uintmax_t size_ = 0;
   std::uintmax_t remaining_ = 0;  // bytes not read yet
 };
 

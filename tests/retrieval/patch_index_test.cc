@@ -295,6 +295,11 @@ TEST_CASE("PatchIndex: save and load round trip exactly", "[retrieval]") {
       PatchIndex::Load(path, f.map, f.options, retriever.get(), f.Signature());
   REQUIRE(loaded.entries().size() == index.entries().size());
   CHECK(loaded.geometry().scale() == index.geometry().scale());
+  // The loaded index holds no local features: they are read from the file for each patch.
+  CHECK_FALSE(index.cells().on_demand());
+  CHECK(loaded.cells().on_demand());
+  CHECK(loaded.cells().bytes() == 0);
+  CHECK(index.cells().bytes() > 100000);
   for (std::size_t i = 0; i < index.entries().size(); ++i) {
     const auto& a = index.entries()[i];
     const auto& b = loaded.entries()[i];
@@ -313,6 +318,15 @@ TEST_CASE("PatchIndex: save and load round trip exactly", "[retrieval]") {
       REQUIRE(fa.keypoints[k].octave == fb.keypoints[k].octave);
     }
   }
+  // Another index saved over the file (a rename, as Save() does): the loaded one still reads its
+  // own.
+  Config orb = Config::Parse("{name: orb, max_features: 100}");
+  auto other_retriever = GlobalDescriptorRegistry().Create(f.retriever_block);
+  const PatchIndex other = PatchIndex::Build(f.map, f.options, *DetectorRegistry().Create(orb),
+                                             other_retriever.get(), "o");
+  other.Save(path, *other_retriever);
+  CHECK(cv::norm(loaded.PatchFeatures(3).descriptors, index.PatchFeatures(3).descriptors,
+                 cv::NORM_INF) == 0);
   // The loaded retriever describes like the one that built the index.
   const Features features = index.PatchFeatures(3);
   CHECK(cv::norm(f.retriever->Describe({}, features), retriever->Describe({}, features),

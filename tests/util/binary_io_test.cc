@@ -82,5 +82,37 @@ TEST_CASE("BinaryReader: sizes beyond the file's end are refused before any allo
                     "is corrupt (a matrix of 2 x 3, type -4)");
 }
 
+TEST_CASE("BinaryReader: a part of a file read from its bytes, positions counted", "[util]") {
+  test::TempDir dir;
+  const std::string path = dir.File("parts.idx");
+  {
+    BinaryWriter out(path);
+    out.WriteString("head");
+    out.WriteMat(cv::Mat(2, 3, CV_32F, cv::Scalar(1.5f)));
+    out.WriteI32(7);
+    out.Close();
+  }
+  BinaryReader in(path);
+  CHECK(in.Position() == 0);
+  in.ReadString();
+  const std::uintmax_t start = in.Position();
+  CHECK(start == 4 + 4);
+  in.ReadMat();
+  const std::uintmax_t end = in.Position();
+  CHECK(end - start == 3 * 4 + 6 * 4);
+  // The matrix's bytes alone, as an on-demand reader gets them.
+  std::string bytes;
+  {
+    std::ifstream file(path, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(file), {});
+  }
+  BinaryReader part(path, bytes.substr(start, end - start));
+  const cv::Mat mat = part.ReadMat();
+  CHECK(mat.size() == cv::Size(3, 2));
+  CHECK(mat.at<float>(1, 2) == 1.5f);
+  CHECK(part.AtEnd());
+  CHECK_THROWS_WITH(part.ReadI32(), Catch::Contains("parts.idx' is truncated or corrupt"));
+}
+
 }  // namespace
 }  // namespace glvl
