@@ -49,30 +49,39 @@ std::string FirstDifference(const std::string& a, const std::string& b) {
   }
 }
 
-// The entries' global descriptors as the rows of one matrix, for TopK(): zeros for an entry
-// without one; empty when none has one (an exhaustive retriever). Descriptors of different
-// lengths (a damaged file, a retriever that changes its mind) throw std::runtime_error naming
-// `where` and the patches.
-cv::Mat StackDescriptors(const std::vector<PatchIndex::Entry>& entries,
-                         const std::string& where) {
-  cv::Mat stacked;
-  int first = -1;
-  for (std::size_t i = 0; i < entries.size(); ++i) {
-    const cv::Mat& descriptor = entries[i].descriptor;
-    if (descriptor.empty()) continue;
-    if (stacked.empty()) {
-      first = static_cast<int>(i);
-      stacked = cv::Mat::zeros(static_cast<int>(entries.size()), descriptor.cols, CV_32F);
+// The patches' global descriptors, gathered as they come into the rows of one matrix for TopK(),
+// so that each is held once (a patch's descriptor is a view of its row) and no copy of them all
+// is ever made: zeros for a patch without one; empty when none has one (an exhaustive
+// retriever). Descriptors of different lengths (a damaged file, a retriever that changes its mind)
+// throw std::runtime_error naming `where` and the patches.
+class DescriptorStack {
+ public:
+  DescriptorStack(std::size_t rows, std::string where) : rows_(rows), where_(std::move(where)) {}
+
+  // Patch i's descriptor in its row, as a view of it; an empty one stays empty.
+  cv::Mat Put(std::size_t i, const cv::Mat& descriptor) {
+    if (descriptor.empty()) return cv::Mat();
+    if (matrix_.empty()) {
+      first_ = i;
+      matrix_ = cv::Mat::zeros(static_cast<int>(rows_), descriptor.cols, CV_32F);
     }
-    GLVL_CHECK_IO(descriptor.rows == 1 && descriptor.cols == stacked.cols &&
+    GLVL_CHECK_IO(descriptor.rows == 1 && descriptor.cols == matrix_.cols &&
                       descriptor.type() == CV_32F,
-                  where << ": patch " << i << " has a global descriptor of " << descriptor.rows
-                        << " x " << descriptor.cols << " values, patch " << first << " one of "
-                        << stacked.cols << " floats");
-    descriptor.copyTo(stacked.row(static_cast<int>(i)));
+                  where_ << ": patch " << i << " has a global descriptor of " << descriptor.rows
+                         << " x " << descriptor.cols << " values, patch " << first_ << " one of "
+                         << matrix_.cols << " floats");
+    cv::Mat row = matrix_.row(static_cast<int>(i));
+    descriptor.copyTo(row);
+    return row;
   }
-  return stacked;
-}
+  const cv::Mat& matrix() const { return matrix_; }
+
+ private:
+  std::size_t rows_;
+  std::string where_;
+  cv::Mat matrix_;
+  std::size_t first_ = 0;
+};
 
 }  // namespace
 
@@ -162,7 +171,10 @@ IndexEstimate PatchIndex::Estimate(const GeoMap& map, const IndexOptions& option
     bytes += cell.keypoints.size() * 6.0 * sizeof(float) + cell.descriptors.bytes();
   }
   estimate.sampled = static_cast<int>(count);
-  estimate.seconds = seconds / count * with_data.size();
+  // Grid cells are detected in parallel, a cell per patch one at a time (Build()).
+  const int threads =
+      cells.layout() == FeatureCells::Layout::kGrid ? std::max(1, cv::getNumThreads()) : 1;
+  estimate.seconds = seconds / count * with_data.size() / threads;
   estimate.bytes = bytes / count * with_data.size();
   return estimate;
 }
@@ -220,10 +232,12 @@ PatchIndex PatchIndex::Build(const GeoMap& map, const IndexOptions& options,
   // as soon as it is read (a learned detector and retriever then share one forward pass); else in
   // a second pass, after Train(), reading the patch again for its pixels. The build holds no map
   // pixels beyond the cell or patch at hand.
+  DescriptorStack stack(patches.size(), "retriever '" + retriever->Name() + "'");
   const auto describe = [&](std::size_t i, const cv::Mat& gray) {
     Entry& entry = index.entries_[i];
     if (!entry.empty) {
-      entry.descriptor = retriever->Describe(gray, index.PatchFeatures(static_cast<int>(i)));
+      entry.descriptor =
+          stack.Put(i, retriever->Describe(gray, index.PatchFeatures(static_cast<int>(i))));
     }
   };
   if (per_patch) {
@@ -276,7 +290,7 @@ PatchIndex PatchIndex::Build(const GeoMap& map, const IndexOptions& options,
       if (progress) progress(cells.size() + i + 1, total);
     }
   }
-  index.descriptors_ = StackDescriptors(index.entries_, "retriever '" + retriever->Name() + "'");
+  index.descriptors_ = stack.matrix();
   index.build_seconds_ = timer.Seconds();
   return index;
 }
@@ -341,6 +355,7 @@ PatchIndex PatchIndex::Load(const std::string& path, const GeoMap& map, const In
   GLVL_CHECK_IO(count == static_cast<int>(patches.size()), "index '" << path << "' has " << count
                                                                      << " patches, the tiling "
                                                                      << patches.size());
+  DescriptorStack stack(patches.size(), "index '" + path + "' is corrupt");
   for (int i = 0; i < count; ++i) {
     Entry entry;
     entry.patch = patches[i];
@@ -354,11 +369,12 @@ PatchIndex PatchIndex::Load(const std::string& path, const GeoMap& map, const In
                   "index '" << path << "': patch " << i << " is corrupt (a "
                             << entry.descriptor.rows << " x " << entry.descriptor.cols
                             << " global descriptor)");
+    entry.descriptor = stack.Put(i, entry.descriptor);
     index.entries_.push_back(std::move(entry));
   }
   retriever->Load(&in);
   GLVL_CHECK_IO(in.AtEnd(), "index '" << path << "' has trailing data; it is corrupt");
-  index.descriptors_ = StackDescriptors(index.entries_, "index '" + path + "' is corrupt");
+  index.descriptors_ = stack.matrix();
   return index;
 }
 

@@ -67,7 +67,7 @@ struct IndexEstimate {
   std::size_t cells = 0;      // feature cells (FeatureCells), where the features are detected
   std::size_t with_data = 0;  // cells GDAL does not know to be empty (GeoMap::MayHaveData)
   int sampled = 0;            // cells read and detected for the estimate
-  double seconds = 0;         // reading and detecting every cell with data, about
+  double seconds = 0;         // reading and detecting every cell with data (in parallel), about
   double bytes = 0;           // the local features the index file holds, about
 };
 
@@ -81,7 +81,7 @@ class PatchIndex {
  public:
   struct Entry {
     Patch patch;         // geometry: window in map pixels, WGS 84 footprint
-    cv::Mat descriptor;  // global descriptor (empty for "exhaustive")
+    cv::Mat descriptor;  // global descriptor (empty for "exhaustive"), a row of the index's matrix
     bool empty = false;  // the patch has no map data (a hole in a tile set): never a candidate
   };
 
