@@ -49,11 +49,12 @@ class Detector {
   virtual bool RotationInvariant() const { return true; }
   // How far the pixels that a feature depends on reach from it, in image pixels, when that is
   // local: an image's features are then those of its pieces read with this much margin (SIFT: 32,
-  // its octaves 0 to 2; ORB: its edge threshold at its coarsest level), and a patch index detects
+  // its octaves 0 to 2), and a patch index detects
   // the map once per cell of a grid and gathers each patch's features from its cells
   // (FeatureCells), several cells at once: such a detector's Detect() must be thread-safe. 0 (the
   // default) for a detector that normalises its image as a whole (XFeat's instance
-  // normalisation): the index then detects each patch on its own, one at a time.
+  // normalisation) or whose strongest features are chosen per image (ORB: its cells fill
+  // unevenly): the index then detects each patch on its own, one at a time.
   virtual int ContextPx() const { return 0; }
   // What the features depend on beyond the config block, for the index cache: "" for SIFT and
   // ORB; the dnn plugin's model files' hash (a retrained model must not reuse an index).

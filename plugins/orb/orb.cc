@@ -105,12 +105,10 @@ class OrbDetector : public Detector {
 
   DescriptorNorm Norm() const override { return DescriptorNorm::kHamming; }
   std::string Name() const override { return "orb"; }
-  // ORB detects and describes nothing within edge_threshold pixels of each level's border, which
-  // at the coarsest level is scale_factor^(levels - 1) image pixels each.
-  int ContextPx() const override {
-    return static_cast<int>(std::ceil(options_.edge_threshold *
-                                      std::pow(options_.scale_factor, options_.levels - 1)));
-  }
+  // No ContextPx(): ORB's features are local, but its max_features strongest are kept per image,
+  // and fill cells unevenly: gathered from grid cells, a turku patch held 1100 to 4000 features
+  // against 2000 detected on its own, and turku-native:orb-exhaustive fell from 94 to 69% of
+  // frames within 5 m. The index detects ORB per patch.
 
  private:
   OrbOptions options_;

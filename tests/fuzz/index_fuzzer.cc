@@ -19,10 +19,11 @@
 namespace glvl {
 namespace {
 
-// A 150 x 100 m map cut into two patches, ORB features and a two-word VLAD: a small seed.
+// A 150 x 100 m map cut into two patches, SIFT features in grid cells (FeatureCells) and a
+// two-word VLAD: a small seed.
 struct IndexSetup {
   GeoMap map = WriteSyntheticMap(fuzz::ScratchDir() + "/map.tif", {300, 200}, 0.5, 11);
-  Config detector_block = Config::Parse("{name: orb, max_features: 8}");
+  Config detector_block = Config::Parse("{name: sift, max_features: 8}");
   Config retriever_block = Config::Parse("{name: vlad, words: 2}");
   Config index_block = Config::Parse("{tiling: {size: 100, stride: 50}, upsample: 1}");
   std::unique_ptr<Detector> detector;
