@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <iomanip>
 #include <mutex>
 #include <numeric>
@@ -82,6 +83,40 @@ class DescriptorStack {
   cv::Mat matrix_;
   std::size_t first_ = 0;
 };
+
+// Detects every cell of a grid in parallel (OpenCV's threads, cv::setNumThreads): a detector with
+// local features is called from several threads at once, the map's reads are serialised by
+// GeoMap. Each cell's features depend on it alone, so the index does not depend on the threads.
+// `done` is told the cells detected so far, in order, one call at a time.
+void DetectGrid(const GeoMap& map, const IndexGeometry& geometry, const Detector& detector,
+                FeatureCells* cells, const std::function<void(std::size_t)>& done) {
+  std::mutex mutex;
+  std::size_t count = 0;
+  cv::parallel_for_(cv::Range(0, static_cast<int>(cells->size())), [&](const cv::Range& range) {
+    for (int i = range.start; i < range.end; ++i) {
+      FeatureCells::Cell cell = cells->Detect(i, map, geometry, detector);
+      std::lock_guard<std::mutex> lock(mutex);
+      cells->Set(i, std::move(cell));
+      done(++count);
+    }
+  });
+}
+
+// The features of at most `max_cells` cells with features, evenly spread (as Estimate() samples),
+// to train a retriever on.
+std::vector<Features> TrainingFeatures(const FeatureCells& cells, std::size_t max_cells) {
+  std::vector<std::size_t> with_features;
+  for (std::size_t i = 0; i < cells.size(); ++i) {
+    if (!cells.cell(i).keypoints.empty()) with_features.push_back(i);
+  }
+  const std::size_t count = std::min(max_cells, with_features.size());
+  std::vector<Features> training;
+  for (std::size_t s = 0; s < count; ++s) {
+    training.push_back(
+        cells.CellFeatures(with_features[(2 * s + 1) * with_features.size() / (2 * count)]));
+  }
+  return training;
+}
 
 }  // namespace
 
@@ -250,38 +285,15 @@ PatchIndex PatchIndex::Build(const GeoMap& map, const IndexOptions& options,
       if (progress) progress(i + 1, trains ? total : patches.size());
     }
   } else {
-    // Grid cells are detected in parallel (OpenCV's threads, cv::setNumThreads): a detector with
-    // local features is called from several threads at once (the sift and orb plugins may be),
-    // the map's reads are serialised by GeoMap. Each cell's features depend on it alone, so the
-    // index does not depend on the threads.
-    std::mutex mutex;
-    std::size_t done = 0;
-    cv::parallel_for_(cv::Range(0, static_cast<int>(cells.size())), [&](const cv::Range& range) {
-      for (int i = range.start; i < range.end; ++i) {
-        FeatureCells::Cell cell = cells.Detect(i, map, index.geometry_, detector);
-        std::lock_guard<std::mutex> lock(mutex);
-        cells.Set(i, std::move(cell));
-        if (progress) progress(++done, total);
-      }
+    DetectGrid(map, index.geometry_, detector, &cells, [&](std::size_t done) {
+      if (progress) progress(done, total);
     });
     for (std::size_t i = 0; i < patches.size(); ++i) {
       index.entries_[i].patch = patches[i];
       index.entries_[i].empty = !cells.HasData(patches[i].window);
     }
   }
-  if (trains) {
-    std::vector<std::size_t> with_features;
-    for (std::size_t i = 0; i < cells.size(); ++i) {
-      if (!cells.cell(i).keypoints.empty()) with_features.push_back(i);
-    }
-    const std::size_t count = std::min<std::size_t>(kTrainingCells, with_features.size());
-    std::vector<Features> training;
-    for (std::size_t s = 0; s < count; ++s) {  // evenly spread, as Estimate() samples
-      training.push_back(
-          cells.CellFeatures(with_features[(2 * s + 1) * with_features.size() / (2 * count)]));
-    }
-    retriever->Train(training, options.seed);
-  }
+  if (trains) retriever->Train(TrainingFeatures(cells, kTrainingCells), options.seed);
   if (trains || !per_patch) {
     for (std::size_t i = 0; i < patches.size(); ++i) {
       const cv::Rect& window = patches[i].window;
