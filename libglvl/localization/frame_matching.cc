@@ -207,13 +207,14 @@ PreparedFrame Localizer::Impl::Prepare(const FrameSetup& setup, double resize, d
 
 Attempt Localizer::Impl::TryCandidate(const Matcher& with, const FrameSetup& setup,
                                        const PreparedFrame& prepared, const Candidate& candidate,
-                                       const FrameMeta& meta, int max_features) const {
+                                       const FrameMeta& meta, PatchFeatureCache* patches,
+                                       int max_features) const {
   Attempt attempt;
   attempt.candidate_patch = candidate.patch;
   attempt.retrieval_score = candidate.score;
   attempt.candidates_tried = 1;
   const PatchIndex& index = setup.level->index;
-  const Features features = index.PatchFeatures(candidate.patch);
+  const Features& features = patches->Get(candidate.patch);
   const int min_inliers = options.ransac.min_inliers;
   if (features.empty()) {
     attempt.reason = "the patch has no features";
@@ -317,7 +318,8 @@ void KeepBetter(Attempt attempt, Attempt* best) {
 }  // namespace
 
 Attempt Localizer::Impl::Match(const Matcher& with, const FrameSetup& setup,
-                               const PreparedFrame& prepared, const FrameMeta& meta) const {
+                               const PreparedFrame& prepared, const FrameMeta& meta,
+                               PatchFeatureCache* patches) const {
   Attempt best;
   const int min_inliers = options.ransac.min_inliers;
   if (static_cast<int>(prepared.features.size()) < min_inliers) {
@@ -332,7 +334,7 @@ Attempt Localizer::Impl::Match(const Matcher& with, const FrameSetup& setup,
     return best;
   }
   for (const Candidate& candidate : candidates) {
-    KeepBetter(TryCandidate(with, setup, prepared, candidate, meta), &best);
+    KeepBetter(TryCandidate(with, setup, prepared, candidate, meta, patches), &best);
     if (best.success && options.early_exit_inliers > 0 &&
         best.homography.num_inliers >= options.early_exit_inliers) {
       break;
@@ -349,6 +351,7 @@ Attempt Localizer::Impl::MatchScale(const FrameSetup& setup, double resize, cons
     turns.push_back(Prepare(setup, resize, rotation, turns.empty() ? nullptr : &turns.front()));
     return turns.back();
   };
+  PatchFeatureCache patches(setup.level->index);
   if (options.screen_keep == 0 || setup.local) {
     // The turns in order: a further turn only when the ones before gave no fix. A local search
     // matches with the screen's cheap matcher, over all the features (there is no far-off patch
@@ -356,7 +359,7 @@ Attempt Localizer::Impl::MatchScale(const FrameSetup& setup, double resize, cons
     const Matcher& with = setup.local && screen_matcher ? *screen_matcher : *matcher;
     Attempt first;
     for (double rotation : setup.rotations) {
-      Attempt attempt = Match(with, setup, prepare(rotation), meta);
+      Attempt attempt = Match(with, setup, prepare(rotation), meta, &patches);
       *candidates_tried += attempt.candidates_tried;
       if (attempt.success) return attempt;
       if (turns.size() == 1) first = std::move(attempt);
@@ -396,7 +399,7 @@ Attempt Localizer::Impl::MatchScale(const FrameSetup& setup, double resize, cons
       for (const Candidate& candidate :
            setup.level->index.TopK(prepared.descriptor, options.top_k, setup.allowed)) {
         Attempt screened = TryCandidate(*screen_matcher, setup, prepared, candidate, meta,
-                                        options.screen_max_features);
+                                        &patches, options.screen_max_features);
         ++*candidates_tried;
         screened_sightings.insert(screened_sightings.end(), screened.sightings.begin(),
                                   screened.sightings.end());
@@ -436,7 +439,8 @@ Attempt Localizer::Impl::MatchScale(const FrameSetup& setup, double resize, cons
           prepared = &*upright;
         }
       }
-      KeepBetter(TryCandidate(*matcher, setup, *prepared, hypothesis.candidate, meta), &group);
+      KeepBetter(TryCandidate(*matcher, setup, *prepared, hypothesis.candidate, meta, &patches),
+                 &group);
       if (group.success && options.early_exit_inliers > 0 &&
           group.homography.num_inliers >= options.early_exit_inliers) {
         break;

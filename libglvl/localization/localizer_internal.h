@@ -3,6 +3,7 @@
 // outside libglvl/localization includes it.
 #pragma once
 
+#include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -42,6 +43,25 @@ struct IndexLevel {
     std::vector<double> metres;
   };
   std::unique_ptr<Reach> reach = std::make_unique<Reach>();
+};
+
+// The local features of the patches tried at one scale, each taken from the index once (gathered
+// from its cells, decoded, read from the file of a loaded index) however many turns and matchers
+// try it: with screening, the same patches come back for every turn.
+class PatchFeatureCache {
+ public:
+  explicit PatchFeatureCache(const PatchIndex& index) : index_(index) {}
+  const Features& Get(int patch) {
+    auto found = features_.find(patch);
+    if (found == features_.end()) {
+      found = features_.emplace(patch, index_.PatchFeatures(patch)).first;
+    }
+    return found->second;
+  }
+
+ private:
+  const PatchIndex& index_;
+  std::map<int, Features> features_;
 };
 
 // A frame ready to match: its gray pixels, camera, centre and the resolutions to try.
@@ -125,16 +145,17 @@ struct Localizer::Impl {
   // detector's features) are taken from it rather than computed again.
   PreparedFrame Prepare(const FrameSetup& setup, double resize, double rotation_deg,
                         const PreparedFrame* same_scale = nullptr) const;
-  // The frame against one candidate patch with `with`: matches, robust homography and the
-  // plausibility checks (scale against altitude, heading against the prior). With
-  // `max_features` > 0, only that many of each side's strongest features.
+  // The frame against one candidate patch with `with` (its features from `patches`, a cache of
+  // the frame's level): matches, robust homography and the plausibility checks (scale against
+  // altitude, heading against the prior). With `max_features` > 0, only that many of each side's
+  // strongest features.
   Attempt TryCandidate(const Matcher& with, const FrameSetup& setup, const PreparedFrame& prepared,
                        const Candidate& candidate, const FrameMeta& meta,
-                       int max_features = 0) const;
+                       PatchFeatureCache* patches, int max_features = 0) const;
   // The frame at one scale and turn against its top-K candidates with the matcher, the best by
   // inliers; stops early on a strong one.
   Attempt Match(const Matcher& with, const FrameSetup& setup, const PreparedFrame& prepared,
-                const FrameMeta& meta) const;
+                const FrameMeta& meta, PatchFeatureCache* patches) const;
   // The best attempt at one scale: with screening (options.screen_keep > 0), every turn's
   // candidates screened, the best kept for the matcher; otherwise the turns in order, each a
   // fallback of the one before. Counts the patches matched in *candidates_tried.
