@@ -24,8 +24,7 @@ NaiveSiftBaseline::NaiveSiftBaseline(const GeoMap& map, const NaiveOptions& opti
   map_size_ = cv::Size(static_cast<int>(std::lround(map.width() / scale_)),
                        static_cast<int>(std::lround(map.height() / scale_)));
   const MapPatch whole = map.Read(cv::Rect(0, 0, map.width(), map.height()), map_size_);
-  cv::Mat gray = whole.image;
-  if (gray.channels() == 3) cv::cvtColor(whole.image, gray, cv::COLOR_BGR2GRAY);
+  const cv::Mat gray = whole.Gray();
   cv::Mat mask;
   cv::erode(whole.mask, mask, cv::Mat(), cv::Point(-1, -1), 2);
   cv::Ptr<cv::SIFT> sift = cv::SIFT::create(options.max_map_features);
