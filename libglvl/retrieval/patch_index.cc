@@ -84,6 +84,13 @@ class DescriptorStack {
   std::size_t first_ = 0;
 };
 
+// True when patch i, of window `window`, has no map data as its cells know it: its own cell's data
+// box with a cell per patch, else those of the grid cells it overlaps.
+bool NoData(const FeatureCells& cells, std::size_t i, const cv::Rect& window) {
+  return cells.layout() == FeatureCells::Layout::kPatches ? cells.cell(i).data.empty()
+                                                         : !cells.HasData(window);
+}
+
 // Detects every cell of a grid in parallel (OpenCV's threads, cv::setNumThreads): a detector with
 // local features is called from several threads at once, the map's reads are serialised by
 // GeoMap. Each cell's features depend on it alone, so the index does not depend on the threads.
@@ -280,7 +287,7 @@ PatchIndex PatchIndex::Build(const GeoMap& map, const IndexOptions& options,
       cv::Mat gray;
       cells.Set(i, cells.Detect(i, map, index.geometry_, detector, &gray));
       index.entries_[i].patch = patches[i];
-      index.entries_[i].empty = cells.cell(i).data.empty();
+      index.entries_[i].empty = NoData(cells, i, patches[i].window);
       if (!trains) describe(i, gray);
       if (progress) progress(i + 1, trains ? total : patches.size());
     }
@@ -290,7 +297,7 @@ PatchIndex PatchIndex::Build(const GeoMap& map, const IndexOptions& options,
     });
     for (std::size_t i = 0; i < patches.size(); ++i) {
       index.entries_[i].patch = patches[i];
-      index.entries_[i].empty = !cells.HasData(patches[i].window);
+      index.entries_[i].empty = NoData(cells, i, patches[i].window);
     }
   }
   if (trains) retriever->Train(TrainingFeatures(cells, kTrainingCells), options.seed);
@@ -371,9 +378,7 @@ PatchIndex PatchIndex::Load(const std::string& path, const GeoMap& map, const In
   for (int i = 0; i < count; ++i) {
     Entry entry;
     entry.patch = patches[i];
-    entry.empty = index.cells_.layout() == FeatureCells::Layout::kPatches
-                      ? index.cells_.cell(i).data.empty()
-                      : !index.cells_.HasData(entry.patch.window);
+    entry.empty = NoData(index.cells_, i, entry.patch.window);
     entry.descriptor = in.ReadMat();
     GLVL_CHECK_IO(entry.descriptor.empty() ||
                       (entry.descriptor.rows == 1 && entry.descriptor.type() == CV_32F &&
