@@ -126,9 +126,11 @@ struct GeoMap::Impl {
         (fs::temp_directory_path() /
          ("glvl_mosaic_" + std::to_string(::getpid()) + "_" + std::to_string(counter++) + ".tif"))
             .string();
-    const char* argv[] = {"-of",  "GTiff",    "-co", "TILED=YES",   "-co", "COMPRESS=DEFLATE",
-                          "-co",  "ZLEVEL=1", "-co", "PREDICTOR=2", "-co", "BIGTIFF=IF_SAFER",
-                          nullptr};
+    // SPARSE_OK: the blocks of holes and of the mosaic's empty corners are not written (they
+    // read back as alpha 0, and GeoMap::MayHaveData knows them empty).
+    const char* argv[] = {"-of", "GTiff", "-co", "TILED=YES", "-co", "COMPRESS=DEFLATE",
+                          "-co", "ZLEVEL=1", "-co", "PREDICTOR=2", "-co", "BIGTIFF=IF_SAFER",
+                          "-co", "SPARSE_OK=TRUE", nullptr};
     GDALTranslateOptions* options = GDALTranslateOptionsNew(const_cast<char**>(argv), nullptr);
     GdalErrorScope errors;
     int usage_error = 0;
@@ -248,8 +250,10 @@ namespace {
 
 // Builds the VRT mosaic of `tiles` (those that exist) in `folder`; returns the open mosaic.
 // The mosaic spans `extent` (all listed tiles, holes included).
+// `tile_pixels` receives the pixel count of the tiles, summed.
 DatasetPtr BuildMosaic(const std::vector<MapTile>& tiles, const GeoBounds& extent,
-                       const std::string& folder, const std::string& label) {
+                       const std::string& folder, const std::string& label, double* tile_pixels) {
+  *tile_pixels = 0;
   GDALDriver* vrt_driver = GetGDALDriverManager()->GetDriverByName("VRT");
   GLVL_CHECK(vrt_driver != nullptr);
   const std::string wgs84 = Wgs84Wkt();
@@ -268,6 +272,7 @@ DatasetPtr BuildMosaic(const std::vector<MapTile>& tiles, const GeoBounds& exten
     GeoTransform transform = GeoTransform::NorthUp(tile.top_left.lon, tile.top_left.lat,
                                                    tile.bottom_right.lon, tile.bottom_right.lat,
                                                    copy->GetRasterXSize(), copy->GetRasterYSize());
+    *tile_pixels += static_cast<double>(copy->GetRasterXSize()) * copy->GetRasterYSize();
     std::array<double, 6> gt = transform.gdal();
     copy->SetGeoTransform(gt.data());
     copy->SetProjection(wgs84.c_str());
@@ -325,6 +330,36 @@ GeoMap GeoMap::FromTileCsv(const std::string& csv_path) {
   return FromTiles(csv_path, tiles);
 }
 
+// A mosaic is at the finest tile resolution over the box of every listed tile, so one tile
+// whose corners are wrong (a latitude of 04.60 for 60.40), or far from the others, or much coarser
+// than them, makes it far larger than the tiles themselves; its copy on the first read would then
+// take minutes and gigabytes for nothing. Refused when it has more than kMaxMosaicPerTilePixel
+// pixels per pixel of the listed tiles (`tile_pixels`; an absent tile counted as the mean
+// present one), naming the tile that spans the most.
+void CheckMosaicSize(GDALDataset& mosaic, const std::vector<MapTile>& tiles, double tile_pixels,
+                     const std::string& label) {
+  constexpr double kMaxMosaicPerTilePixel = 256;
+  const double mosaic_pixels =
+      static_cast<double>(mosaic.GetRasterXSize()) * mosaic.GetRasterYSize();
+  if (mosaic_pixels <= kMaxMosaicPerTilePixel * tile_pixels) return;
+  const auto span = [](const MapTile& tile) {
+    return cv::Point2d(tile.bottom_right.lon - tile.top_left.lon,
+                       tile.top_left.lat - tile.bottom_right.lat);
+  };
+  const auto largest = std::max_element(
+      tiles.begin(), tiles.end(), [&](const MapTile& a, const MapTile& b) {
+        return span(a).x * span(a).y < span(b).x * span(b).y;
+      });
+  GLVL_THROW_ARG(label << ": the mosaic of its " << tiles.size() << " tiles would be "
+                       << mosaic.GetRasterXSize() << " x " << mosaic.GetRasterYSize() << " px, "
+                       << std::setprecision(3) << mosaic_pixels / tile_pixels
+                       << " times the tiles' own pixels (at most " << kMaxMosaicPerTilePixel
+                       << "): check the corners of tile '" << largest->path << "', which spans "
+                       << span(*largest).y << " deg of latitude and " << span(*largest).x
+                       << " of longitude, and of tiles far from the others; tiles of very "
+                          "different resolutions are mosaicked at the finest one");
+}
+
 GeoMap GeoMap::FromTiles(const std::string& label, const std::vector<MapTile>& tiles) {
   GLVL_CHECK_ARG(!tiles.empty(), label << ": no tiles");
   RegisterGdalDrivers();
@@ -350,7 +385,9 @@ GeoMap GeoMap::FromTiles(const std::string& label, const std::vector<MapTile>& t
                                         << " listed tiles exists (first: '" << tiles.front().path
                                         << "')");
   impl->memory_folder = NewMemoryFolder();
-  impl->dataset = BuildMosaic(present, extent, impl->memory_folder, label);
+  double tile_pixels = 0;
+  impl->dataset = BuildMosaic(present, extent, impl->memory_folder, label, &tile_pixels);
+  CheckMosaicSize(*impl->dataset, tiles, tile_pixels * tiles.size() / present.size(), label);
   impl->cache_on_read = true;
   impl->Init("");
   return GeoMap(std::move(impl));

@@ -76,7 +76,8 @@ class GeoMap {
 
   // Mosaics north-up tiles into one map in EPSG:4326; `label` names it in messages and path().
   // Tiles whose file does not exist are holes, listed by missing_tiles(); a tile that exists but
-  // cannot be read is an error.
+  // cannot be read is an error, and so is a mosaic with more than 256 times the pixels of its
+  // tiles (a corner typed wrong, tiles far apart or of very different resolutions).
   static GeoMap FromTiles(const std::string& label, const std::vector<MapTile>& tiles);
 
   // Opens one image (PNG, JPEG, TIFF, ...) spanning the given corners.

@@ -244,6 +244,22 @@ TEST_CASE("GeoMap: tile sets with holes, wrong columns and bad corners", "[geore
                   "x.png,60.4010,22.4000,60.4000,22.4020\n");
   GLVL_CHECK_THROWS(GeoMap::Open(dir.File("none.csv")), std::runtime_error,
                     "none of the 1 listed tiles exists");
+  // A typo in a hole's corner (04.6000 for 60.4000) would make a mosaic of 5 million rows.
+  test::WriteText(dir.File("typo.csv"),
+                  "Filename,Top_left_lat,Top_left_lon,Bottom_right_lat,Bottom_right_lon\n"
+                  "a.png,60.4010,22.4000,60.4000,22.4020\n"
+                  "c.png,60.4000,22.4000,04.6000,22.4020\n");
+  GLVL_CHECK_THROWS(GeoMap::Open(dir.File("typo.csv")), std::invalid_argument,
+                    "typo.csv: the mosaic of its 2 tiles would be 100 x 5580100 px, 2.79e+04 "
+                    "times the tiles' own pixels (at most 256): check the corners of tile '" +
+                        dir.File("c.png") + "', which spans 55.8 deg of latitude");
+  // Far apart, each of the right size: the box between them is mostly empty.
+  test::WriteText(dir.File("far.csv"),
+                  "Filename,Top_left_lat,Top_left_lon,Bottom_right_lat,Bottom_right_lon\n"
+                  "a.png,60.4010,22.4000,60.4000,22.4020\n"
+                  "b.png,61.4010,22.4000,61.4000,22.4020\n");
+  GLVL_CHECK_THROWS(GeoMap::Open(dir.File("far.csv")), std::invalid_argument,
+                    "the mosaic of its 2 tiles would be 100 x 100100 px, 500");
   test::WriteText(dir.File("broken.png"), "not a png");
   test::WriteText(dir.File("broken.csv"),
                   "Filename,Top_left_lat,Top_left_lon,Bottom_right_lat,Bottom_right_lon\n"
