@@ -133,7 +133,10 @@ std::string RowsDir(const SuiteOptions& options) {
 bool Selected(const SuiteOptions& options, const std::string& id) {
   if (options.only.empty()) return true;
   for (const std::string& pattern : options.only) {
-    if (id.find(pattern) != std::string::npos) return true;
+    // "scene:method$" is that row alone; otherwise any row containing the pattern.
+    const bool exact = !pattern.empty() && pattern.back() == '$';
+    const std::string body = exact ? pattern.substr(0, pattern.size() - 1) : pattern;
+    if (exact ? id == body : id.find(body) != std::string::npos) return true;
   }
   return false;
 }
@@ -195,8 +198,8 @@ int Main(int argc, char** argv) {
                  "Frames per xBD tile of the sequential (tracking) flights")
       ->capture_default_str();
   app.add_option("--only", options.only,
-                 "Run only rows whose 'scene:method' contains one of these; other rows are taken "
-                 "from an earlier run's cache when it matches")
+                 "Run only rows whose 'scene:method' contains one of these (ending in '$': is "
+                 "it); other rows are taken from an earlier run's cache when it matches")
       ->delimiter(',');
   app.add_flag("--reuse", options.reuse,
                "Take every row whose cached result matches (same options and preset) instead of "
@@ -214,7 +217,8 @@ int Main(int argc, char** argv) {
       "Examples:\n"
       "  make bench                               # the whole suite (about 90 min on 2 cores)\n"
       "  build/bench/glvl-bench --quick           # a smaller run for development\n"
-      "  build/bench/glvl-bench --only turku-native:sift,turku-native:naive  # rerun rows\n");
+      "  build/bench/glvl-bench --only turku-native:sift,turku-native:naive  # rerun rows\n"
+      "  build/bench/glvl-bench --only 'scale-64x:sift$'  # that row, not sift-exhaustive\n");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,48 +1,12 @@
 #include "libglvl/retrieval/feature_cells.h"
 
-#include <fcntl.h>
-#include <unistd.h>
-
 #include <algorithm>
-#include <cerrno>
 #include <cmath>
-#include <cstring>
 #include <opencv2/imgproc.hpp>
 
 #include "libglvl/util/check.h"
 
 namespace glvl {
-
-class FeatureCells::Source {
- public:
-  explicit Source(const std::string& path) : path_(path) {
-    fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-    GLVL_CHECK_IO(fd_ >= 0, "cannot read '" << path << "': " << std::strerror(errno));
-  }
-  ~Source() { ::close(fd_); }
-  Source(const Source&) = delete;
-  Source& operator=(const Source&) = delete;
-
-  // `size` bytes from `offset` (pread: thread-safe).
-  std::string Read(std::uintmax_t offset, std::uintmax_t size) const {
-    std::string bytes(size, '\0');
-    std::uintmax_t done = 0;
-    while (done < size) {
-      const ssize_t got = ::pread(fd_, bytes.data() + done, size - done,
-                                  static_cast<off_t>(offset + done));
-      if (got < 0 && errno == EINTR) continue;
-      GLVL_CHECK_IO(got > 0, "'" << path_ << "' is truncated or unreadable ("
-                                 << (got < 0 ? std::strerror(errno) : "end of file") << ")");
-      done += static_cast<std::uintmax_t>(got);
-    }
-    return bytes;
-  }
-  const std::string& path() const { return path_; }
-
- private:
-  std::string path_;
-  int fd_ = -1;
-};
 
 namespace {
 
@@ -259,7 +223,7 @@ FeatureCells::Cell FeatureCells::Fetch(std::size_t i) const {
   if (!source_) return cells_[i];
   Cell cell;
   cell.data = cells_[i].data;
-  BinaryReader in(source_->path(), source_->Read(spans_[i].first, spans_[i].second));
+  BinaryReader in = source_->Reader(spans_[i].first, spans_[i].second);
   ReadCellFeatures(&in, norm_, Window(i), "index '" + source_->path() + "': " +
                                               CellName(layout_, i), &cell);
   return cell;
@@ -272,7 +236,7 @@ void FeatureCells::Load(BinaryReader* in, const std::string& where,
                 where << " has " << count << " feature cells, the map and tiling "
                       << cells_.size());
   if (!on_demand_path.empty()) {
-    source_ = std::make_shared<const Source>(on_demand_path);
+    source_ = std::make_shared<const PositionalFile>(on_demand_path);
     spans_.resize(cells_.size());
   }
   int cols = -1, first = -1;

@@ -96,7 +96,6 @@ class FeatureCells {
   Cell Fetch(std::size_t i) const;
 
  private:
-  class Source;  // the file an on-demand store reads from
   const Cell& Held(std::size_t i, std::vector<Cell>* fetched) const;
 
   Layout layout_ = Layout::kGrid;
@@ -105,7 +104,7 @@ class FeatureCells {
   std::vector<cv::Rect> windows_;             // kPatches
   DescriptorNorm norm_ = DescriptorNorm::kL2;
   std::vector<Cell> cells_;
-  std::shared_ptr<const Source> source_;
+  std::shared_ptr<const PositionalFile> source_;  // the file an on-demand store reads from
   // An on-demand store's cells: where each one's features start in the file, and how many bytes.
   std::vector<std::pair<std::uintmax_t, std::uintmax_t>> spans_;
 };

@@ -19,7 +19,7 @@ namespace {
 constexpr char kMagic[] = "GLVLINDX";
 // 4: local features in FeatureCells (grid or per patch); 3: per patch, compact descriptors; 2: per
 // patch, descriptors as detected.
-constexpr std::uint32_t kFormatVersion = 4;
+constexpr std::uint32_t kFormatVersion = 5;
 
 // The feature cells of a detector of context `context_px` (Detector::ContextPx()) on `map` cut
 // into `patches`: a grid of cells the patches' side (the first patch is a full one, or the whole
@@ -50,39 +50,15 @@ std::string FirstDifference(const std::string& a, const std::string& b) {
   }
 }
 
-// The patches' global descriptors, gathered as they come into the rows of one matrix for TopK(),
-// so that each is held once (a patch's descriptor is a view of its row) and no copy of them all
-// is ever made: zeros for a patch without one; empty when none has one (an exhaustive
-// retriever). Descriptors of different lengths (a damaged file, a retriever that changes its mind)
-// throw std::runtime_error naming `where` and the patches.
-class DescriptorStack {
- public:
-  DescriptorStack(std::size_t rows, std::string where) : rows_(rows), where_(std::move(where)) {}
-
-  // Patch i's descriptor in its row, as a view of it; an empty one stays empty.
-  cv::Mat Put(std::size_t i, const cv::Mat& descriptor) {
-    if (descriptor.empty()) return cv::Mat();
-    if (matrix_.empty()) {
-      first_ = i;
-      matrix_ = cv::Mat::zeros(static_cast<int>(rows_), descriptor.cols, CV_32F);
-    }
-    GLVL_CHECK_IO(descriptor.rows == 1 && descriptor.cols == matrix_.cols &&
-                      descriptor.type() == CV_32F,
-                  where_ << ": patch " << i << " has a global descriptor of " << descriptor.rows
-                         << " x " << descriptor.cols << " values, patch " << first_ << " one of "
-                         << matrix_.cols << " floats");
-    cv::Mat row = matrix_.row(static_cast<int>(i));
-    descriptor.copyTo(row);
-    return row;
+// Up to `count` of `items`, evenly spread: the middle one of each of `count` equal runs.
+std::vector<std::size_t> EvenlySpread(const std::vector<std::size_t>& items, std::size_t count) {
+  count = std::min(count, items.size());
+  std::vector<std::size_t> spread;
+  for (std::size_t s = 0; s < count; ++s) {
+    spread.push_back(items[(2 * s + 1) * items.size() / (2 * count)]);
   }
-  const cv::Mat& matrix() const { return matrix_; }
-
- private:
-  std::size_t rows_;
-  std::string where_;
-  cv::Mat matrix_;
-  std::size_t first_ = 0;
-};
+  return spread;
+}
 
 // True when patch i, of window `window`, has no map data as its cells know it: its own cell's data
 // box with a cell per patch, else those of the grid cells it overlaps.
@@ -116,13 +92,32 @@ std::vector<Features> TrainingFeatures(const FeatureCells& cells, std::size_t ma
   for (std::size_t i = 0; i < cells.size(); ++i) {
     if (!cells.cell(i).keypoints.empty()) with_features.push_back(i);
   }
-  const std::size_t count = std::min(max_cells, with_features.size());
   std::vector<Features> training;
-  for (std::size_t s = 0; s < count; ++s) {
-    training.push_back(
-        cells.CellFeatures(with_features[(2 * s + 1) * with_features.size() / (2 * count)]));
+  for (std::size_t i : EvenlySpread(with_features, max_cells)) {
+    training.push_back(cells.CellFeatures(i));
   }
   return training;
+}
+
+// The reduction of an index's global descriptors (IndexOptions::descriptor_dims), learned from
+// the whole descriptors of up to kReductionSamples of the patches with data, evenly spread; none
+// (empty) when it is off, the patches are too few, or the descriptors are no longer than
+// descriptor_dims.
+DescriptorReduction LearnReduction(const IndexOptions& options,
+                                   const std::vector<PatchIndex::Entry>& entries,
+                                   const PatchDescriptors& descriptors) {
+  std::vector<std::size_t> with_data;
+  for (std::size_t i = 0; i < entries.size(); ++i) {
+    if (!entries[i].empty) with_data.push_back(i);
+  }
+  const std::size_t samples = PatchIndex::kReductionSamples;
+  if (options.descriptor_dims == 0 || with_data.size() < samples ||
+      descriptors.dims() <= options.descriptor_dims) {
+    return {};
+  }
+  cv::Mat rows;
+  for (std::size_t i : EvenlySpread(with_data, samples)) rows.push_back(descriptors.Whole(i));
+  return DescriptorReduction::Fit(rows, options.descriptor_dims, options.whiten);
 }
 
 }  // namespace
@@ -153,6 +148,11 @@ bool IndexOptions::IsValid(std::string* error) const {
         GLVL_MESSAGE("IndexOptions.min_resolution_m = " << min_resolution_m << ", must be > 0");
     return false;
   }
+  if (descriptor_dims < 0) {
+    *error = GLVL_MESSAGE("IndexOptions.descriptor_dims = " << descriptor_dims
+                                                            << ", must be >= 0 (0: never reduced)");
+    return false;
+  }
   return true;
 }
 
@@ -166,6 +166,8 @@ IndexOptions IndexOptions::FromConfig(Config& block) {
   block.Read("fine_frame_px", &options.fine_frame_px);
   block.Read("seed", &options.seed);
   block.Read("max_patches", &options.max_patches);
+  block.Read("descriptor_dims", &options.descriptor_dims);
+  block.Read("whiten", &options.whiten);
   block.CheckNoUnknownKeys();
   ThrowIfInvalid(options, block.Where());
   return options;
@@ -199,13 +201,12 @@ IndexEstimate PatchIndex::Estimate(const GeoMap& map, const IndexOptions& option
   estimate.patches = patches.size();
   estimate.cells = cells.size();
   estimate.with_data = with_data.size();
-  const std::size_t count = std::min<std::size_t>(std::max(samples, 0), with_data.size());
+  const std::vector<std::size_t> sampled = EvenlySpread(with_data, std::max(samples, 0));
+  const std::size_t count = sampled.size();
   if (count == 0) return estimate;
   const IndexGeometry geometry(options.Resolution(map) / map.meters_per_pixel());
   double seconds = 0, bytes = 0;
-  for (std::size_t s = 0; s < count; ++s) {
-    // Evenly spread: the middle of each of `count` equal runs of the cells with data.
-    const std::size_t i = with_data[(2 * s + 1) * with_data.size() / (2 * count)];
+  for (std::size_t i : sampled) {
     Timer timer;
     const FeatureCells::Cell cell = cells.Detect(i, map, geometry, detector);
     seconds += timer.Seconds();
@@ -236,6 +237,7 @@ std::string PatchIndex::Signature(const GeoMap& map, const IndexOptions& options
   out << "min_resolution_m: " << options.min_resolution_m << "\n";
   out << "upsample: " << options.upsample << "\n";
   out << "seed: " << options.seed << "\n";
+  out << "descriptor_dims: " << options.descriptor_dims << " whiten: " << options.whiten << "\n";
   out << "feature_context_px: " << feature_context_px << "\n";
   out << "detector:\n" << detector_yaml << "retriever:\n" << retriever_yaml;
   return out.str();
@@ -274,12 +276,13 @@ PatchIndex PatchIndex::Build(const GeoMap& map, const IndexOptions& options,
   // as soon as it is read (a learned detector and retriever then share one forward pass); else in
   // a second pass, after Train(), reading the patch again for its pixels. The build holds no map
   // pixels beyond the cell or patch at hand.
-  DescriptorStack stack(patches.size(), "retriever '" + retriever->Name() + "'");
+  // The descriptors are kept whole (compact) as they come; a region's are then reduced
+  // (IndexOptions::descriptor_dims) by a reduction learned from a sample of them.
+  index.descriptors_ = PatchDescriptors(patches.size(), "retriever '" + retriever->Name() + "'");
   const auto describe = [&](std::size_t i, const cv::Mat& gray) {
-    Entry& entry = index.entries_[i];
-    if (!entry.empty) {
-      entry.descriptor =
-          stack.Put(i, retriever->Describe(gray, index.PatchFeatures(static_cast<int>(i))));
+    if (!index.entries_[i].empty) {
+      index.descriptors_.Put(
+          i, retriever->Describe(gray, index.PatchFeatures(static_cast<int>(i))));
     }
   };
   if (per_patch) {
@@ -309,7 +312,10 @@ PatchIndex PatchIndex::Build(const GeoMap& map, const IndexOptions& options,
       if (progress) progress(cells.size() + i + 1, total);
     }
   }
-  index.descriptors_ = stack.matrix();
+  index.descriptors_.Finish(LearnReduction(options, index.entries_, index.descriptors_));
+  for (std::size_t i = 0; i < patches.size(); ++i) {
+    index.entries_[i].descriptor = index.descriptors_.Ranked(i);
+  }
   index.build_seconds_ = timer.Seconds();
   return index;
 }
@@ -334,7 +340,7 @@ void PatchIndex::Save(const std::string& path, const GlobalDescriptor& retriever
   out.WriteI32(cells_.margin_px());  // 0: a cell per patch
   cells_.Save(&out);
   out.WriteI32(static_cast<int>(entries_.size()));
-  for (const Entry& entry : entries_) out.WriteMat(entry.descriptor);
+  descriptors_.Save(&out);
   retriever.Save(&out);
   out.Close();
 }
@@ -374,24 +380,17 @@ PatchIndex PatchIndex::Load(const std::string& path, const GeoMap& map, const In
   GLVL_CHECK_IO(count == static_cast<int>(patches.size()), "index '" << path << "' has " << count
                                                                      << " patches, the tiling "
                                                                      << patches.size());
-  DescriptorStack stack(patches.size(), "index '" + path + "' is corrupt");
   for (int i = 0; i < count; ++i) {
     Entry entry;
     entry.patch = patches[i];
     entry.empty = NoData(index.cells_, i, entry.patch.window);
-    entry.descriptor = in.ReadMat();
-    GLVL_CHECK_IO(entry.descriptor.empty() ||
-                      (entry.descriptor.rows == 1 && entry.descriptor.type() == CV_32F &&
-                       cv::checkRange(entry.descriptor)),
-                  "index '" << path << "': patch " << i << " is corrupt (a "
-                            << entry.descriptor.rows << " x " << entry.descriptor.cols
-                            << " global descriptor)");
-    entry.descriptor = stack.Put(i, entry.descriptor);
     index.entries_.push_back(std::move(entry));
   }
+  index.descriptors_ = PatchDescriptors(patches.size(), "index '" + path + "'");
+  index.descriptors_.Load(&in, path);
+  for (int i = 0; i < count; ++i) index.entries_[i].descriptor = index.descriptors_.Ranked(i);
   retriever->Load(&in);
   GLVL_CHECK_IO(in.AtEnd(), "index '" << path << "' has trailing data; it is corrupt");
-  index.descriptors_ = stack.matrix();
   return index;
 }
 
@@ -399,29 +398,18 @@ std::vector<Candidate> PatchIndex::TopK(const cv::Mat& descriptor, int k,
                                         const std::vector<char>& allowed) const {
   GLVL_CHECK_ARG(allowed.empty() || allowed.size() == entries_.size(),
                  "TopK: " << allowed.size() << " flags for " << entries_.size() << " patches");
-  const auto candidate = [&](std::size_t i) {
-    return !entries_[i].empty && (allowed.empty() || allowed[i]);
-  };
-  std::vector<Candidate> candidates;
-  if (descriptor.empty() || descriptors_.empty()) {
-    for (std::size_t i = 0; i < entries_.size(); ++i) {
-      if (candidate(i)) candidates.push_back({static_cast<int>(i), 0.0});
+  std::vector<int> patches;
+  for (std::size_t i = 0; i < entries_.size(); ++i) {
+    if (!entries_[i].empty && (allowed.empty() || allowed[i])) {
+      patches.push_back(static_cast<int>(i));
     }
+  }
+  if (descriptor.empty() || descriptors_.empty()) {
+    std::vector<Candidate> candidates;
+    for (int i : patches) candidates.push_back({i, 0.0});
     return candidates;
   }
-  GLVL_CHECK_ARG(
-      descriptor.type() == CV_32F && descriptor.rows == 1 && descriptor.cols == descriptors_.cols,
-      "global descriptor of " << descriptor.cols << " values, the index has " << descriptors_.cols);
-  const cv::Mat scores = descriptors_ * descriptor.t();
-  for (std::size_t i = 0; i < entries_.size(); ++i) {
-    if (candidate(i)) {
-      candidates.push_back({static_cast<int>(i), scores.at<float>(static_cast<int>(i))});
-    }
-  }
-  std::stable_sort(candidates.begin(), candidates.end(),
-                   [](const Candidate& a, const Candidate& b) { return a.score > b.score; });
-  if (k > 0 && static_cast<int>(candidates.size()) > k) candidates.resize(k);
-  return candidates;
+  return descriptors_.Rank(descriptor, patches, k);
 }
 
 }  // namespace glvl

@@ -18,6 +18,7 @@
 #include "libglvl/retrieval/feature_cells.h"
 #include "libglvl/retrieval/global_descriptor.h"
 #include "libglvl/retrieval/index_geometry.h"
+#include "libglvl/retrieval/patch_descriptors.h"
 #include "libglvl/util/config.h"
 #include "libglvl/util/progress.h"
 
@@ -48,6 +49,14 @@ struct IndexOptions {
   // far finer, would otherwise run for hours. 250000 patches of the default tiling (150 m every
   // 75 m) cover about 1400 km2. 0: no limit.
   int max_patches = 250000;
+  // A region's global descriptors reduced (DescriptorReduction): with at least
+  // PatchIndex::kReductionSamples patches with data and descriptors longer than
+  // `descriptor_dims`, each is projected onto that many principal components, learned from that
+  // many patches' descriptors, and whitened when `whiten`. VLAD over SIFT is 8192 floats a patch
+  // (32 KB: 6 GB at 1000 km2, all of it read per frame); 256 is 1 KB. A smaller index keeps its
+  // descriptors whole. 0: never reduced.
+  int descriptor_dims = 256;  // >= 0
+  bool whiten = true;
 
   bool IsValid(std::string* error) const;
   // Reads the fields and a `tiling` block.
@@ -71,17 +80,13 @@ struct IndexEstimate {
   double bytes = 0;           // the local features the index file holds, about
 };
 
-// One ranked patch.
-struct Candidate {
-  int patch = 0;     // index into PatchIndex::patches()
-  double score = 0;  // cosine similarity; 0 for an exhaustive retriever
-};
-
 class PatchIndex {
  public:
   struct Entry {
     Patch patch;         // geometry: window in map pixels, WGS 84 footprint
-    cv::Mat descriptor;  // global descriptor (empty for "exhaustive"), a row of the index's matrix
+    // The global descriptor it is ranked by in memory (PatchDescriptors::Ranked: reduced for a
+    // region's index); empty for "exhaustive".
+    cv::Mat descriptor;
     bool empty = false;  // the patch has no map data (a hole in a tile set): never a candidate
   };
 
@@ -122,21 +127,28 @@ class PatchIndex {
                                const std::string& detector_yaml, const std::string& retriever_yaml,
                                int feature_context_px = 0);
 
-  // The `k` best patches for a frame's global descriptor, best first. With an empty descriptor
-  // (exhaustive retrieval) or k <= 0, every non-empty patch, in patch order. With `allowed` (one
-  // flag per entry; empty: all), only the flagged patches (a position prior's).
+  // The `k` best patches for a frame's global descriptor (the retriever's, or one of entries()'
+  // own), best first (PatchDescriptors::Rank: a region's index ranks by the reduced descriptors,
+  // then its shortlist by the whole ones). With an empty descriptor (exhaustive retrieval), every
+  // non-empty patch, in patch order; with k <= 0, every one ranked. With `allowed` (one flag per
+  // entry; empty: all), only the flagged patches (a position prior's), and only they are scored.
   std::vector<Candidate> TopK(const cv::Mat& descriptor, int k,
                               const std::vector<char>& allowed = {}) const;
 
   // Cells whose features train a learning retriever (VLAD) at most: enough for its vocabulary
   // (VLAD samples 60000 features of them), bounded for a region's map.
   static constexpr int kTrainingCells = 256;
+  // Patches whose descriptors the reduction learns from (IndexOptions::descriptor_dims), evenly
+  // spread; also the fewest patches with data an index must have to be reduced.
+  static constexpr int kReductionSamples = 1024;
 
   const std::vector<Entry>& entries() const { return entries_; }
   // Patch `patch`'s local features as a detector returns them (keypoints in map pixels, strongest
   // first, descriptors decoded, extent its window), from the feature cells.
   Features PatchFeatures(int patch) const;
   const FeatureCells& cells() const { return cells_; }
+  // The global descriptors, whole and, for a region's index, reduced.
+  const PatchDescriptors& descriptors() const { return descriptors_; }
   // Metres per pixel the patches were read at, and the index <-> map pixel conversions.
   double resolution_m() const { return resolution_m_; }
   const IndexGeometry& geometry() const { return geometry_; }
@@ -147,7 +159,7 @@ class PatchIndex {
  private:
   std::vector<Entry> entries_;
   FeatureCells cells_;
-  cv::Mat descriptors_;  // one row per entry (empty rows for holes), for TopK
+  PatchDescriptors descriptors_;
   double resolution_m_ = 0;
   IndexGeometry geometry_;
   double build_seconds_ = 0;

@@ -1,5 +1,10 @@
 #include "libglvl/util/binary_io.h"
 
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
 #include <filesystem>
 #include <sstream>
 #include <system_error>
@@ -114,5 +119,26 @@ cv::Mat BinaryReader::ReadMat() {
 }
 
 bool BinaryReader::AtEnd() { return in_->peek() == std::char_traits<char>::eof(); }
+
+PositionalFile::PositionalFile(const std::string& path) : path_(path) {
+  fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  GLVL_CHECK_IO(fd_ >= 0, "cannot read '" << path << "': " << std::strerror(errno));
+}
+
+PositionalFile::~PositionalFile() { ::close(fd_); }
+
+std::string PositionalFile::Read(std::uintmax_t offset, std::uintmax_t size) const {
+  std::string bytes(size, '\0');
+  std::uintmax_t done = 0;
+  while (done < size) {
+    const ssize_t got =
+        ::pread(fd_, bytes.data() + done, size - done, static_cast<off_t>(offset + done));
+    if (got < 0 && errno == EINTR) continue;
+    GLVL_CHECK_IO(got > 0, "'" << path_ << "' is truncated or unreadable ("
+                               << (got < 0 ? std::strerror(errno) : "end of file") << ")");
+    done += static_cast<std::uintmax_t>(got);
+  }
+  return bytes;
+}
 
 }  // namespace glvl

@@ -64,4 +64,29 @@ class BinaryReader {
   std::uintmax_t remaining_ = 0;  // bytes not read yet
 };
 
+// Reads parts of a file by offset (pread), from any thread; the file stays open, so a file saved
+// over it by a rename (BinaryWriter) changes nothing for a reader opened before. For stores that
+// read their records when asked for them (an index's feature cells and global descriptors).
+class PositionalFile {
+ public:
+  // Throws std::runtime_error naming `path` when it cannot be opened.
+  explicit PositionalFile(const std::string& path);
+  ~PositionalFile();
+  PositionalFile(const PositionalFile&) = delete;
+  PositionalFile& operator=(const PositionalFile&) = delete;
+
+  // `size` bytes from `offset`; throws std::runtime_error naming the file when they cannot be
+  // read.
+  std::string Read(std::uintmax_t offset, std::uintmax_t size) const;
+  // The part [offset, offset + size) as a reader, naming the file in errors.
+  BinaryReader Reader(std::uintmax_t offset, std::uintmax_t size) const {
+    return BinaryReader(path_, Read(offset, size));
+  }
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+  int fd_ = -1;
+};
+
 }  // namespace glvl

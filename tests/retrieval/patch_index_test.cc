@@ -104,8 +104,114 @@ TEST_CASE("PatchIndex: the build gives Describe() the patch's pixels only when i
     CHECK(retriever.described == 35);
     // 200 x 200 px patches at the index resolution (0.5 m/px): 40000 pixels, or none at all.
     for (const PatchIndex::Entry& entry : index.entries()) {
-      CHECK(entry.descriptor.at<float>(1) == (pixels ? 40000.f : 0.f));
+      // Kept normalised: (1, 40000) / 40000 or (1, 0).
+      CHECK(entry.descriptor.at<float>(1) == Approx(pixels ? 1.f : 0.f).margin(1e-4));
     }
+  }
+}
+
+// Describes a patch by its pixels shrunk to 8 x 8 (64 values, mean removed, L2-normalised).
+class ThumbnailRetriever : public GlobalDescriptor {
+ public:
+  std::string Name() const override { return "thumbnail"; }
+  cv::Mat Describe(const cv::Mat& image, const Features&) const override {
+    cv::Mat small;
+    cv::resize(image, small, {8, 8}, 0, 0, cv::INTER_AREA);
+    small.convertTo(small, CV_32F);
+    small = small.reshape(1, 1) - cv::mean(small)[0];
+    return small / std::max(cv::norm(small), 1e-9);
+  }
+};
+
+TEST_CASE("PatchIndex: a region's global descriptors are reduced and ranked as reduced",
+          "[retrieval]") {
+  Fixture f;
+  // 20 m patches every 10 m: 39 x 29 = 1131 of them, more than kReductionSamples.
+  f.options.tiling = {20, 10, "m"};
+  f.options.descriptor_dims = 16;
+  const ThumbnailRetriever retriever;
+  Config orb = Config::Parse("{name: orb, max_features: 50}");
+  const std::unique_ptr<Detector> orb_detector = DetectorRegistry().Create(orb);
+  // SIFT's grid cells describe the patches after the detection, ORB's cell per patch as each is
+  // read: the reduction is learned before the one and after the other, and is the same.
+  std::vector<PatchIndex> indexes;
+  for (const Detector* detector : {f.detector.get(), orb_detector.get()}) {
+    ThumbnailRetriever own;
+    indexes.push_back(PatchIndex::Build(f.map, f.options, *detector, &own, "thumbnails"));
+  }
+  const PatchIndex& index = indexes[0];
+  REQUIRE(index.entries().size() == 1131);
+  const PatchDescriptors& descriptors = index.descriptors();
+  REQUIRE_FALSE(descriptors.reduction().empty());
+  CHECK(descriptors.dims() == 64);
+  CHECK(descriptors.reduction().input_dims() == 64);
+  CHECK(descriptors.reduction().output_dims() == 16);
+  int self_first = 0, exact_top = 0;
+  std::vector<char> allowed(index.entries().size(), 0);
+  for (int i = 0; i < 1131; i += 10) allowed[i] = 1;
+  const auto whole_score = [&](int patch, const cv::Mat& query) {
+    return descriptors.Whole(patch).dot(query);
+  };
+  for (int i = 0; i < 1131; ++i) {
+    const PatchIndex::Entry& entry = index.entries()[i];
+    REQUIRE(entry.descriptor.cols == 16);
+    REQUIRE(cv::norm(entry.descriptor) == Approx(1).epsilon(1e-5));
+    REQUIRE(cv::norm(entry.descriptor, indexes[1].entries()[i].descriptor, cv::NORM_INF) < 1e-5);
+    // A frame's descriptor, as the retriever gives it: its shortlist by the reduced descriptors,
+    // ranked by the whole ones.
+    const cv::Rect& window = entry.patch.window;
+    const cv::Mat raw =
+        retriever.Describe(f.map.Read(window, index.geometry().ReadSize(window)).Gray(), {});
+    const std::vector<Candidate> top = index.TopK(raw, 5);
+    REQUIRE(top.size() == 5);
+    for (int k = 0; k < 5; ++k) REQUIRE(top[k].score == Approx(whole_score(top[k].patch, raw)));
+    self_first += top[0].patch == i;
+    // A patch's own reduced descriptor ranks by the reduced ones alone.
+    const std::vector<Candidate> reduced = index.TopK(entry.descriptor, 5);
+    for (const Candidate& c : reduced) {
+      REQUIRE(c.score == Approx(index.entries()[c.patch].descriptor.dot(entry.descriptor))
+                             .margin(1e-5));
+    }
+    if (i % 50 == 0) {
+      // The shortlist misses nothing: the best by the whole descriptors over every patch.
+      int best = 0;
+      for (int p = 1; p < 1131; ++p) {
+        if (whole_score(p, raw) > whole_score(best, raw)) best = p;
+      }
+      exact_top += top[0].patch == best;
+      // With a prior, the allowed patches alone: the first 100 by their whole descriptors.
+      const std::vector<Candidate> prior = index.TopK(raw, 0, allowed);
+      REQUIRE(prior.size() == 114);
+      for (std::size_t c = 0; c < prior.size(); ++c) {
+        REQUIRE(allowed[prior[c].patch]);
+        if (c < 100) REQUIRE(prior[c].score == Approx(whole_score(prior[c].patch, raw)));
+        if (c > 0 && c != 100) REQUIRE(prior[c].score <= prior[c - 1].score);
+      }
+    }
+  }
+  CHECK(self_first >= 1100);
+  CHECK(exact_top == 23);  // of 23
+  GLVL_CHECK_THROWS(index.TopK(cv::Mat::zeros(1, 32, CV_32F), 5), std::invalid_argument,
+                    "global descriptor of 32 values, the index has 64 (reduced to 16)");
+  // Saved and loaded with its reduction; the whole descriptors are read from the file.
+  index.Save(f.dir.File("reduced.idx"), retriever);
+  ThumbnailRetriever loaded_retriever;
+  const PatchIndex loaded = PatchIndex::Load(f.dir.File("reduced.idx"), f.map, f.options,
+                                             &loaded_retriever, "thumbnails");
+  CHECK(loaded.descriptors().bytes() == 1131 * 16 * sizeof(float));
+  const cv::Mat raw = retriever.Describe(f.map.Read({100, 100, 40, 40}).Gray(), {});
+  const std::vector<Candidate> a = index.TopK(raw, 3), b = loaded.TopK(raw, 3);
+  for (int k = 0; k < 3; ++k) CHECK((a[k].patch == b[k].patch && a[k].score == b[k].score));
+  // Not reduced: when off, when the descriptors are not longer, when the patches are too few.
+  for (const auto& [dims, tiling] : {std::pair{0, TilingOptions{20, 10, "m"}},
+                                     {64, TilingOptions{20, 10, "m"}},
+                                     {16, TilingOptions{40, 10, "m"}}}) {
+    f.options.descriptor_dims = dims;
+    f.options.tiling = tiling;
+    ThumbnailRetriever own;
+    const PatchIndex whole = PatchIndex::Build(f.map, f.options, *orb_detector, &own, "t");
+    CHECK(whole.descriptors().reduction().empty());
+    CHECK(whole.entries()[0].descriptor.cols == 64);
   }
 }
 

@@ -1,0 +1,89 @@
+// PatchDescriptors: the global descriptors of an index's patches, and their ranking against a
+// frame's (PatchIndex::TopK).
+//
+// Each patch's descriptor, as its retriever gave it (its "whole" descriptor), is kept compact
+// (CompactDescriptors: a byte per value, within 1/510 of the row's range). An index ranks by them,
+// decoded (and normalised again), in memory. A region's index (IndexOptions::descriptor_dims)
+// keeps them reduced instead (DescriptorReduction: 1 KB a patch instead of VLAD's 32 KB): a frame
+// is ranked by the reduced ones, and the best kShortlist are ranked again by their whole
+// descriptors, which a loaded index reads from its file for those patches alone. This is how
+// FAISS's IndexRefineFlat re-ranks a compressed index's shortlist. On the benchmark's 33 km2
+// mosaic the reduced ranking alone lost 5% of recall@1 and 10% of the frames; with the shortlist
+// ranked again, recall@1 is 95% (90% with the whole descriptors alone) and every frame is fixed.
+#pragma once
+
+#include <memory>
+#include <opencv2/core.hpp>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "libglvl/feature/compact_descriptors.h"
+#include "libglvl/retrieval/descriptor_reduction.h"
+#include "libglvl/util/binary_io.h"
+
+namespace glvl {
+
+// One ranked patch.
+struct Candidate {
+  int patch = 0;     // index into PatchIndex::patches()
+  double score = 0;  // cosine similarity; 0 for an exhaustive retriever
+};
+
+class PatchDescriptors {
+ public:
+  // Patches the reduced ranking passes on to be ranked by their whole descriptors.
+  static constexpr int kShortlist = 100;
+
+  PatchDescriptors() = default;
+  // For `patches` patches; `where` names the retriever or file in errors.
+  PatchDescriptors(std::size_t patches, std::string where);
+
+  // Patch i's whole descriptor: a CV_32F row, every one as long as the first; an empty one (a
+  // hole, an exhaustive retriever) stays empty.
+  void Put(std::size_t i, const cv::Mat& descriptor);
+  // Called once, after the last Put(): ranks by `reduction` (when it is not empty) or by the whole
+  // descriptors.
+  void Finish(DescriptorReduction reduction);
+
+  // True when no patch has a descriptor (an exhaustive retriever).
+  bool empty() const { return ranked_.empty(); }
+  // The length of the whole descriptors (0 when empty()).
+  int dims() const { return dims_; }
+  const DescriptorReduction& reduction() const { return reduction_; }
+  // The row patch i is ranked by in memory (reduced, or its whole descriptor decoded), a view;
+  // empty for a patch without one.
+  cv::Mat Ranked(std::size_t i) const;
+  // Patch i's whole descriptor, decoded and L2-normalised again (read from the file for a loaded
+  // index).
+  cv::Mat Whole(std::size_t i) const;
+  // Bytes held in memory for ranking and for the whole descriptors.
+  std::size_t bytes() const;
+
+  // `patches` ranked for `query`, best first, the first `k` of them (k <= 0: all). `query` is a
+  // whole descriptor (reduced here when ranking reduced) or a Ranked() row (then ranked by the
+  // reduced rows alone). With a reduction, the best kShortlist (or k, when more) are scored by
+  // their whole descriptors and come first; any others follow with their reduced scores.
+  std::vector<Candidate> Rank(const cv::Mat& query, const std::vector<int>& patches, int k) const;
+
+  // Saved after the patches: the whole descriptors (each a compact row), the reduction and, with
+  // one, the reduced rows. Load() checks all of it, and for a reduced index keeps the whole
+  // descriptors in the file (`path`), to be read when ranked.
+  void Save(BinaryWriter* out) const;
+  void Load(BinaryReader* in, const std::string& path);
+
+ private:
+  void Decode();  // ranked_ from whole_, for an index that is not reduced
+
+  std::size_t patches_ = 0;
+  std::string where_;
+  int dims_ = 0;
+  std::size_t first_ = 0;                   // the first patch with a descriptor, for messages
+  std::vector<CompactDescriptors> whole_;   // one row per patch (none for a hole), or empty
+  DescriptorReduction reduction_;
+  cv::Mat ranked_;                          // patches x (reduced or whole) dims, CV_32F
+  std::shared_ptr<const PositionalFile> file_;  // a loaded reduced index's whole descriptors:
+  std::vector<std::pair<std::uintmax_t, std::uintmax_t>> spans_;  // offset and size per patch
+};
+
+}  // namespace glvl
