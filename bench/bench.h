@@ -32,6 +32,8 @@ struct SuiteOptions {
   int scaling_frames = 20;     // frames of the retrieval rows of the scaling study
   int scaling_exhaustive_frames = 6;
   bool scaling = true;            // run the scaling study
+  // --region: also the region-scale row, 44 x 44 copies (about 1,000 km2), sift only
+  bool region = false;
   bool crossdate = true;          // run the cross-date scenes and the matcher table
   bool reuse = false;             // keep row results of an earlier identical run (same signature)
   std::vector<std::string> only;  // run only rows whose "scene:method" contains one of these
@@ -58,7 +60,7 @@ struct Scene {
   std::string meta;         // meta CSV (simulated scenes); empty: EXIF/XMP of each frame
   std::string camera;       // camera YAML
   bool simulated = false;
-  int copies = 0;  // scaling maps: copies of the 1 m/px map (1, 4, 16, 64); else 0
+  int copies = 0;  // scaling maps: copies of the 1 m/px map (1, 4, 16, 64; 1936 with --region)
   // Frames rendered from a map of another date than the one searched (the issue-12 scenes).
   bool cross_date = false;
   // The map's accuracy against the frames (map.accuracy_m; -1: the library's default, 4 map
@@ -158,9 +160,13 @@ Config MethodConfig(const Method& method);
 const std::vector<int>& RecallK();
 
 // The accuracy scenes, the cross-date ones (when options.crossdate and the shared data has them),
-// then (when options.scaling) the scaling maps 1x, 4x, 16x, 64x.
+// then (when options.scaling) the scaling maps: ScalingCopies() copies of the 1 m/px map.
 std::vector<Scene> Scenes(const SuiteOptions& options);
-// Every method; those of a scene (scaling scenes: sift and sift-exhaustive).
+// The region-scale mosaic (--region): 44 x 44 copies of the 0.52 km2 map, about 1,000 km2.
+constexpr int kRegionCopies = 44 * 44;
+// 1, 4, 16, 64 and, with options.region, kRegionCopies.
+std::vector<int> ScalingCopies(const SuiteOptions& options);
+// Every method; those of a scene (scaling scenes: sift and sift-exhaustive, region: sift).
 std::vector<Method> Methods();
 std::vector<Method> MethodsFor(const Scene& scene);
 const Scene& FindScene(const std::vector<Scene>& scenes, const std::string& name);

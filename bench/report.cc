@@ -688,7 +688,7 @@ void WriteScalingPlot(const std::string& path, const std::vector<RowResult>& row
   const char* methods[2] = {"sift", "sift-exhaustive"};
   double max_time = 0.01, min_time = 10, max_area = 0, min_area = 1e9;
   for (int m = 0; m < 2; ++m) {
-    for (int copies : {1, 4, 16, 64}) {
+    for (int copies : {1, 4, 16, 64, kRegionCopies}) {
       const RowResult* row = FindRow(rows, "scale-" + std::to_string(copies) + "x", methods[m]);
       if (!row) continue;
       series[m].push_back(row);
@@ -1192,7 +1192,9 @@ std::string WriteReport(const SuiteOptions& options, const RunInfo& info,
   for (const RowResult& row : rows) any_scaling |= row.scene.rfind("scale-", 0) == 0;
   if (any_scaling) {
     md << "\n## Scaling with the map area\n\n"
-       << "The turku 1 m/px map, and mosaics of 2 x 2, 4 x 4 and 8 x 8 copies of it: the "
+       << "The turku 1 m/px map, and mosaics of 2 x 2, 4 x 4 and 8 x 8 copies of it (and with "
+          "--region 44 x 44, about 1,000 km^2, sift only; its peak memory is a run that loads "
+          "the index when the index column is marked *): the "
           "original once, unchanged and with its own georeference, at cell (n/2, n/2), the other "
           "copies mirrored (a reflection cannot be undone by rotation-invariant features, a "
           "rotation could), rolled cyclically by a random offset and colour graded. The frames "

@@ -424,6 +424,12 @@ void WriteMosaic(const SuiteOptions& options, int n) {
 
 }  // namespace
 
+std::vector<int> ScalingCopies(const SuiteOptions& options) {
+  std::vector<int> copies = {1, 4, 16, 64};
+  if (options.region) copies.push_back(kRegionCopies);
+  return copies;
+}
+
 std::string SuiteOptions::SimDir() const { return work + (quick ? "/quick/sim" : "/sim"); }
 
 std::string SuiteOptions::Signature() const {
@@ -618,7 +624,7 @@ std::vector<Scene> Scenes(const SuiteOptions& options) {
   if (options.crossdate) AddSequentialScenes(options, &scenes);
 
   if (options.scaling) {
-    for (int copies : {1, 4, 16, 64}) {
+    for (int copies : ScalingCopies(options)) {
       scene = scenes[2];  // turku-1m's frames
       scene.name = "scale-" + std::to_string(copies) + "x";
       scene.copies = copies;
@@ -727,7 +733,10 @@ std::vector<Method> MethodsFor(const Scene& scene) {
     } else if (method.tracking) {
       continue;  // tracking needs a dense flight
     } else if (scene.copies > 0) {
-      if (method.name == "sift" || method.name == "sift-exhaustive") methods.push_back(method);
+      // Exhaustive search over 1,000 km2 would take an hour a frame.
+      if (method.name == "sift" || (method.name == "sift-exhaustive" && scene.copies <= 64)) {
+        methods.push_back(method);
+      }
     } else if (scene.cross_date) {
       // Every preset, with and without a heading for the learned ones, and the naive baseline;
       // not the non-preset variants of the learned-plugin study.
@@ -782,7 +791,10 @@ void PrepareScenes(const SuiteOptions& options) {
   }
   WriteDegraded(options);
   if (options.scaling) {
-    for (int n : {2, 4, 8}) WriteMosaic(options, n);
+    for (int copies : ScalingCopies(options)) {
+      const int n = static_cast<int>(std::lround(std::sqrt(copies)));
+      if (n > 1) WriteMosaic(options, n);
+    }
   }
 }
 

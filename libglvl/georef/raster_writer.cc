@@ -25,6 +25,7 @@ void WriteGeoTiff(const std::string& path, const cv::Mat& image, const GeoTransf
   char** options = nullptr;
   options = CSLSetNameValue(options, "COMPRESS", "DEFLATE");
   options = CSLSetNameValue(options, "TILED", "YES");
+  options = CSLSetNameValue(options, "BIGTIFF", "IF_SAFER");  // a region's mosaic passes 4 GB
   if (colour_bands == 3) options = CSLSetNameValue(options, "PHOTOMETRIC", "RGB");
   if (!mask.empty()) options = CSLSetNameValue(options, "ALPHA", "YES");
   CPLPushErrorHandler(CPLQuietErrorHandler);
