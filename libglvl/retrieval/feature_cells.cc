@@ -185,9 +185,13 @@ std::size_t FeatureCells::bytes() const {
   return bytes;
 }
 
-void FeatureCells::Save(BinaryWriter* out) const {
-  out->WriteI32(static_cast<int>(cells_.size()));
-  for (const Cell& cell : cells_) {
+void FeatureCells::Save(BinaryWriter* out) const { SaveRange(out, 0, cells_.size()); }
+
+void FeatureCells::SaveRange(BinaryWriter* out, std::size_t begin, std::size_t end) const {
+  GLVL_CHECK(begin <= end && end <= cells_.size());
+  out->WriteI32(static_cast<int>(end - begin));
+  for (std::size_t i = begin; i < end; ++i) {
+    const Cell& cell = cells_[i];
     for (int value : {cell.data.x, cell.data.y, cell.data.width, cell.data.height}) {
       out->WriteI32(value);
     }
@@ -231,16 +235,24 @@ FeatureCells::Cell FeatureCells::Fetch(std::size_t i) const {
 
 void FeatureCells::Load(BinaryReader* in, const std::string& where,
                         const std::string& on_demand_path) {
+  LoadRange(in, 0, cells_.size(), where, on_demand_path);
+}
+
+void FeatureCells::LoadRange(BinaryReader* in, std::size_t begin, std::size_t end,
+                             const std::string& where, const std::string& on_demand_path) {
+  GLVL_CHECK(begin <= end && end <= cells_.size());
+  GLVL_CHECK(on_demand_path.empty() || (begin == 0 && end == cells_.size()));
   const int count = in->ReadI32();
-  GLVL_CHECK_IO(count == static_cast<int>(cells_.size()),
+  GLVL_CHECK_IO(count == static_cast<int>(end - begin),
                 where << " has " << count << " feature cells, the map and tiling "
-                      << cells_.size());
+                      << end - begin);
   if (!on_demand_path.empty()) {
     source_ = std::make_shared<const PositionalFile>(on_demand_path);
     spans_.resize(cells_.size());
   }
-  int cols = -1, first = -1;
-  for (int i = 0; i < count; ++i) {
+  int cols = -1;
+  std::size_t first = 0;
+  for (std::size_t i = begin; i < end; ++i) {
     const std::string cell_where = where + ": " + CellName(layout_, i);
     Cell& cell = cells_[i];
     int rect[4];

@@ -90,6 +90,12 @@ class FeatureCells {
   // takes memory only for the cells at hand. The file stays open: replaced (as an index is, by
   // renaming a new file over it), the store still reads the one it loaded.
   void Load(BinaryReader* in, const std::string& where, const std::string& on_demand_path = "");
+  // Cells [begin, end) alone, as Save() writes all of them (a shard of a sharded build,
+  // PatchIndex::BuildShard), and read back into the same cells of a store with the same layout,
+  // held in memory.
+  void SaveRange(BinaryWriter* out, std::size_t begin, std::size_t end) const;
+  void LoadRange(BinaryReader* in, std::size_t begin, std::size_t end, const std::string& where,
+                 const std::string& on_demand_path = "");
   // True for a store that reads its cells' features from its file.
   bool on_demand() const { return source_ != nullptr; }
   // Cell i, with its features: held, or read from the file.

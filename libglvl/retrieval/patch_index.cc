@@ -20,6 +20,7 @@ constexpr char kMagic[] = "GLVLINDX";
 // 4: local features in FeatureCells (grid or per patch); 3: per patch, compact descriptors; 2: per
 // patch, descriptors as detected.
 constexpr std::uint32_t kFormatVersion = 5;
+constexpr char kShardMagic[] = "glvl-index-shard";
 
 // The feature cells of a detector of context `context_px` (Detector::ContextPx()) on `map` cut
 // into `patches`: a grid of cells the patches' side (the first patch is a full one, or the whole
@@ -67,15 +68,17 @@ bool NoData(const FeatureCells& cells, std::size_t i, const cv::Rect& window) {
                                                          : !cells.HasData(window);
 }
 
-// Detects every cell of a grid in parallel (OpenCV's threads, cv::setNumThreads): a detector with
+// Detects cells [begin, end) of a grid in parallel (OpenCV's threads, cv::setNumThreads): a detector with
 // local features is called from several threads at once, the map's reads are serialised by
 // GeoMap. Each cell's features depend on it alone, so the index does not depend on the threads.
 // `done` is told the cells detected so far, in order, one call at a time.
 void DetectGrid(const GeoMap& map, const IndexGeometry& geometry, const Detector& detector,
-                FeatureCells* cells, const std::function<void(std::size_t)>& done) {
+                std::size_t begin, std::size_t end, FeatureCells* cells,
+                const std::function<void(std::size_t)>& done) {
   std::mutex mutex;
   std::size_t count = 0;
-  cv::parallel_for_(cv::Range(0, static_cast<int>(cells->size())), [&](const cv::Range& range) {
+  cv::parallel_for_(cv::Range(static_cast<int>(begin), static_cast<int>(end)),
+                    [&](const cv::Range& range) {
     for (int i = range.start; i < range.end; ++i) {
       FeatureCells::Cell cell = cells->Detect(i, map, geometry, detector);
       std::lock_guard<std::mutex> lock(mutex);
@@ -243,11 +246,9 @@ std::string PatchIndex::Signature(const GeoMap& map, const IndexOptions& options
   return out.str();
 }
 
-PatchIndex PatchIndex::Build(const GeoMap& map, const IndexOptions& options,
-                             const Detector& detector, GlobalDescriptor* retriever,
-                             const std::string& signature, const ProgressCallback& progress) {
+PatchIndex PatchIndex::Start(const GeoMap& map, const IndexOptions& options,
+                             const Detector& detector, const std::string& signature) {
   ThrowIfInvalid(options);
-  Timer timer;
   PatchIndex index;
   index.signature_ = signature;
   index.resolution_m_ = options.Resolution(map);
@@ -265,57 +266,150 @@ PatchIndex PatchIndex::Build(const GeoMap& map, const IndexOptions& options,
                          << ": raise it (0: no limit), use a coarser index.tiling, or crop the "
                             "map");
   index.cells_ = MakeCells(map, patches, detector.ContextPx(), detector.Norm());
-  FeatureCells& cells = index.cells_;
-  const bool per_patch = cells.layout() == FeatureCells::Layout::kPatches;
-  const bool trains = retriever->NeedsTraining();
-  const bool read_pixels = retriever->DescribesPixels();
-  const std::size_t total = cells.size() + patches.size();
   index.entries_.resize(patches.size());
-  // A patch is described from its features and, for a retriever that describes pixels, its
-  // pixels. With a cell per patch and a retriever that does not learn, each patch is described
-  // as soon as it is read (a learned detector and retriever then share one forward pass); else in
-  // a second pass, after Train(), reading the patch again for its pixels. The build holds no map
-  // pixels beyond the cell or patch at hand.
-  // The descriptors are kept whole (compact) as they come; a region's are then reduced
-  // (IndexOptions::descriptor_dims) by a reduction learned from a sample of them.
-  index.descriptors_ = PatchDescriptors(patches.size(), "retriever '" + retriever->Name() + "'");
-  const auto describe = [&](std::size_t i, const cv::Mat& gray) {
-    if (!index.entries_[i].empty) {
-      index.descriptors_.Put(
-          i, retriever->Describe(gray, index.PatchFeatures(static_cast<int>(i))));
+  for (std::size_t i = 0; i < patches.size(); ++i) index.entries_[i].patch = patches[i];
+  return index;
+}
+
+void PatchIndex::DescribePatch(std::size_t i, const cv::Mat& gray,
+                               const GlobalDescriptor& retriever) {
+  entries_[i].empty = NoData(cells_, i, entries_[i].patch.window);
+  if (!entries_[i].empty) {
+    descriptors_.Put(i, retriever.Describe(gray, PatchFeatures(static_cast<int>(i))));
+  }
+}
+
+void PatchIndex::Finish(const GeoMap& map, const IndexOptions& options,
+                        GlobalDescriptor* retriever, bool described,
+                        const ProgressCallback& progress) {
+  for (std::size_t i = 0; i < entries_.size(); ++i) {
+    entries_[i].empty = NoData(cells_, i, entries_[i].patch.window);
+  }
+  if (retriever->NeedsTraining()) {
+    retriever->Train(TrainingFeatures(cells_, kTrainingCells), options.seed);
+  }
+  if (!described) {
+    // Each patch described from its features and, for a retriever that describes pixels, its
+    // pixels, read again (the build holds no map pixels beyond the cell or patch at hand).
+    for (std::size_t i = 0; i < entries_.size(); ++i) {
+      const cv::Rect& window = entries_[i].patch.window;
+      const bool pixels = retriever->DescribesPixels() && !entries_[i].empty;
+      DescribePatch(i, pixels ? map.Read(window, geometry_.ReadSize(window)).Gray() : cv::Mat(),
+                    *retriever);
+      if (progress) progress(cells_.size() + i + 1, cells_.size() + entries_.size());
     }
+  }
+  // The descriptors are kept whole (compact) as they came; a region's are then reduced
+  // (IndexOptions::descriptor_dims) by a reduction learned from a sample of them.
+  descriptors_.Finish(LearnReduction(options, entries_, descriptors_));
+  for (std::size_t i = 0; i < entries_.size(); ++i) entries_[i].descriptor = descriptors_.Ranked(i);
+}
+
+std::pair<std::size_t, std::size_t> PatchIndex::ShardCells(std::size_t cells, int shard,
+                                                           int count) {
+  GLVL_CHECK_ARG(count >= 1 && shard >= 0 && shard < count,
+                 "shard " << shard << " of " << count << ": must be 0 .. count - 1, count >= 1");
+  return {cells * shard / count, cells * (shard + 1) / count};
+}
+
+void PatchIndex::BuildShard(const GeoMap& map, const IndexOptions& options,
+                            const Detector& detector, const std::string& signature, int shard,
+                            int count, const std::string& path, const ProgressCallback& progress) {
+  Timer timer;
+  PatchIndex index = Start(map, options, detector, signature);
+  FeatureCells& cells = index.cells_;
+  const auto [begin, end] = ShardCells(cells.size(), shard, count);
+  const auto done = [&](std::size_t n) {
+    if (progress) progress(n, end - begin);
   };
-  if (per_patch) {
+  if (cells.layout() == FeatureCells::Layout::kGrid) {
+    DetectGrid(map, index.geometry_, detector, begin, end, &cells, done);
+  } else {  // a detector without local support need not be thread-safe: one at a time
+    for (std::size_t i = begin; i < end; ++i) {
+      cells.Set(i, cells.Detect(i, map, index.geometry_, detector));
+      done(i - begin + 1);
+    }
+  }
+  BinaryWriter out(path);
+  out.WriteString(kShardMagic);
+  out.WriteU32(kFormatVersion);
+  out.WriteString(signature);
+  out.WriteI32(shard);
+  out.WriteI32(count);
+  out.WriteF64(timer.Seconds());
+  cells.SaveRange(&out, begin, end);
+  out.Close();
+}
+
+PatchIndex PatchIndex::Merge(const GeoMap& map, const IndexOptions& options,
+                             const Detector& detector, GlobalDescriptor* retriever,
+                             const std::string& signature, const std::vector<std::string>& shards,
+                             const ProgressCallback& progress) {
+  Timer timer;
+  GLVL_CHECK_ARG(!shards.empty(), "merge: no shard files given");
+  PatchIndex index = Start(map, options, detector, signature);
+  index.descriptors_ =
+      PatchDescriptors(index.entries_.size(), "retriever '" + retriever->Name() + "'");
+  std::vector<std::string> seen;
+  double shard_seconds = 0;
+  for (const std::string& path : shards) {
+    BinaryReader in(path);
+    GLVL_CHECK_IO(in.ReadString() == kShardMagic, "'" << path << "' is not a glvl index shard");
+    const std::uint32_t version = in.ReadU32();
+    GLVL_CHECK_IO(version == kFormatVersion, "shard '" << path << "' has format version "
+                                                       << version << ", this glvl reads "
+                                                       << kFormatVersion << "; build it again");
+    const std::string shard_signature = in.ReadString();
+    GLVL_CHECK_ARG(shard_signature == signature,
+                   "shard '" << path << "' was built for another map or configuration: "
+                             << FirstDifference(shard_signature, signature));
+    const int shard = in.ReadI32(), count = in.ReadI32();
+    GLVL_CHECK_IO(count == static_cast<int>(shards.size()) && shard >= 0 && shard < count,
+                  "shard '" << path << "' is shard " << shard << " of " << count << ", but "
+                            << shards.size() << " shard files were given");
+    if (seen.empty()) seen.resize(count);
+    GLVL_CHECK_ARG(seen[shard].empty(), "shards '" << seen[shard] << "' and '" << path
+                                                   << "' are both shard " << shard);
+    seen[shard] = path;
+    shard_seconds += in.ReadF64();
+    const auto [begin, end] = ShardCells(index.cells_.size(), shard, count);
+    index.cells_.LoadRange(&in, begin, end, "shard '" + path + "'");
+    GLVL_CHECK_IO(in.AtEnd(), "shard '" << path << "' has trailing data; it is corrupt");
+  }
+  if (progress) progress(index.cells_.size(), index.cells_.size() + index.entries_.size());
+  index.Finish(map, options, retriever, false, progress);
+  index.build_seconds_ = shard_seconds + timer.Seconds();
+  return index;
+}
+
+PatchIndex PatchIndex::Build(const GeoMap& map, const IndexOptions& options,
+                             const Detector& detector, GlobalDescriptor* retriever,
+                             const std::string& signature, const ProgressCallback& progress) {
+  Timer timer;
+  PatchIndex index = Start(map, options, detector, signature);
+  FeatureCells& cells = index.cells_;
+  index.descriptors_ =
+      PatchDescriptors(index.entries_.size(), "retriever '" + retriever->Name() + "'");
+  // With a cell per patch and a retriever that does not learn, each patch is described as soon as
+  // it is read (a learned detector and retriever then share one forward pass); else in a second
+  // pass, after Train().
+  const bool describe_as_read =
+      cells.layout() == FeatureCells::Layout::kPatches && !retriever->NeedsTraining();
+  const std::size_t total = cells.size() + (describe_as_read ? 0 : index.entries_.size());
+  if (cells.layout() == FeatureCells::Layout::kPatches) {
     for (std::size_t i = 0; i < cells.size(); ++i) {
       cv::Mat gray;
       cells.Set(i, cells.Detect(i, map, index.geometry_, detector, &gray));
-      index.entries_[i].patch = patches[i];
-      index.entries_[i].empty = NoData(cells, i, patches[i].window);
-      if (!trains) describe(i, gray);
-      if (progress) progress(i + 1, trains ? total : patches.size());
+      if (describe_as_read) index.DescribePatch(i, gray, *retriever);
+      if (progress) progress(i + 1, total);
     }
   } else {
-    DetectGrid(map, index.geometry_, detector, &cells, [&](std::size_t done) {
-      if (progress) progress(done, total);
-    });
-    for (std::size_t i = 0; i < patches.size(); ++i) {
-      index.entries_[i].patch = patches[i];
-      index.entries_[i].empty = NoData(cells, i, patches[i].window);
-    }
+    DetectGrid(map, index.geometry_, detector, 0, cells.size(), &cells,
+               [&](std::size_t done) {
+                 if (progress) progress(done, total);
+               });
   }
-  if (trains) retriever->Train(TrainingFeatures(cells, kTrainingCells), options.seed);
-  if (trains || !per_patch) {
-    for (std::size_t i = 0; i < patches.size(); ++i) {
-      const cv::Rect& window = patches[i].window;
-      const bool pixels = read_pixels && !index.entries_[i].empty;
-      describe(i, pixels ? map.Read(window, index.geometry_.ReadSize(window)).Gray() : cv::Mat());
-      if (progress) progress(cells.size() + i + 1, total);
-    }
-  }
-  index.descriptors_.Finish(LearnReduction(options, index.entries_, index.descriptors_));
-  for (std::size_t i = 0; i < patches.size(); ++i) {
-    index.entries_[i].descriptor = index.descriptors_.Ranked(i);
-  }
+  index.Finish(map, options, retriever, describe_as_read, progress);
   index.build_seconds_ = timer.Seconds();
   return index;
 }

@@ -102,6 +102,25 @@ class PatchIndex {
                           GlobalDescriptor* retriever, const std::string& signature,
                           const ProgressCallback& progress = {});
 
+  // A sharded build, for a map beyond one machine or to use several: BuildShard() detects the
+  // feature cells of shard `shard` (0-based) of `count` (ShardCells(): contiguous runs, as even as
+  // the count allows) and saves them to `path`; once every shard is built, Merge() reads them all
+  // and does the rest of Build() (training, describing, reducing): the same index, exactly, as
+  // Build() gives (tested). Shards are independent processes that share only the map and the
+  // folder they write to (apps/cluster/build_index.py runs them on a Dask cluster). Merge() holds
+  // every cell, as Build() does. Throws std::invalid_argument for a shard of another map or
+  // configuration, a shard given twice or shard files of another count; std::runtime_error for a
+  // damaged one. build_seconds() of a merged index adds the shards' and the merge's seconds.
+  static void BuildShard(const GeoMap& map, const IndexOptions& options, const Detector& detector,
+                         const std::string& signature, int shard, int count,
+                         const std::string& path, const ProgressCallback& progress = {});
+  static PatchIndex Merge(const GeoMap& map, const IndexOptions& options, const Detector& detector,
+                          GlobalDescriptor* retriever, const std::string& signature,
+                          const std::vector<std::string>& shards,
+                          const ProgressCallback& progress = {});
+  // Cells [first, second) of `cells` for shard `shard` of `count`.
+  static std::pair<std::size_t, std::size_t> ShardCells(std::size_t cells, int shard, int count);
+
   // Reads and detects up to `samples` feature cells, spread evenly over those that may have data,
   // and extrapolates the build's time (the reading and detection, most of it; a learning
   // retriever's training and the global descriptors come on top) and the size of its local
@@ -157,6 +176,16 @@ class PatchIndex {
   const std::string& signature() const { return signature_; }
 
  private:
+  // Build()'s first part: the options checked, the patches and their feature cells, undetected.
+  static PatchIndex Start(const GeoMap& map, const IndexOptions& options, const Detector& detector,
+                          const std::string& signature);
+  // Patch i's descriptor from its features and `gray` (its pixels, or empty).
+  void DescribePatch(std::size_t i, const cv::Mat& gray, const GlobalDescriptor& retriever);
+  // Build()'s last part, once every cell is detected: the patches without data marked, the
+  // retriever trained, every patch described (unless `described`), the descriptors reduced.
+  void Finish(const GeoMap& map, const IndexOptions& options, GlobalDescriptor* retriever,
+              bool described, const ProgressCallback& progress);
+
   std::vector<Entry> entries_;
   FeatureCells cells_;
   PatchDescriptors descriptors_;

@@ -242,6 +242,71 @@ TEST_CASE("PatchIndex: the cells detected on one thread or two give the same ind
   }
 }
 
+TEST_CASE("PatchIndex: shards built apart and merged give the index Build() gives",
+          "[retrieval]") {
+  Fixture f;
+  Config orb = Config::Parse("{name: orb, max_features: 200}");
+  const std::unique_ptr<Detector> orb_detector = DetectorRegistry().Create(orb);
+  // SIFT's 12 grid cells in 3 shards (4 each), ORB's 35 patch cells in 2 (17 and 18).
+  for (const auto& [detector, count] :
+       {std::pair<const Detector*, int>{f.detector.get(), 3}, {orb_detector.get(), 2}}) {
+    auto built_retriever = GlobalDescriptorRegistry().Create(f.retriever_block);
+    const PatchIndex built =
+        PatchIndex::Build(f.map, f.options, *detector, built_retriever.get(), f.Signature());
+    std::vector<std::string> shards;
+    for (int shard = count - 1; shard >= 0; --shard) {  // in any order
+      shards.push_back(f.dir.File("shard-" + std::to_string(shard)));
+      PatchIndex::BuildShard(f.map, f.options, *detector, f.Signature(), shard, count,
+                             shards.back());
+    }
+    auto merged_retriever = GlobalDescriptorRegistry().Create(f.retriever_block);
+    const PatchIndex merged = PatchIndex::Merge(f.map, f.options, *detector,
+                                                merged_retriever.get(), f.Signature(), shards);
+    REQUIRE(merged.entries().size() == built.entries().size());
+    for (int i = 0; i < static_cast<int>(built.entries().size()); ++i) {
+      const Features a = built.PatchFeatures(i), b = merged.PatchFeatures(i);
+      REQUIRE(a.size() == b.size());
+      for (std::size_t k = 0; k < a.size(); ++k) REQUIRE(a.keypoints[k].pt == b.keypoints[k].pt);
+      REQUIRE(cv::norm(a.descriptors, b.descriptors, cv::NORM_INF) == 0);
+      REQUIRE(cv::norm(built.entries()[i].descriptor, merged.entries()[i].descriptor,
+                       cv::NORM_INF) == 0);
+    }
+    // Saved, the two files differ only in the build's seconds.
+    built.Save(f.dir.File("built.idx"), *built_retriever);
+    merged.Save(f.dir.File("merged.idx"), *merged_retriever);
+    const std::string a = test::ReadText(f.dir.File("built.idx"));
+    const std::string b = test::ReadText(f.dir.File("merged.idx"));
+    REQUIRE(a.size() == b.size());
+    std::size_t differing = 0;
+    for (std::size_t k = 0; k < a.size(); ++k) differing += a[k] != b[k];
+    CHECK(differing <= 8);  // one double
+  }
+  // Shards missing, given twice, or of another configuration.
+  std::vector<std::string> shards;
+  for (int shard = 0; shard < 2; ++shard) {
+    shards.push_back(f.dir.File("two-" + std::to_string(shard)));
+    PatchIndex::BuildShard(f.map, f.options, *f.detector, f.Signature(), shard, 2, shards.back());
+  }
+  GLVL_CHECK_THROWS(PatchIndex::Merge(f.map, f.options, *f.detector, f.retriever.get(),
+                                      f.Signature(), {shards[1]}),
+                    std::runtime_error, "two-1' is shard 1 of 2, but 1 shard files were given");
+  GLVL_CHECK_THROWS(PatchIndex::Merge(f.map, f.options, *f.detector, f.retriever.get(),
+                                      f.Signature(), {shards[1], shards[1]}),
+                    std::invalid_argument, "two-1' are both shard 1");
+  IndexOptions other = f.options;
+  other.tiling.stride = 40;
+  const std::string other_signature = PatchIndex::Signature(
+      f.map, other, f.detector_block.ToYaml(), f.retriever_block.ToYaml());
+  GLVL_CHECK_THROWS(PatchIndex::Merge(f.map, other, *f.detector, f.retriever.get(),
+                                      other_signature, shards),
+                    std::invalid_argument,
+                    "two-0' was built for another map or configuration: the index has 'tiling: "
+                    "100 50 m', this run 'tiling: 100 40 m'");
+  GLVL_CHECK_THROWS(PatchIndex::BuildShard(f.map, f.options, *f.detector, f.Signature(), 2, 2,
+                                           f.dir.File("x")),
+                    std::invalid_argument, "shard 2 of 2: must be 0 .. count - 1");
+}
+
 TEST_CASE("PatchIndex: a map of more patches than index.max_patches is refused up front",
           "[retrieval]") {
   Fixture f;
@@ -478,11 +543,7 @@ TEST_CASE("PatchIndex: a corrupt or foreign file is an I/O error", "[retrieval]"
   const PatchIndex index =
       PatchIndex::Build(f.map, f.options, *f.detector, f.retriever.get(), f.Signature());
   index.Save(f.dir.File("index.glvl"), *f.retriever);
-  std::string bytes;
-  {
-    std::ifstream in(f.dir.File("index.glvl"), std::ios::binary);
-    bytes.assign(std::istreambuf_iterator<char>(in), {});
-  }
+  const std::string bytes = test::ReadText(f.dir.File("index.glvl"));
   test::WriteText(f.dir.File("truncated.glvl"), bytes.substr(0, bytes.size() / 2));
   GLVL_CHECK_THROWS(PatchIndex::Load(f.dir.File("truncated.glvl"), f.map, f.options,
                                      f.retriever.get(), f.Signature()),
