@@ -14,7 +14,7 @@ GLVL_PYTHON ?= ON
 PYTHON ?= /usr/bin/python3
 
 # Debian packages needed to build, test and run glvl.
-DEBIAN_PACKAGES = cmake ninja-build g++ make pkg-config \
+DEBIAN_PACKAGES = cmake ninja-build g++ make pkg-config python3-distributed \
   libopencv-dev libeigen3-dev libceres-dev libgeographiclib-dev libgdal-dev libyaml-cpp-dev \
   libcli11-dev pybind11-dev catch2 python3-dev python3-numpy python3-pytest python3-venv \
   libmatio-dev

@@ -16,7 +16,8 @@ int main(int argc, char** argv) {
       "data/brighton/frames \\\n"
       "      --truth data/brighton/truth.csv --output out/brighton\n"
       "  glvl-localize presets\n"
-      "  glvl-localize info --map data/brighton/map/odm_orthophoto.tif\n");
+      "  glvl-localize info --map data/brighton/map/odm_orthophoto.tif\n"
+      "  glvl-localize index --map region.tif --preset sift --index region.idx --shard 0/4\n");
   struct Command {
     CLI::App* app;
     std::function<int()> run;
@@ -28,6 +29,7 @@ int main(int argc, char** argv) {
   add(glvl::apps::AddRunCommand(&app));
   add(glvl::apps::AddPresetsCommand(&app));
   add(glvl::apps::AddInfoCommand(&app));
+  add(glvl::apps::AddIndexCommand(&app));
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

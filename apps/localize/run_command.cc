@@ -16,7 +16,6 @@
 #include "apps/localize/commands.h"
 #include "libglvl/camera/camera.h"
 #include "libglvl/camera/frame_meta.h"
-#include "libglvl/georef/tiling.h"
 #include "libglvl/localization/evaluation.h"
 #include "libglvl/localization/localizer.h"
 #include "libglvl/localization/presets.h"
@@ -99,45 +98,10 @@ int Run(const RunArgs& args) {
 
   const bool interactive = ProgressBar::IsTerminal(2);
   ProgressBar index_bar(std::cerr, "index ", interactive);
-  // Before a build (the first progress call), what it will do and, from a few cells read ahead,
-  // about how long it takes and what its features take on disk; the bar then shows the time left.
+  // Before a build (the first progress call), what it will do; the bar then shows the time left.
   bool announced = false;
-  const auto announce = [&] {
-    Config copy = Config::Parse(config.ToYaml(), "the run's config");
-    const IndexOptions index = LocalizerOptions::FromConfig(copy).index;
-    Config detector_block = copy.Block("detector");
-    const std::unique_ptr<Detector> detector = DetectorRegistry().Create(detector_block);
-    const std::vector<IndexOptions> levels = index.Levels(map);
-    IndexEstimate total;
-    for (const IndexOptions& level : levels) {
-      // About 1% of the patches, at most 8 cells: 4% or less of a build by cells (a quarter as
-      // many cells as patches), 1% of one by patches.
-      const std::size_t patches = TileMap(map, level.tiling).size();
-      const int samples = static_cast<int>(std::clamp<std::size_t>(patches / 100, 1, 8));
-      const IndexEstimate estimate = PatchIndex::Estimate(map, level, *detector, samples);
-      total.patches += estimate.patches;
-      total.cells += estimate.cells;
-      total.with_data += estimate.with_data;
-      total.sampled += estimate.sampled;
-      total.seconds += estimate.seconds;
-      total.bytes += estimate.bytes;
-    }
-    const double km2 = map.width() * map.height() * std::pow(map.meters_per_pixel(), 2) / 1e6;
-    std::cerr << "glvl-localize: building the patch index: " << total.patches
-              << (total.patches == 1 ? " patch" : " patches") << " of " << index.tiling.size
-              << " " << index.tiling.unit << (levels.size() > 1 ? " in 2 levels" : "") << " over "
-              << std::round(km2 * 100) / 100 << " km2 (" << map.width() << " x " << map.height()
-              << " px at " << std::round(map.meters_per_pixel() * 1000) / 1000 << " m/px)";
-    std::cerr << ", features detected in " << total.cells
-              << (total.cells == 1 ? " cell" : " cells");
-    if (total.with_data < total.cells) std::cerr << " (" << total.with_data << " with data)";
-    std::cerr << "; about " << HumanSeconds(total.seconds) << " and " << HumanBytes(total.bytes)
-              << " of features on disk (from " << total.sampled
-              << (total.sampled == 1 ? " cell" : " cells") << " read ahead)"
-              << (args.index.empty() ? "" : "; saved to " + args.index) << "\n";
-  };
   Localizer localizer(map, config, args.index, [&](std::size_t done, std::size_t total) {
-    if (!announced) announce();
+    if (!announced) AnnounceIndexBuild(map, config, args.index);
     announced = true;
     index_bar.Update(done, total);
   });

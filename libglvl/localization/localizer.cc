@@ -53,6 +53,33 @@ LocalizerComponents LocalizerComponents::FromConfig(Config& config) {
   return components;
 }
 
+std::vector<IndexLevelFile> IndexLevelFiles(const GeoMap& map, Config config,
+                                            const IndexOptions& index, const Detector& detector,
+                                            const GlobalDescriptor& retriever,
+                                            const std::string& index_path) {
+  // The config blocks, and for learned plugins the model files they load.
+  const auto described = [](const Config& block, const std::string& fingerprint) {
+    return block.ToYaml() + (fingerprint.empty() ? "" : "fingerprint: " + fingerprint + "\n");
+  };
+  const std::string detector_yaml = described(config.Block("detector"), detector.Fingerprint());
+  const std::string retriever_yaml = described(config.Block("retriever"), retriever.Fingerprint());
+  std::vector<IndexLevelFile> files;
+  for (const IndexOptions& options : index.Levels(map)) {
+    std::string path = index_path;
+    if (!files.empty() && !path.empty()) {
+      const std::size_t dot = path.rfind(".idx");
+      path = dot != std::string::npos && dot + 4 == path.size()
+                 ? path.substr(0, dot) + "-fine.idx"
+                 : path + "-fine";
+    }
+    files.push_back({options,
+                     PatchIndex::Signature(map, options, detector_yaml, retriever_yaml,
+                                           detector.ContextPx()),
+                     path});
+  }
+  return files;
+}
+
 Localizer::Localizer(const GeoMap& map, Config config, const std::string& index_path,
                      const ProgressCallback& progress)
     : impl_(std::make_unique<Impl>(map)) {
@@ -67,17 +94,12 @@ Localizer::Localizer(const GeoMap& map, Config config, const std::string& index_
   impl.map_up_deg = GeodesicAzimuth(map.PixelToWgs84(map_centre),
                                     map.PixelToWgs84(map_centre + cv::Point2d(0, -10)));
   impl.config = config;
-  const Config detector_block = config.Block("detector");
-  const Config retriever_block = config.Block("retriever");
-  // The config blocks, and for learned plugins the model files they load.
-  const auto described = [](const Config& block, const std::string& fingerprint) {
-    return block.ToYaml() + (fingerprint.empty() ? "" : "fingerprint: " + fingerprint + "\n");
-  };
-  // The main level, and the fine one when the index options ask for it (each its own cache file,
-  // "<index>-fine.idx", and its own retriever: VLAD learns its vocabulary on its index).
-  const std::vector<IndexOptions> level_options = impl.options.index.Levels(map);
+  // The main level, and the fine one when the index options ask for it (each its own cache file
+  // and its own retriever: VLAD learns its vocabulary on its index).
+  const std::vector<IndexLevelFile> files = IndexLevelFiles(
+      map, config, impl.options.index, *impl.detector, *impl.retriever, index_path);
   impl.index_loaded = true;
-  for (std::size_t l = 0; l < level_options.size(); ++l) {
+  for (std::size_t l = 0; l < files.size(); ++l) {
     IndexLevel level;
     if (l == 0) {
       level.retriever = impl.retriever.get();
@@ -86,21 +108,11 @@ Localizer::Localizer(const GeoMap& map, Config config, const std::string& index_
       level.own_retriever = GlobalDescriptorRegistry().Create(block);
       level.retriever = level.own_retriever.get();
     }
-    std::string path = index_path;
-    if (l > 0 && !path.empty()) {
-      const std::size_t dot = path.rfind(".idx");
-      path = dot != std::string::npos && dot + 4 == path.size()
-                 ? path.substr(0, dot) + "-fine.idx"
-                 : path + "-fine";
-    }
-    const std::string signature = PatchIndex::Signature(
-        map, level_options[l], described(detector_block, impl.detector->Fingerprint()),
-        described(retriever_block, impl.retriever->Fingerprint()), impl.detector->ContextPx());
+    const auto& [level_options, signature, path] = files[l];
     bool loaded = false;
     if (!path.empty() && std::filesystem::exists(path)) {
       try {
-        level.index =
-            PatchIndex::Load(path, map, level_options[l], level.retriever, signature);
+        level.index = PatchIndex::Load(path, map, level_options, level.retriever, signature);
         loaded = true;
       } catch (const std::exception& e) {
         // Built for another map or configuration, by another glvl version, or damaged: the file
@@ -110,7 +122,7 @@ Localizer::Localizer(const GeoMap& map, Config config, const std::string& index_
       }
     }
     if (!loaded) {
-      level.index = PatchIndex::Build(map, level_options[l], *impl.detector, level.retriever,
+      level.index = PatchIndex::Build(map, level_options, *impl.detector, level.retriever,
                                       signature, progress);
       if (!path.empty()) level.index.Save(path, *level.retriever);
     }

@@ -178,6 +178,21 @@ struct LocalizerComponents {
   static LocalizerComponents FromConfig(Config& config);
 };
 
+// One level of a Localizer's patch index (IndexOptions::Levels): its options, the signature it
+// is keyed by and its file: `index_path` for the main level, "<index>-fine.idx" for the fine one
+// (empty paths when `index_path` is). What a Localizer loads or builds, and what a sharded build
+// (`glvl-localize index --shard`) must build for it to load.
+struct IndexLevelFile {
+  IndexOptions options;
+  std::string signature;
+  std::string path;
+};
+// `config` names the detector and retriever blocks the signature holds; `index` the options.
+std::vector<IndexLevelFile> IndexLevelFiles(const GeoMap& map, Config config,
+                                            const IndexOptions& index, const Detector& detector,
+                                            const GlobalDescriptor& retriever,
+                                            const std::string& index_path);
+
 class Localizer {
  public:
   // Builds the localizer for `map` from a full config (detector, matcher, retriever blocks and

@@ -97,6 +97,43 @@ case "$case_name" in
     grep -q "building the patch index" <<< "$output" && fail "announced a build for a loaded index"
     grep -q "index loaded from" <<< "$output" || fail "the index was not loaded"
     ;;
+  index_shards|index_dask)
+    # A sharded build (shards built apart, then merged) is the whole build's index: the files
+    # differ only in the build's seconds (one double), and runs on them give the same fixes.
+    # 50 m patches: brighton's orthophoto is 9 feature cells, 3 per shard.
+    printf 'preset: sift\nindex: {tiling: {size: 50, stride: 25}}\n' > "$work/fine.yaml"
+    args=(--map "$data/map/odm_orthophoto.tif" --config "$work/fine.yaml")
+    expect 0 "index built in" "$localize" index "${args[@]}" --index "$work/whole.idx"
+    expect 0 "index up to date in" "$localize" index "${args[@]}" --index "$work/whole.idx"
+    if [ "$case_name" = index_shards ]; then
+      for shard in 2 0 1; do
+        expect 0 "shard $shard of 3 written to .*sharded.idx.shard-$shard-of-3" \
+          "$localize" index "${args[@]}" --index "$work/sharded.idx" --shard "$shard/3"
+      done
+      expect 0 "3 shards merged into" "$localize" index "${args[@]}" --index "$work/sharded.idx" --merge 3
+      expect 2 "--merge 4: shard 0, 1, 2, 3 of 4 not built \(no .*sharded.idx.shard-0-of-4\); build it with --shard 0/4" \
+        "$localize" index "${args[@]}" --index "$work/sharded.idx" --merge 4
+      expect 2 "--shard '3/3': expected I/N with 0 <= I < N" \
+        "$localize" index "${args[@]}" --index "$work/x.idx" --shard 3/3
+      expect 2 "shard '.*sharded.idx.shard-0-of-3' was built for another map or configuration: the index has 'tiling: 50 25 m', this run 'tiling: 150 75 m'" \
+        "$localize" index --map "$data/map/odm_orthophoto.tif" --preset sift --index "$work/sharded.idx" --merge 3
+    else
+      /usr/bin/python3 -c "import dask.distributed" 2>/dev/null || { echo "SKIP: no Dask"; exit 77; }
+      expect 0 "3 shards built and merged" "$source/apps/cluster/build_index.py" --shards 3 \
+        --local-workers 2 -- "${args[@]}" --index "$work/sharded.idx"
+      [ ! -e "$work/sharded.idx.shard-0-of-3" ] || fail "the shard files were not removed"
+    fi
+    differing=$(cmp -l "$work/whole.idx" "$work/sharded.idx" | wc -l)
+    [ "$(stat -c %s "$work/whole.idx")" = "$(stat -c %s "$work/sharded.idx")" ] || fail "sizes differ"
+    [ "$differing" -le 8 ] || fail "$differing bytes differ"
+    for idx in whole sharded; do
+      expect 0 "outputs in" "$localize" run "${args[@]}" --frames "$data/frames" --no-tracking \
+        --index "$work/$idx.idx" --output "$work/$idx"
+      cut -d, -f1-15 "$work/$idx/fixes.csv" > "$work/$idx.csv"  # all but time_s
+    done
+    cmp "$work/whole.csv" "$work/sharded.csv" || fail "the fixes differ"
+    grep -q ",1,map," "$work/whole.csv" || fail "no frame was localized"
+    ;;
   run_bad_frames)
     mkdir -p "$work/frames"
     cp "$data/frames/DJI_0031.JPG" "$work/frames/"
