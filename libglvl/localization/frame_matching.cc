@@ -26,10 +26,20 @@ std::vector<char> PriorPatches(const IndexLevel& level, const FrameMeta& meta) {
   const LatLon prior{*meta.prior_lat, *meta.prior_lon};
   const std::vector<PatchIndex::Entry>& entries = level.index.entries();
   const std::vector<double>& reach = level.PatchReach();
-  std::vector<char> allowed;
+  // A box in degrees around the prior that holds every point within the radius plus the largest
+  // reach (the meridian's smallest radius of curvature, 6,335 km, bounds both degree lengths from
+  // below), so that a region's patches far from the prior cost a comparison, not a geodesic:
+  // a frame's time stays flat with the map's size.
+  const double far_m = *meta.prior_radius_m + *std::max_element(reach.begin(), reach.end());
+  const double dlat = far_m / 6335439.0 * 180 / CV_PI;
+  const double widest = std::abs(prior.lat) + dlat;
+  const double dlon = widest < 89 ? dlat / std::cos(widest * CV_PI / 180) : 360;
+  std::vector<char> allowed(entries.size(), 0);
   for (std::size_t i = 0; i < entries.size(); ++i) {
-    allowed.push_back(GeodesicDistance(prior, entries[i].patch.centre) <=
-                      *meta.prior_radius_m + reach[i]);
+    const LatLon& centre = entries[i].patch.centre;
+    if (std::abs(centre.lat - prior.lat) > dlat) continue;
+    if (std::abs(AngleDifference(centre.lon, prior.lon)) > dlon) continue;
+    allowed[i] = GeodesicDistance(prior, centre) <= *meta.prior_radius_m + reach[i];
   }
   return allowed;
 }

@@ -173,6 +173,13 @@ TEST_CASE("Localizer: a position prior limits the search; a fit outside it is re
   CHECK(near.lat == cold.lat);
   CHECK(near.lon == cold.lon);
   CHECK(near.candidates_tried <= cold.candidates_tried);
+  // Ranking with a prior scores the patches it allows alone: every one for a wide circle, those
+  // near the truth for a narrow one (the patches far from it skipped before any geodesic).
+  const std::size_t all = scene.localizer.Retrieve(frame, Scene::Frame(0.2), 0).size();
+  CHECK(scene.localizer.Retrieve(frame, with_prior(truth, 1e6), 0).size() == all);
+  const std::size_t narrow = scene.localizer.Retrieve(frame, with_prior(truth, 1), 0).size();
+  CHECK(narrow >= 1);
+  CHECK(narrow < all);
   // The prior's circle misses the map: no candidate at all.
   const Fix far =
       scene.localizer.Localize(frame, with_prior(GeodesicDestination(truth, 0, 5000), 100));
