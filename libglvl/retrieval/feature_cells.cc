@@ -1,7 +1,11 @@
 #include "libglvl/retrieval/feature_cells.h"
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <filesystem>
 #include <opencv2/imgproc.hpp>
 
 #include "libglvl/util/check.h"
@@ -47,12 +51,14 @@ FeatureCells::FeatureCells(cv::Size map_size, int side, int margin_px, Descripto
   cols_ = (map_size.width + side - 1) / side;
   const int rows = (map_size.height + side - 1) / side;
   cells_.resize(static_cast<std::size_t>(cols_) * rows);
+  counts_.resize(cells_.size());
   for (Cell& cell : cells_) cell.descriptors = CompactDescriptors(cv::Mat(), norm);
 }
 
 FeatureCells::FeatureCells(cv::Size map_size, std::vector<cv::Rect> windows, DescriptorNorm norm)
     : layout_(Layout::kPatches), map_size_(map_size), windows_(std::move(windows)), norm_(norm) {
   cells_.resize(windows_.size());
+  counts_.resize(cells_.size());
   for (Cell& cell : cells_) cell.descriptors = CompactDescriptors(cv::Mat(), norm);
 }
 
@@ -119,7 +125,7 @@ FeatureCells::Cell FeatureCells::Detect(std::size_t i, const GeoMap& map,
 }
 
 const FeatureCells::Cell& FeatureCells::Held(std::size_t i, std::vector<Cell>* fetched) const {
-  if (!source_) return cells_[i];
+  if (!source_ || spans_[i].second == 0) return cells_[i];
   fetched->push_back(Fetch(i));
   return fetched->back();
 }
@@ -191,7 +197,7 @@ void FeatureCells::SaveRange(BinaryWriter* out, std::size_t begin, std::size_t e
   GLVL_CHECK(begin <= end && end <= cells_.size());
   out->WriteI32(static_cast<int>(end - begin));
   for (std::size_t i = begin; i < end; ++i) {
-    const Cell& cell = cells_[i];
+    const Cell cell = Fetch(i);  // held, or read from the file
     for (int value : {cell.data.x, cell.data.y, cell.data.width, cell.data.height}) {
       out->WriteI32(value);
     }
@@ -223,13 +229,41 @@ std::string CellName(FeatureCells::Layout layout, std::size_t i) {
 
 }  // namespace
 
+void FeatureCells::Set(std::size_t i, Cell cell) {
+  GLVL_CHECK(i < cells_.size() && (!source_ || spill_));  // a loaded store is not written
+  counts_[i] = cell.keypoints.size();
+  const std::size_t bytes =
+      cell.keypoints.size() * sizeof(cv::KeyPoint) + cell.descriptors.bytes();
+  if (held_bytes_ + bytes <= spill_beyond_) {
+    held_bytes_ += bytes;
+    cells_[i] = std::move(cell);
+    return;
+  }
+  if (!spill_) {
+    static std::atomic<long> counter{0};
+    const std::string path = (std::filesystem::temp_directory_path() /
+                              ("glvl_cells_" + std::to_string(::getpid()) + "_" +
+                               std::to_string(counter++)))
+                                 .string();
+    spill_ = std::make_shared<BinaryWriter>(path);  // never closed: removed with the store
+    source_ = std::make_shared<const PositionalFile>(spill_->partial_path());
+    spans_.assign(cells_.size(), {0, 0});
+  }
+  const std::uintmax_t start = spill_->Position();
+  spill_->WriteMat(KeypointsToMat(cell.keypoints));
+  cell.descriptors.Save(spill_.get());
+  spill_->Flush();
+  spans_[i] = {start, spill_->Position() - start};
+  cells_[i] = Cell{cell.data, {}, CompactDescriptors(cv::Mat(), norm_)};
+}
+
 FeatureCells::Cell FeatureCells::Fetch(std::size_t i) const {
-  if (!source_) return cells_[i];
+  if (!source_ || spans_[i].second == 0) return cells_[i];
   Cell cell;
   cell.data = cells_[i].data;
   BinaryReader in = source_->Reader(spans_[i].first, spans_[i].second);
-  ReadCellFeatures(&in, norm_, Window(i), "index '" + source_->path() + "': " +
-                                              CellName(layout_, i), &cell);
+  ReadCellFeatures(&in, norm_, Window(i), "'" + source_->path() + "': " + CellName(layout_, i),
+                   &cell);
   return cell;
 }
 
@@ -254,7 +288,7 @@ void FeatureCells::LoadRange(BinaryReader* in, std::size_t begin, std::size_t en
   std::size_t first = 0;
   for (std::size_t i = begin; i < end; ++i) {
     const std::string cell_where = where + ": " + CellName(layout_, i);
-    Cell& cell = cells_[i];
+    Cell cell;
     int rect[4];
     for (int& value : rect) value = in->ReadI32();
     cell.data = cv::Rect(rect[0], rect[1], rect[2], rect[3]);
@@ -266,10 +300,12 @@ void FeatureCells::LoadRange(BinaryReader* in, std::size_t begin, std::size_t en
                     cell_where << " has descriptors of " << cell.descriptors.cols()
                                << " values, " << CellName(layout_, first) << " of " << cols);
     }
-    if (source_) {
+    if (!on_demand_path.empty()) {  // read again from the file when asked for
+      counts_[i] = cell.keypoints.size();
       spans_[i] = {start, in->Position() - start};
-      cell.keypoints = {};
-      cell.descriptors = CompactDescriptors(cv::Mat(), norm_);
+      cells_[i] = Cell{cell.data, {}, CompactDescriptors(cv::Mat(), norm_)};
+    } else {
+      Set(i, std::move(cell));
     }
   }
 }

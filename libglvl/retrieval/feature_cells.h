@@ -59,6 +59,8 @@ class FeatureCells {
   cv::Rect Window(std::size_t i) const;
   // Cell i as held: an on-demand store holds only its data box (Fetch() reads the rest).
   const Cell& cell(std::size_t i) const { return cells_[i]; }
+  // Cell i's number of features, held or not.
+  std::size_t FeatureCount(std::size_t i) const { return counts_[i]; }
   // kGrid: the cells whose windows overlap `window`.
   std::vector<std::size_t> Overlapping(const cv::Rect& window) const;
 
@@ -69,7 +71,16 @@ class FeatureCells {
   // `detector` are.
   Cell Detect(std::size_t i, const GeoMap& map, const IndexGeometry& geometry,
               const Detector& detector, cv::Mat* gray = nullptr) const;
-  void Set(std::size_t i, Cell cell) { cells_[i] = std::move(cell); }
+  // Stores cell i. Past SpillBeyond()'s bytes of features held, the features are written to the
+  // store's spill file instead and read again when asked for (its data box is held).
+  void Set(std::size_t i, Cell cell);
+  // A build's memory bound: features beyond `bytes` held are spilled to a temporary file (in the
+  // system's temporary folder, removed with the last copy of the store), as a loaded index reads
+  // its own: a region's build then holds about `bytes` of features, the rest costing a read from
+  // the file (usually still in the page cache) each time a patch gathers them.
+  void SpillBeyond(std::size_t bytes) { spill_beyond_ = bytes; }
+  // True when some cells' features are in the spill file.
+  bool spilled() const { return spill_ != nullptr; }
 
   // Cell i's features, descriptors decoded, extent its window.
   Features CellFeatures(std::size_t i) const;
@@ -110,8 +121,13 @@ class FeatureCells {
   std::vector<cv::Rect> windows_;             // kPatches
   DescriptorNorm norm_ = DescriptorNorm::kL2;
   std::vector<Cell> cells_;
+  std::vector<std::size_t> counts_;  // features per cell
   std::shared_ptr<const PositionalFile> source_;  // the file an on-demand store reads from
-  // An on-demand store's cells: where each one's features start in the file, and how many bytes.
+  std::size_t spill_beyond_ = static_cast<std::size_t>(-1);
+  std::size_t held_bytes_ = 0;
+  std::shared_ptr<BinaryWriter> spill_;  // the spill file, its partial file never renamed
+  // An on-demand store's cells: where each one's features start in the file, and how many bytes
+  // (0 for a cell held).
   std::vector<std::pair<std::uintmax_t, std::uintmax_t>> spans_;
 };
 

@@ -93,7 +93,7 @@ void DetectGrid(const GeoMap& map, const IndexGeometry& geometry, const Detector
 std::vector<Features> TrainingFeatures(const FeatureCells& cells, std::size_t max_cells) {
   std::vector<std::size_t> with_features;
   for (std::size_t i = 0; i < cells.size(); ++i) {
-    if (!cells.cell(i).keypoints.empty()) with_features.push_back(i);
+    if (cells.FeatureCount(i) > 0) with_features.push_back(i);
   }
   std::vector<Features> training;
   for (std::size_t i : EvenlySpread(with_features, max_cells)) {
@@ -151,6 +151,10 @@ bool IndexOptions::IsValid(std::string* error) const {
         GLVL_MESSAGE("IndexOptions.min_resolution_m = " << min_resolution_m << ", must be > 0");
     return false;
   }
+  if (build_memory_mb < 0) {
+    *error = GLVL_MESSAGE("IndexOptions.build_memory_mb = " << build_memory_mb << ", must be >= 0");
+    return false;
+  }
   if (descriptor_dims < 0) {
     *error = GLVL_MESSAGE("IndexOptions.descriptor_dims = " << descriptor_dims
                                                             << ", must be >= 0 (0: never reduced)");
@@ -171,6 +175,7 @@ IndexOptions IndexOptions::FromConfig(Config& block) {
   block.Read("max_patches", &options.max_patches);
   block.Read("descriptor_dims", &options.descriptor_dims);
   block.Read("whiten", &options.whiten);
+  block.Read("build_memory_mb", &options.build_memory_mb);
   block.CheckNoUnknownKeys();
   ThrowIfInvalid(options, block.Where());
   return options;
@@ -266,6 +271,7 @@ PatchIndex PatchIndex::Start(const GeoMap& map, const IndexOptions& options,
                          << ": raise it (0: no limit), use a coarser index.tiling, or crop the "
                             "map");
   index.cells_ = MakeCells(map, patches, detector.ContextPx(), detector.Norm());
+  index.cells_.SpillBeyond(static_cast<std::size_t>(options.build_memory_mb) << 20);
   index.entries_.resize(patches.size());
   for (std::size_t i = 0; i < patches.size(); ++i) index.entries_[i].patch = patches[i];
   return index;

@@ -57,6 +57,11 @@ struct IndexOptions {
   // descriptors whole. 0: never reduced.
   int descriptor_dims = 256;  // >= 0
   bool whiten = true;
+  // Local features a build (or a merge) holds in memory, in MB; beyond them, each cell's go to a
+  // temporary file and are read back when a patch gathers them (FeatureCells::SpillBeyond): a
+  // region's build holds about this much, whatever the map's size (sift: about 10 MB per km2).
+  // The index does not depend on it. >= 0.
+  int build_memory_mb = 2048;
 
   bool IsValid(std::string* error) const;
   // Reads the fields and a `tiling` block.

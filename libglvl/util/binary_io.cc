@@ -45,6 +45,11 @@ void BinaryWriter::WriteMat(const cv::Mat& mat) {
   for (int r = 0; r < mat.rows; ++r) WriteBytes(mat.ptr(r), mat.cols * mat.elemSize());
 }
 
+void BinaryWriter::Flush() {
+  out_.flush();
+  GLVL_CHECK_IO(out_.good(), "error writing '" << partial_ << "' (disk full?)");
+}
+
 void BinaryWriter::Close() {
   out_.flush();
   GLVL_CHECK_IO(out_.good(), "error writing '" << path_ << "' (disk full?)");

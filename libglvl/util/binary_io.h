@@ -28,6 +28,12 @@ class BinaryWriter {
   // Flushes, checks for write errors and renames the partial file to the path; throws
   // std::runtime_error naming the file (the partial file is then removed).
   void Close();
+  // Writes what is buffered to the partial file, so that it can be read while this writer is
+  // open (a store that spills to a file it reads back); throws like Close() on a write error.
+  void Flush();
+  // Bytes written so far, and the file they are in until Close().
+  std::uintmax_t Position() { return static_cast<std::uintmax_t>(out_.tellp()); }
+  const std::string& partial_path() const { return partial_; }
 
  private:
   void WriteBytes(const void* data, std::size_t size);

@@ -1,5 +1,8 @@
 #include "libglvl/retrieval/patch_index.h"
 
+#include <unistd.h>
+
+#include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -305,6 +308,54 @@ TEST_CASE("PatchIndex: shards built apart and merged give the index Build() give
   GLVL_CHECK_THROWS(PatchIndex::BuildShard(f.map, f.options, *f.detector, f.Signature(), 2, 2,
                                            f.dir.File("x")),
                     std::invalid_argument, "shard 2 of 2: must be 0 .. count - 1");
+}
+
+TEST_CASE("PatchIndex: a build past its memory bound spills features to a file, same index",
+          "[retrieval]") {
+  Fixture f;
+  const PatchIndex held =
+      PatchIndex::Build(f.map, f.options, *f.detector, f.retriever.get(), f.Signature());
+  CHECK_FALSE(held.cells().spilled());
+  IndexOptions bounded = f.options;
+  bounded.build_memory_mb = 0;  // every cell with features spilled
+  std::vector<std::string> spill_files;
+  const auto glvl_cells = [] {
+    std::vector<std::string> files;
+    for (const auto& entry : std::filesystem::directory_iterator(
+             std::filesystem::temp_directory_path())) {
+      const std::string name = entry.path().filename().string();
+      if (name.rfind("glvl_cells_" + std::to_string(::getpid()) + "_", 0) == 0) {
+        files.push_back(name);
+      }
+    }
+    return files;
+  };
+  {
+    auto retriever = GlobalDescriptorRegistry().Create(f.retriever_block);
+    const PatchIndex spilled =
+        PatchIndex::Build(f.map, bounded, *f.detector, retriever.get(), f.Signature());
+    CHECK(spilled.cells().spilled());
+    CHECK(spilled.cells().bytes() == 0);
+    CHECK(glvl_cells().size() == 1);
+    for (int i = 0; i < 35; ++i) {
+      const Features a = held.PatchFeatures(i), b = spilled.PatchFeatures(i);
+      REQUIRE(a.size() == b.size());
+      REQUIRE(cv::norm(a.descriptors, b.descriptors, cv::NORM_INF) == 0);
+      REQUIRE(cv::norm(held.entries()[i].descriptor, spilled.entries()[i].descriptor,
+                       cv::NORM_INF) == 0);
+    }
+    // Saved, it writes its features from the file: the held build's file exactly, but for the
+    // build's seconds.
+    held.Save(f.dir.File("held.idx"), *f.retriever);
+    spilled.Save(f.dir.File("spilled.idx"), *retriever);
+    const std::string a = test::ReadText(f.dir.File("held.idx"));
+    const std::string b = test::ReadText(f.dir.File("spilled.idx"));
+    REQUIRE(a.size() == b.size());
+    std::size_t differing = 0;
+    for (std::size_t k = 0; k < a.size(); ++k) differing += a[k] != b[k];
+    CHECK(differing <= 8);
+  }
+  CHECK(glvl_cells().empty());  // removed with the index
 }
 
 TEST_CASE("PatchIndex: a map of more patches than index.max_patches is refused up front",
