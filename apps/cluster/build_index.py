@@ -2,9 +2,10 @@
 """Build a glvl patch index in shards on a Dask cluster, then merge them.
 
 Each shard is `glvl-localize index ... --shard I/N`, run as a process on a Dask worker (Dask
-schedules, retries and reports; glvl detects), and the merge `glvl-localize index ... --merge N`
-runs here once every shard is written. The workers must see the map, the config and the index's
-folder at the same paths as this machine (a shared file system), and have glvl-localize.
+schedules and reports; glvl detects), and the merge `glvl-localize index ... --merge N` runs
+here once every shard is written. A shard that fails fails the build with glvl's message. The
+workers must see the map, the config and the index's folder at the same paths as this machine
+(a shared file system), and have glvl-localize.
 
 Examples:
   # 4 shards on a local cluster of 2 single-threaded workers
@@ -31,9 +32,20 @@ def run_shard(glvl, index_args, shard, count, threads):
         command += ["--threads", str(threads)]
     done = subprocess.run(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     if done.returncode != 0:
+        lines = done.stderr.strip().splitlines()
         raise RuntimeError(f"shard {shard}/{count} failed ({done.returncode}): "
-                           f"{done.stderr.strip().splitlines()[-1] if done.stderr else ''}")
+                           f"{lines[-1] if lines else 'no message'}")
     return shard, time.monotonic() - start
+
+
+def index_path(index_args):
+    """The --index value among glvl-localize index's options (--index PATH or --index=PATH)."""
+    for k, arg in enumerate(index_args):
+        if arg == "--index" and k + 1 < len(index_args):
+            return index_args[k + 1]
+        if arg.startswith("--index="):
+            return arg[len("--index="):]
+    return None
 
 
 def fine_level_path(index):
@@ -71,7 +83,8 @@ def main(argv=None):
     index_args = args.index_args[1:] if args.index_args[:1] == ["--"] else args.index_args
     if args.shards < 1:
         parser.error("--shards must be >= 1")
-    if "--index" not in index_args:
+    index = index_path(index_args)
+    if index is None:
         parser.error("give glvl-localize index's options after --, with --index")
     if not args.glvl or not os.path.exists(args.glvl):
         parser.error("glvl-localize not found: build it (make build) or give --glvl")
@@ -105,7 +118,6 @@ def main(argv=None):
     if merged.returncode != 0:
         return merged.returncode
     if not args.keep_shards:
-        index = index_args[index_args.index("--index") + 1]
         for shard in range(args.shards):  # each level's shard files (and a fine level's)
             for level in (index, fine_level_path(index)):
                 path = f"{level}.shard-{shard}-of-{args.shards}"

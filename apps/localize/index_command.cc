@@ -87,14 +87,13 @@ int Index(const IndexArgs& args) {
   const Config user = args.config.empty() ? Config() : Config::Load(args.config);
   Config config = ResolveConfig(user, args.preset);
   const bool interactive = ProgressBar::IsTerminal(2);
-  ProgressBar bar(std::cerr, "index ", interactive);
-  const auto update = [&](std::size_t done, std::size_t total) { bar.Update(done, total); };
   if (args.shard.empty() && args.merge == 0) {  // the whole index, as a run would build it
+    ProgressBar bar(std::cerr, "index ", interactive);
     bool announced = false;
     const Localizer localizer(map, config, args.index, [&](std::size_t done, std::size_t total) {
       if (!announced) AnnounceIndexBuild(map, config, args.index);
       announced = true;
-      update(done, total);
+      bar.Update(done, total);
     });
     bar.Finish();
     std::cerr << "glvl-localize: index " << (localizer.index_loaded() ? "up to date" : "built")
@@ -106,14 +105,17 @@ int Index(const IndexArgs& args) {
   const std::vector<IndexLevelFile> files =
       IndexLevelFiles(map, resolved, components.options.index, *components.detector,
                       *components.retriever, args.index);
-  for (std::size_t l = 0; l < files.size(); ++l) {
-    const IndexLevelFile& file = files[l];
+  for (const IndexLevelFile& file : files) {
+    ProgressBar level_bar(std::cerr, "index ", interactive);  // one per level
+    const auto level_update = [&](std::size_t done, std::size_t total) {
+      level_bar.Update(done, total);
+    };
     if (!args.shard.empty()) {
       const auto [shard, count] = ParseShard(args.shard);
       const std::string path = ShardPath(file.path, shard, count);
       PatchIndex::BuildShard(map, file.options, *components.detector, file.signature, shard,
-                             count, path, update);
-      bar.Finish();
+                             count, path, level_update);
+      level_bar.Finish();
       std::cerr << "glvl-localize: shard " << shard << " of " << count << " written to " << path
                 << "\n";
     } else {
@@ -130,9 +132,10 @@ int Index(const IndexArgs& args) {
                                                 << "/" << args.merge);
       Config block = resolved.Block("retriever");
       const std::unique_ptr<GlobalDescriptor> retriever = GlobalDescriptorRegistry().Create(block);
-      const PatchIndex index = PatchIndex::Merge(map, file.options, *components.detector,
-                                                 retriever.get(), file.signature, shards, update);
-      bar.Finish();
+      const PatchIndex index =
+          PatchIndex::Merge(map, file.options, *components.detector, retriever.get(),
+                            file.signature, shards, level_update);
+      level_bar.Finish();
       index.Save(file.path, *retriever);
       std::cerr << "glvl-localize: " << args.merge << " shards merged into " << file.path << "\n";
     }

@@ -30,6 +30,7 @@ std::vector<char> PriorPatches(const IndexLevel& level, const FrameMeta& meta) {
   // reach (the meridian's smallest radius of curvature, 6,335 km, bounds both degree lengths from
   // below), so that a region's patches far from the prior cost a comparison, not a geodesic:
   // a frame's time stays flat with the map's size.
+  if (entries.empty()) return {};
   const double far_m = *meta.prior_radius_m + *std::max_element(reach.begin(), reach.end());
   const double dlat = far_m / 6335439.0 * 180 / CV_PI;
   const double widest = std::abs(prior.lat) + dlat;

@@ -124,7 +124,13 @@ Localizer::Localizer(const GeoMap& map, Config config, const std::string& index_
     if (!loaded) {
       level.index = PatchIndex::Build(map, level_options, *impl.detector, level.retriever,
                                       signature, progress);
-      if (!path.empty()) level.index.Save(path, *level.retriever);
+      if (!path.empty()) {
+        // Saved, then used as a loaded index is: its local features and whole global
+        // descriptors read from the file when needed, so that a run that builds a region's
+        // index holds no more than one that loads it.
+        level.index.Save(path, *level.retriever);
+        level.index = PatchIndex::Load(path, map, level_options, level.retriever, signature);
+      }
     }
     impl.index_loaded = impl.index_loaded && loaded;
     impl.levels.push_back(std::move(level));

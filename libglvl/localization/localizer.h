@@ -200,8 +200,8 @@ class Localizer {
   // for the `tracking` block, which the flight runner reads (TrackingOptions, libglvl/tracking).
   // When `index_path` is given, the patch index is loaded from it if it exists and matches the
   // map and config, and otherwise (another map or config, another format version, a damaged
-  // file) built and saved there, replacing the file. Needs the plugins registered
-  // (RegisterBuiltinPlugins()).
+  // file) built and saved there, replacing the file, and then read from it as a loaded one is.
+  // Needs the plugins registered (RegisterBuiltinPlugins()).
   Localizer(const GeoMap& map, Config config, const std::string& index_path = "",
             const ProgressCallback& progress = {});
   ~Localizer();

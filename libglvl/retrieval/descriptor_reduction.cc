@@ -36,8 +36,14 @@ cv::Mat DescriptorReduction::Apply(const cv::Mat& rows) const {
   cv::Mat centred = rows - cv::repeat(mean_, rows.rows, 1);
   cv::Mat reduced = centred * projection_.t();
   for (int r = 0; r < reduced.rows; ++r) {
+    // A zero row (VLAD of an image without features) says nothing: it stays zero, scoring 0
+    // against everything, rather than becoming the mean's opposite, alike for all such rows.
     const double norm = cv::norm(reduced.row(r));
-    if (norm > 0) reduced.row(r) /= norm;
+    if (norm > 0 && cv::countNonZero(rows.row(r)) > 0) {
+      reduced.row(r) /= norm;
+    } else {
+      reduced.row(r).setTo(0);
+    }
   }
   return reduced;
 }

@@ -30,8 +30,8 @@ class DescriptorReduction {
   int input_dims() const { return projection_.cols; }
   int output_dims() const { return projection_.rows; }
 
-  // Each row of `rows` (input_dims() floats) reduced, then L2-normalised; `rows` itself when
-  // empty().
+  // Each row of `rows` (input_dims() floats) reduced, then L2-normalised (a zero row stays
+  // zero); `rows` itself when empty().
   cv::Mat Apply(const cv::Mat& rows) const;
 
   // Stored in the index file after the descriptors; Load() checks shapes and values, naming

@@ -3,8 +3,9 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <atomic>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <opencv2/imgproc.hpp>
 
@@ -240,13 +241,19 @@ void FeatureCells::Set(std::size_t i, Cell cell) {
     return;
   }
   if (!spill_) {
-    static std::atomic<long> counter{0};
-    const std::string path = (std::filesystem::temp_directory_path() /
-                              ("glvl_cells_" + std::to_string(::getpid()) + "_" +
-                               std::to_string(counter++)))
-                                 .string();
-    spill_ = std::make_shared<BinaryWriter>(path);  // never closed: removed with the store
+    // A unique name (mkstemp), written and read through two descriptors, then unlinked: the file
+    // is gone with the store, or with the process should it die.
+    std::string name =
+        (std::filesystem::temp_directory_path() / "glvl_cells_XXXXXX").string();
+    const int reserved = ::mkstemp(name.data());
+    GLVL_CHECK_IO(reserved >= 0, "cannot create a temporary file for the index build's features "
+                                     << "in " << std::filesystem::temp_directory_path()
+                                     << " (TMPDIR): " << std::strerror(errno));
+    ::close(reserved);
+    spill_ = std::make_shared<BinaryWriter>(name);  // writes "<name>.partial", never closed
     source_ = std::make_shared<const PositionalFile>(spill_->partial_path());
+    ::unlink(spill_->partial_path().c_str());
+    ::unlink(name.c_str());
     spans_.assign(cells_.size(), {0, 0});
   }
   const std::uintmax_t start = spill_->Position();

@@ -75,8 +75,8 @@ class FeatureCells {
   // store's spill file instead and read again when asked for (its data box is held).
   void Set(std::size_t i, Cell cell);
   // A build's memory bound: features beyond `bytes` held are spilled to a temporary file (in the
-  // system's temporary folder, removed with the last copy of the store), as a loaded index reads
-  // its own: a region's build then holds about `bytes` of features, the rest costing a read from
+  // system's temporary folder, TMPDIR: unlinked once open, so it is gone with the last copy of
+  // the store or with the process), as a loaded index reads its own: a region's build then holds about `bytes` of features, the rest costing a read from
   // the file (usually still in the page cache) each time a patch gathers them.
   void SpillBeyond(std::size_t bytes) { spill_beyond_ = bytes; }
   // True when some cells' features are in the spill file.
@@ -103,7 +103,7 @@ class FeatureCells {
   void Load(BinaryReader* in, const std::string& where, const std::string& on_demand_path = "");
   // Cells [begin, end) alone, as Save() writes all of them (a shard of a sharded build,
   // PatchIndex::BuildShard), and read back into the same cells of a store with the same layout,
-  // held in memory.
+  // stored by Set() (held, or spilled past SpillBeyond()).
   void SaveRange(BinaryWriter* out, std::size_t begin, std::size_t end) const;
   void LoadRange(BinaryReader* in, std::size_t begin, std::size_t end, const std::string& where,
                  const std::string& on_demand_path = "");

@@ -113,7 +113,10 @@ std::vector<Candidate> PatchDescriptors::Rank(const cv::Mat& query, const std::v
   // The shortlist by the reduced scores, then by the whole descriptors.
   std::vector<Candidate> rest = candidates;
   KeepBest(&candidates, std::max(k, kShortlist));
-  for (Candidate& c : candidates) c.score = Whole(c.patch).dot(query);
+  for (Candidate& c : candidates) {
+    const cv::Mat whole = Whole(c.patch);  // none: a patch the retriever did not describe
+    c.score = whole.empty() ? 0.0 : whole.dot(query);
+  }
   KeepBest(&candidates, k);
   if (k > 0 && static_cast<int>(candidates.size()) >= k) return candidates;
   // k <= 0 (all), or fewer patches than k: the others after, by their reduced scores.
@@ -130,7 +133,16 @@ std::vector<Candidate> PatchDescriptors::Rank(const cv::Mat& query, const std::v
 void PatchDescriptors::Save(BinaryWriter* out) const {
   out->WriteI32(dims_);
   reduction_.Save(out);
-  for (const CompactDescriptors& row : whole_) row.Save(out);
+  for (std::size_t i = 0; i < patches_; ++i) {
+    if (!file_) {
+      whole_[i].Save(out);
+    } else if (spans_[i].second == 0) {
+      CompactDescriptors(cv::Mat(), DescriptorNorm::kL2).Save(out);
+    } else {  // a loaded index's, as its file holds them
+      BinaryReader in = file_->Reader(spans_[i].first, spans_[i].second);
+      CompactDescriptors::Load(&in, DescriptorNorm::kL2, where_).Save(out);
+    }
+  }
   if (!reduction_.empty()) out->WriteMat(ranked_);
 }
 

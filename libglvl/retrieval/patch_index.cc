@@ -17,8 +17,9 @@ namespace glvl {
 namespace {
 
 constexpr char kMagic[] = "GLVLINDX";
-// 4: local features in FeatureCells (grid or per patch); 3: per patch, compact descriptors; 2: per
-// patch, descriptors as detected.
+// 5: global descriptors in PatchDescriptors (compact, and reduced for a region); 4: local
+// features in FeatureCells (grid or per patch); 3: per patch, compact descriptors; 2: per patch,
+// descriptors as detected.
 constexpr std::uint32_t kFormatVersion = 5;
 constexpr char kShardMagic[] = "glvl-index-shard";
 
@@ -119,7 +120,11 @@ DescriptorReduction LearnReduction(const IndexOptions& options,
     return {};
   }
   cv::Mat rows;
-  for (std::size_t i : EvenlySpread(with_data, samples)) rows.push_back(descriptors.Whole(i));
+  for (std::size_t i : EvenlySpread(with_data, samples)) {
+    const cv::Mat whole = descriptors.Whole(i);
+    if (!whole.empty() && cv::countNonZero(whole) > 0) rows.push_back(whole);  // has features
+  }
+  if (rows.rows <= options.descriptor_dims) return {};
   return DescriptorReduction::Fit(rows, options.descriptor_dims, options.whiten);
 }
 
@@ -155,9 +160,10 @@ bool IndexOptions::IsValid(std::string* error) const {
     *error = GLVL_MESSAGE("IndexOptions.build_memory_mb = " << build_memory_mb << ", must be >= 0");
     return false;
   }
-  if (descriptor_dims < 0) {
-    *error = GLVL_MESSAGE("IndexOptions.descriptor_dims = " << descriptor_dims
-                                                            << ", must be >= 0 (0: never reduced)");
+  if (descriptor_dims < 0 || descriptor_dims >= PatchIndex::kReductionSamples) {
+    *error = GLVL_MESSAGE("IndexOptions.descriptor_dims = "
+                          << descriptor_dims << ", must be >= 0 (0: never reduced) and below the "
+                          << PatchIndex::kReductionSamples << " descriptors it is learned from");
     return false;
   }
   return true;

@@ -114,8 +114,8 @@ class PatchIndex {
   // Build() gives (tested). Shards are independent processes that share only the map and the
   // folder they write to (apps/cluster/build_index.py runs them on a Dask cluster). Merge() holds
   // the cells as Build() does (up to IndexOptions::build_memory_mb of features). Throws
-  // std::invalid_argument for a shard of another map or configuration, a shard given twice or
-  // shard files of another count; std::runtime_error for a damaged one. build_seconds() of a
+  // std::invalid_argument for a shard of another map or configuration or a shard given twice;
+  // std::runtime_error for a damaged one, one of another version, or shards of another count. build_seconds() of a
   // merged index adds the shards' and the merge's seconds.
   static void BuildShard(const GeoMap& map, const IndexOptions& options, const Detector& detector,
                          const std::string& signature, int shard, int count,

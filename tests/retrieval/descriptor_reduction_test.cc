@@ -51,6 +51,8 @@ TEST_CASE("DescriptorReduction: leading components, whitened, L2-normalised rows
   const cv::Mat all = white.Apply(samples);
   for (int r = 0; r < all.rows; ++r) REQUIRE(cv::norm(all.row(r)) == Approx(1).epsilon(1e-5));
   CHECK(std::abs(plain.Apply(Point(0, -1)).at<float>(0)) < 1e-3);
+  // A zero row (no features) stays zero, not the mean's opposite.
+  CHECK(cv::countNonZero(white.Apply(cv::Mat::zeros(1, 12, CV_32F))) == 0);
 }
 
 TEST_CASE("DescriptorReduction: none, save and load, and bad input", "[retrieval]") {

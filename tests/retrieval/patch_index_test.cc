@@ -1,7 +1,5 @@
 #include "libglvl/retrieval/patch_index.h"
 
-#include <unistd.h>
-
 #include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
@@ -149,7 +147,7 @@ TEST_CASE("PatchIndex: a region's global descriptors are reduced and ranked as r
   CHECK(descriptors.dims() == 64);
   CHECK(descriptors.reduction().input_dims() == 64);
   CHECK(descriptors.reduction().output_dims() == 16);
-  int self_first = 0, exact_top = 0;
+  int self_first = 0, exact_top = 0, flats = 0;
   std::vector<char> allowed(index.entries().size(), 0);
   for (int i = 0; i < 1131; i += 10) allowed[i] = 1;
   const auto whole_score = [&](int patch, const cv::Mat& query) {
@@ -158,7 +156,10 @@ TEST_CASE("PatchIndex: a region's global descriptors are reduced and ranked as r
   for (int i = 0; i < 1131; ++i) {
     const PatchIndex::Entry& entry = index.entries()[i];
     REQUIRE(entry.descriptor.cols == 16);
-    REQUIRE(cv::norm(entry.descriptor) == Approx(1).epsilon(1e-5));
+    // Unit length, or zero for a patch whose thumbnail is flat (a zero descriptor stays zero).
+    const bool flat = cv::countNonZero(descriptors.Whole(i)) == 0;
+    REQUIRE(cv::norm(entry.descriptor) == Approx(flat ? 0 : 1).margin(1e-5));
+    flats += flat;
     REQUIRE(cv::norm(entry.descriptor, indexes[1].entries()[i].descriptor, cv::NORM_INF) < 1e-5);
     // A frame's descriptor, as the retriever gives it: its shortlist by the reduced descriptors,
     // ranked by the whole ones.
@@ -192,6 +193,7 @@ TEST_CASE("PatchIndex: a region's global descriptors are reduced and ranked as r
       }
     }
   }
+  CHECK(flats < 20);
   CHECK(self_first >= 1100);
   CHECK(exact_top == 23);  // of 23
   GLVL_CHECK_THROWS(index.TopK(cv::Mat::zeros(1, 32, CV_32F), 5), std::invalid_argument,
@@ -205,6 +207,13 @@ TEST_CASE("PatchIndex: a region's global descriptors are reduced and ranked as r
   const cv::Mat raw = retriever.Describe(f.map.Read({100, 100, 40, 40}).Gray(), {});
   const std::vector<Candidate> a = index.TopK(raw, 3), b = loaded.TopK(raw, 3);
   for (int k = 0; k < 3; ++k) CHECK((a[k].patch == b[k].patch && a[k].score == b[k].score));
+  // Saved again once loaded (its whole descriptors copied from its file): the same file.
+  loaded.Save(f.dir.File("again.idx"), loaded_retriever);
+  CHECK(test::ReadText(f.dir.File("again.idx")) == test::ReadText(f.dir.File("reduced.idx")));
+  Config wide = Config::Parse("descriptor_dims: 1024\n", "run.yaml");
+  GLVL_CHECK_THROWS(IndexOptions::FromConfig(wide), std::invalid_argument,
+                    "IndexOptions.descriptor_dims = 1024, must be >= 0 (0: never reduced) and "
+                    "below the 1024 descriptors it is learned from");
   // Not reduced: when off, when the descriptors are not longer, when the patches are too few.
   for (const auto& [dims, tiling] : {std::pair{0, TilingOptions{20, 10, "m"}},
                                      {64, TilingOptions{20, 10, "m"}},
@@ -318,13 +327,12 @@ TEST_CASE("PatchIndex: a build past its memory bound spills features to a file, 
   CHECK_FALSE(held.cells().spilled());
   IndexOptions bounded = f.options;
   bounded.build_memory_mb = 0;  // every cell with features spilled
-  std::vector<std::string> spill_files;
   const auto glvl_cells = [] {
     std::vector<std::string> files;
     for (const auto& entry : std::filesystem::directory_iterator(
              std::filesystem::temp_directory_path())) {
       const std::string name = entry.path().filename().string();
-      if (name.rfind("glvl_cells_" + std::to_string(::getpid()) + "_", 0) == 0) {
+      if (name.rfind("glvl_cells_", 0) == 0) {
         files.push_back(name);
       }
     }
@@ -336,7 +344,7 @@ TEST_CASE("PatchIndex: a build past its memory bound spills features to a file, 
         PatchIndex::Build(f.map, bounded, *f.detector, retriever.get(), f.Signature());
     CHECK(spilled.cells().spilled());
     CHECK(spilled.cells().bytes() == 0);
-    CHECK(glvl_cells().size() == 1);
+    CHECK(glvl_cells().empty());  // unlinked as soon as it was open
     for (int i = 0; i < 35; ++i) {
       const Features a = held.PatchFeatures(i), b = spilled.PatchFeatures(i);
       REQUIRE(a.size() == b.size());
@@ -355,7 +363,6 @@ TEST_CASE("PatchIndex: a build past its memory bound spills features to a file, 
     for (std::size_t k = 0; k < a.size(); ++k) differing += a[k] != b[k];
     CHECK(differing <= 8);
   }
-  CHECK(glvl_cells().empty());  // removed with the index
 }
 
 TEST_CASE("PatchIndex: a map of more patches than index.max_patches is refused up front",
