@@ -330,7 +330,9 @@ void PatchIndex::BuildShard(const GeoMap& map, const IndexOptions& options,
   Timer timer;
   PatchIndex index = Start(map, options, detector, signature);
   FeatureCells& cells = index.cells_;
-  const auto [begin, end] = ShardCells(cells.size(), shard, count);
+  // Named, not bound (C++17 lambdas cannot capture structured bindings; clang refuses).
+  const std::pair<std::size_t, std::size_t> range = ShardCells(cells.size(), shard, count);
+  const std::size_t begin = range.first, end = range.second;
   const auto done = [&](std::size_t n) {
     if (progress) progress(n, end - begin);
   };
