@@ -76,8 +76,9 @@ class FeatureCells {
   void Set(std::size_t i, Cell cell);
   // A build's memory bound: features beyond `bytes` held are spilled to a temporary file (in the
   // system's temporary folder, TMPDIR: unlinked once open, so it is gone with the last copy of
-  // the store or with the process), as a loaded index reads its own: a region's build then holds about `bytes` of features, the rest costing a read from
-  // the file (usually still in the page cache) each time a patch gathers them.
+  // the store or with the process), as a loaded index reads its own: a region's build then
+  // holds about `bytes` of features, the rest costing a read from the file (usually still in the
+  // page cache) each time a patch gathers them.
   void SpillBeyond(std::size_t bytes) { spill_beyond_ = bytes; }
   // True when some cells' features are in the spill file.
   bool spilled() const { return spill_ != nullptr; }

@@ -71,7 +71,8 @@ bool NoData(const FeatureCells& cells, std::size_t i, const cv::Rect& window) {
 
 // Detects cells [begin, end) of a grid in parallel (OpenCV's threads, cv::setNumThreads): a
 // detector with local features is called from several threads at once, the map's reads are
-// serialised by GeoMap. Each cell's features depend on it alone, so the index does not depend on the threads.
+// serialised by GeoMap. Each cell's features depend on it alone, so the index does not depend on
+// the threads.
 // `done` is told the cells detected so far, in order, one call at a time.
 void DetectGrid(const GeoMap& map, const IndexGeometry& geometry, const Detector& detector,
                 std::size_t begin, std::size_t end, FeatureCells* cells,

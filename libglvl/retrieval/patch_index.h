@@ -115,8 +115,8 @@ class PatchIndex {
   // folder they write to (apps/cluster/build_index.py runs them on a Dask cluster). Merge() holds
   // the cells as Build() does (up to IndexOptions::build_memory_mb of features). Throws
   // std::invalid_argument for a shard of another map or configuration or a shard given twice;
-  // std::runtime_error for a damaged one, one of another version, or shards of another count. build_seconds() of a
-  // merged index adds the shards' and the merge's seconds.
+  // std::runtime_error for a damaged one, one of another version, or shards of another count.
+  // build_seconds() of a merged index adds the shards' and the merge's seconds.
   static void BuildShard(const GeoMap& map, const IndexOptions& options, const Detector& detector,
                          const std::string& signature, int shard, int count,
                          const std::string& path, const ProgressCallback& progress = {});
