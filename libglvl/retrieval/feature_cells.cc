@@ -33,6 +33,17 @@ cv::Mat KeypointsToMat(const std::vector<cv::KeyPoint>& keypoints) {
   return mat;
 }
 
+namespace {
+
+// One cell's features (its keypoints and compact descriptors), as ReadCellFeatures() reads them:
+// the record of an index file, a shard and a spill file alike.
+void WriteCellFeatures(BinaryWriter* out, const FeatureCells::Cell& cell) {
+  out->WriteMat(KeypointsToMat(cell.keypoints));
+  cell.descriptors.Save(out);
+}
+
+}  // namespace
+
 std::vector<cv::KeyPoint> MatToKeypoints(const cv::Mat& mat) {
   std::vector<cv::KeyPoint> keypoints(mat.rows);
   for (int i = 0; i < mat.rows; ++i) {
@@ -126,7 +137,7 @@ FeatureCells::Cell FeatureCells::Detect(std::size_t i, const GeoMap& map,
 }
 
 const FeatureCells::Cell& FeatureCells::Held(std::size_t i, std::vector<Cell>* fetched) const {
-  if (!source_ || spans_[i].second == 0) return cells_[i];
+  if (!InFile(i)) return cells_[i];
   fetched->push_back(Fetch(i));
   return fetched->back();
 }
@@ -202,8 +213,7 @@ void FeatureCells::SaveRange(BinaryWriter* out, std::size_t begin, std::size_t e
     for (int value : {cell.data.x, cell.data.y, cell.data.width, cell.data.height}) {
       out->WriteI32(value);
     }
-    out->WriteMat(KeypointsToMat(cell.keypoints));
-    cell.descriptors.Save(out);
+    WriteCellFeatures(out, cell);
   }
 }
 
@@ -222,6 +232,11 @@ void ReadCellFeatures(BinaryReader* in, DescriptorNorm norm, const cv::Rect& win
                       << keypoints.cols << " keypoint values, " << cell->descriptors.rows()
                       << " descriptors)");
   cell->keypoints = MatToKeypoints(keypoints);
+}
+
+// Cell `data` without its features: what a store holds of a cell whose features are in a file.
+FeatureCells::Cell DataOnly(const cv::Rect& data, DescriptorNorm norm) {
+  return {data, {}, CompactDescriptors(cv::Mat(), norm)};
 }
 
 std::string CellName(FeatureCells::Layout layout, std::size_t i) {
@@ -257,15 +272,14 @@ void FeatureCells::Set(std::size_t i, Cell cell) {
     spans_.assign(cells_.size(), {0, 0});
   }
   const std::uintmax_t start = spill_->Position();
-  spill_->WriteMat(KeypointsToMat(cell.keypoints));
-  cell.descriptors.Save(spill_.get());
+  WriteCellFeatures(spill_.get(), cell);
   spill_->Flush();
   spans_[i] = {start, spill_->Position() - start};
-  cells_[i] = Cell{cell.data, {}, CompactDescriptors(cv::Mat(), norm_)};
+  cells_[i] = DataOnly(cell.data, norm_);
 }
 
 FeatureCells::Cell FeatureCells::Fetch(std::size_t i) const {
-  if (!source_ || spans_[i].second == 0) return cells_[i];
+  if (!InFile(i)) return cells_[i];
   Cell cell;
   cell.data = cells_[i].data;
   BinaryReader in = source_->Reader(spans_[i].first, spans_[i].second);
@@ -310,7 +324,7 @@ void FeatureCells::LoadRange(BinaryReader* in, std::size_t begin, std::size_t en
     if (!on_demand_path.empty()) {  // read again from the file when asked for
       counts_[i] = cell.keypoints.size();
       spans_[i] = {start, in->Position() - start};
-      cells_[i] = Cell{cell.data, {}, CompactDescriptors(cv::Mat(), norm_)};
+      cells_[i] = DataOnly(cell.data, norm_);
     } else {
       Set(i, std::move(cell));
     }

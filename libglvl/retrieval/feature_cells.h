@@ -115,6 +115,8 @@ class FeatureCells {
 
  private:
   const Cell& Held(std::size_t i, std::vector<Cell>* fetched) const;
+  // True when cell i's features are in the file (loaded or spilled), not held.
+  bool InFile(std::size_t i) const { return source_ && spans_[i].second > 0; }
 
   Layout layout_ = Layout::kGrid;
   cv::Size map_size_;
