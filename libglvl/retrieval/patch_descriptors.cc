@@ -49,33 +49,37 @@ void PatchDescriptors::Put(std::size_t i, const cv::Mat& descriptor) {
 void PatchDescriptors::Finish(DescriptorReduction reduction) {
   reduction_ = std::move(reduction);
   if (dims_ == 0) return;
-  if (reduction_.empty()) return Decode();
-  GLVL_CHECK(reduction_.input_dims() == dims_);
-  ranked_ = cv::Mat::zeros(static_cast<int>(patches_), reduction_.output_dims(), CV_32F);
-  for (std::size_t i = 0; i < patches_; ++i) {
-    if (whole_[i].rows() > 0) reduction_.Apply(DecodeUnit(whole_[i])).copyTo(ranked_.row(i));
-  }
+  GLVL_CHECK(reduction_.empty() || reduction_.input_dims() == dims_);
+  Decode();
 }
 
 void PatchDescriptors::Decode() {
-  ranked_ = cv::Mat::zeros(static_cast<int>(patches_), dims_, CV_32F);
+  const int cols = reduction_.empty() ? dims_ : reduction_.output_dims();
+  ranked_ = cv::Mat::zeros(static_cast<int>(patches_), cols, CV_32F);
   for (std::size_t i = 0; i < patches_; ++i) {
-    if (whole_[i].rows() > 0) DecodeUnit(whole_[i]).copyTo(ranked_.row(static_cast<int>(i)));
+    if (Has(i)) reduction_.Apply(Whole(i)).copyTo(ranked_.row(static_cast<int>(i)));
   }
+}
+
+bool PatchDescriptors::Has(std::size_t i) const {
+  return file_ ? spans_[i].second > 0 : whole_[i].rows() > 0;
+}
+
+CompactDescriptors PatchDescriptors::Compact(std::size_t i) const {
+  if (!file_) return whole_[i];
+  if (spans_[i].second == 0) return CompactDescriptors(cv::Mat(), DescriptorNorm::kL2);
+  BinaryReader in = file_->Reader(spans_[i].first, spans_[i].second);
+  return CompactDescriptors::Load(&in, DescriptorNorm::kL2, where_);
 }
 
 cv::Mat PatchDescriptors::Ranked(std::size_t i) const {
   GLVL_CHECK(i < patches_);
-  const bool has = file_ ? spans_[i].second > 0 : whole_[i].rows() > 0;
-  return has ? ranked_.row(static_cast<int>(i)) : cv::Mat();
+  return Has(i) ? ranked_.row(static_cast<int>(i)) : cv::Mat();
 }
 
 cv::Mat PatchDescriptors::Whole(std::size_t i) const {
   GLVL_CHECK(i < patches_);
-  if (!file_) return whole_[i].rows() > 0 ? DecodeUnit(whole_[i]) : cv::Mat();
-  if (spans_[i].second == 0) return cv::Mat();
-  BinaryReader in = file_->Reader(spans_[i].first, spans_[i].second);
-  return DecodeUnit(CompactDescriptors::Load(&in, DescriptorNorm::kL2, where_));
+  return Has(i) ? DecodeUnit(Compact(i)) : cv::Mat();
 }
 
 std::size_t PatchDescriptors::bytes() const {
@@ -133,16 +137,7 @@ std::vector<Candidate> PatchDescriptors::Rank(const cv::Mat& query, const std::v
 void PatchDescriptors::Save(BinaryWriter* out) const {
   out->WriteI32(dims_);
   reduction_.Save(out);
-  for (std::size_t i = 0; i < patches_; ++i) {
-    if (!file_) {
-      whole_[i].Save(out);
-    } else if (spans_[i].second == 0) {
-      CompactDescriptors(cv::Mat(), DescriptorNorm::kL2).Save(out);
-    } else {  // a loaded index's, as its file holds them
-      BinaryReader in = file_->Reader(spans_[i].first, spans_[i].second);
-      CompactDescriptors::Load(&in, DescriptorNorm::kL2, where_).Save(out);
-    }
-  }
+  for (std::size_t i = 0; i < patches_; ++i) Compact(i).Save(out);  // held, or as the file has it
   if (!reduction_.empty()) out->WriteMat(ranked_);
 }
 

@@ -73,7 +73,12 @@ class PatchDescriptors {
   void Load(BinaryReader* in, const std::string& path);
 
  private:
-  void Decode();  // ranked_ from whole_, for an index that is not reduced
+  // ranked_ from the whole descriptors: decoded, normalised and reduced by reduction_ (if any).
+  void Decode();
+  // True when patch i has a whole descriptor.
+  bool Has(std::size_t i) const;
+  // Patch i's whole descriptor, compact: held, or read from the file (no rows: none).
+  CompactDescriptors Compact(std::size_t i) const;
 
   std::size_t patches_ = 0;
   std::string where_;
