@@ -69,14 +69,24 @@ bool NoData(const FeatureCells& cells, std::size_t i, const cv::Rect& window) {
                                                          : !cells.HasData(window);
 }
 
-// Detects cells [begin, end) of a grid in parallel (OpenCV's threads, cv::setNumThreads): a
-// detector with local features is called from several threads at once, the map's reads are
-// serialised by GeoMap. Each cell's features depend on it alone, so the index does not depend on
-// the threads.
-// `done` is told the cells detected so far, in order, one call at a time.
-void DetectGrid(const GeoMap& map, const IndexGeometry& geometry, const Detector& detector,
-                std::size_t begin, std::size_t end, FeatureCells* cells,
-                const std::function<void(std::size_t)>& done) {
+// Detects cells [begin, end) and stores them. A grid's in parallel (OpenCV's threads,
+// cv::setNumThreads): a detector with local features is called from several threads at once,
+// the map's reads are serialised by GeoMap; each cell's features depend on it alone, so the index
+// does not depend on the threads. A cell per patch one at a time (a detector without local
+// support need not be thread-safe), its gray pixels passed on. `detected` is told each cell, its
+// pixels (a grid's: none) and the cells detected so far, in order, one call at a time.
+using CellDetected = std::function<void(std::size_t i, const cv::Mat& gray, std::size_t done)>;
+void DetectCells(const GeoMap& map, const IndexGeometry& geometry, const Detector& detector,
+                 std::size_t begin, std::size_t end, FeatureCells* cells,
+                 const CellDetected& detected) {
+  if (cells->layout() == FeatureCells::Layout::kPatches) {
+    for (std::size_t i = begin; i < end; ++i) {
+      cv::Mat gray;
+      cells->Set(i, cells->Detect(i, map, geometry, detector, &gray));
+      detected(i, gray, i - begin + 1);
+    }
+    return;
+  }
   std::mutex mutex;
   std::size_t count = 0;
   cv::parallel_for_(cv::Range(static_cast<int>(begin), static_cast<int>(end)),
@@ -85,7 +95,7 @@ void DetectGrid(const GeoMap& map, const IndexGeometry& geometry, const Detector
       FeatureCells::Cell cell = cells->Detect(i, map, geometry, detector);
       std::lock_guard<std::mutex> lock(mutex);
       cells->Set(i, std::move(cell));
-      done(++count);
+      detected(i, cv::Mat(), ++count);
     }
   });
 }
@@ -334,17 +344,10 @@ void PatchIndex::BuildShard(const GeoMap& map, const IndexOptions& options,
   // Named, not bound (C++17 lambdas cannot capture structured bindings; clang refuses).
   const std::pair<std::size_t, std::size_t> range = ShardCells(cells.size(), shard, count);
   const std::size_t begin = range.first, end = range.second;
-  const auto done = [&](std::size_t n) {
-    if (progress) progress(n, end - begin);
-  };
-  if (cells.layout() == FeatureCells::Layout::kGrid) {
-    DetectGrid(map, index.geometry_, detector, begin, end, &cells, done);
-  } else {  // a detector without local support need not be thread-safe: one at a time
-    for (std::size_t i = begin; i < end; ++i) {
-      cells.Set(i, cells.Detect(i, map, index.geometry_, detector));
-      done(i - begin + 1);
-    }
-  }
+  DetectCells(map, index.geometry_, detector, begin, end, &cells,
+              [&](std::size_t, const cv::Mat&, std::size_t done) {
+                if (progress) progress(done, end - begin);
+              });
   BinaryWriter out(path);
   out.WriteString(kShardMagic);
   out.WriteU32(kFormatVersion);
@@ -411,19 +414,11 @@ PatchIndex PatchIndex::Build(const GeoMap& map, const IndexOptions& options,
   const bool describe_as_read =
       cells.layout() == FeatureCells::Layout::kPatches && !retriever->NeedsTraining();
   const std::size_t total = cells.size() + (describe_as_read ? 0 : index.entries_.size());
-  if (cells.layout() == FeatureCells::Layout::kPatches) {
-    for (std::size_t i = 0; i < cells.size(); ++i) {
-      cv::Mat gray;
-      cells.Set(i, cells.Detect(i, map, index.geometry_, detector, &gray));
-      if (describe_as_read) index.DescribePatch(i, gray, *retriever);
-      if (progress) progress(i + 1, total);
-    }
-  } else {
-    DetectGrid(map, index.geometry_, detector, 0, cells.size(), &cells,
-               [&](std::size_t done) {
-                 if (progress) progress(done, total);
-               });
-  }
+  DetectCells(map, index.geometry_, detector, 0, cells.size(), &cells,
+              [&](std::size_t i, const cv::Mat& gray, std::size_t done) {
+                if (describe_as_read) index.DescribePatch(i, gray, *retriever);
+                if (progress) progress(done, total);
+              });
   index.Finish(map, options, retriever, describe_as_read, progress);
   index.build_seconds_ = timer.Seconds();
   return index;
