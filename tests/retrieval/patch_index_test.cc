@@ -254,6 +254,29 @@ TEST_CASE("PatchIndex: the cells detected on one thread or two give the same ind
   }
 }
 
+// `a` and `b` are the same index: each patch's features and descriptor exactly, and their saved
+// files alike but for the build's seconds (one double).
+void RequireSameIndex(const PatchIndex& a, const GlobalDescriptor& a_retriever,
+                      const PatchIndex& b, const GlobalDescriptor& b_retriever,
+                      const test::TempDir& dir) {
+  REQUIRE(a.entries().size() == b.entries().size());
+  for (int i = 0; i < static_cast<int>(a.entries().size()); ++i) {
+    const Features fa = a.PatchFeatures(i), fb = b.PatchFeatures(i);
+    REQUIRE(fa.size() == fb.size());
+    for (std::size_t k = 0; k < fa.size(); ++k) REQUIRE(fa.keypoints[k].pt == fb.keypoints[k].pt);
+    REQUIRE(cv::norm(fa.descriptors, fb.descriptors, cv::NORM_INF) == 0);
+    REQUIRE(cv::norm(a.entries()[i].descriptor, b.entries()[i].descriptor, cv::NORM_INF) == 0);
+  }
+  a.Save(dir.File("a.idx"), a_retriever);
+  b.Save(dir.File("b.idx"), b_retriever);
+  const std::string bytes_a = test::ReadText(dir.File("a.idx"));
+  const std::string bytes_b = test::ReadText(dir.File("b.idx"));
+  REQUIRE(bytes_a.size() == bytes_b.size());
+  std::size_t differing = 0;
+  for (std::size_t k = 0; k < bytes_a.size(); ++k) differing += bytes_a[k] != bytes_b[k];
+  CHECK(differing <= 8);
+}
+
 TEST_CASE("PatchIndex: shards built apart and merged give the index Build() gives",
           "[retrieval]") {
   Fixture f;
@@ -274,24 +297,7 @@ TEST_CASE("PatchIndex: shards built apart and merged give the index Build() give
     auto merged_retriever = GlobalDescriptorRegistry().Create(f.retriever_block);
     const PatchIndex merged = PatchIndex::Merge(f.map, f.options, *detector,
                                                 merged_retriever.get(), f.Signature(), shards);
-    REQUIRE(merged.entries().size() == built.entries().size());
-    for (int i = 0; i < static_cast<int>(built.entries().size()); ++i) {
-      const Features a = built.PatchFeatures(i), b = merged.PatchFeatures(i);
-      REQUIRE(a.size() == b.size());
-      for (std::size_t k = 0; k < a.size(); ++k) REQUIRE(a.keypoints[k].pt == b.keypoints[k].pt);
-      REQUIRE(cv::norm(a.descriptors, b.descriptors, cv::NORM_INF) == 0);
-      REQUIRE(cv::norm(built.entries()[i].descriptor, merged.entries()[i].descriptor,
-                       cv::NORM_INF) == 0);
-    }
-    // Saved, the two files differ only in the build's seconds.
-    built.Save(f.dir.File("built.idx"), *built_retriever);
-    merged.Save(f.dir.File("merged.idx"), *merged_retriever);
-    const std::string a = test::ReadText(f.dir.File("built.idx"));
-    const std::string b = test::ReadText(f.dir.File("merged.idx"));
-    REQUIRE(a.size() == b.size());
-    std::size_t differing = 0;
-    for (std::size_t k = 0; k < a.size(); ++k) differing += a[k] != b[k];
-    CHECK(differing <= 8);  // one double
+    RequireSameIndex(built, *built_retriever, merged, *merged_retriever, f.dir);
   }
   // Shards missing, given twice, or of another configuration.
   std::vector<std::string> shards;
@@ -345,23 +351,8 @@ TEST_CASE("PatchIndex: a build past its memory bound spills features to a file, 
     CHECK(spilled.cells().spilled());
     CHECK(spilled.cells().bytes() == 0);
     CHECK(glvl_cells().empty());  // unlinked as soon as it was open
-    for (int i = 0; i < 35; ++i) {
-      const Features a = held.PatchFeatures(i), b = spilled.PatchFeatures(i);
-      REQUIRE(a.size() == b.size());
-      REQUIRE(cv::norm(a.descriptors, b.descriptors, cv::NORM_INF) == 0);
-      REQUIRE(cv::norm(held.entries()[i].descriptor, spilled.entries()[i].descriptor,
-                       cv::NORM_INF) == 0);
-    }
-    // Saved, it writes its features from the file: the held build's file exactly, but for the
-    // build's seconds.
-    held.Save(f.dir.File("held.idx"), *f.retriever);
-    spilled.Save(f.dir.File("spilled.idx"), *retriever);
-    const std::string a = test::ReadText(f.dir.File("held.idx"));
-    const std::string b = test::ReadText(f.dir.File("spilled.idx"));
-    REQUIRE(a.size() == b.size());
-    std::size_t differing = 0;
-    for (std::size_t k = 0; k < a.size(); ++k) differing += a[k] != b[k];
-    CHECK(differing <= 8);
+    // Saved, it writes its features from the file.
+    RequireSameIndex(held, *f.retriever, spilled, *retriever, f.dir);
   }
 }
 
