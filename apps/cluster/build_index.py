@@ -48,11 +48,6 @@ def index_path(index_args):
     return None
 
 
-def fine_level_path(index):
-    """The fine index level's file, as glvl names it (IndexLevelFiles)."""
-    return index[:-4] + "-fine.idx" if index.endswith(".idx") else index + "-fine"
-
-
 def default_glvl():
     here = os.path.dirname(os.path.abspath(__file__))
     built = os.path.join(here, "..", "..", "build", "apps", "localize", "glvl-localize")
@@ -83,8 +78,7 @@ def main(argv=None):
     index_args = args.index_args[1:] if args.index_args[:1] == ["--"] else args.index_args
     if args.shards < 1:
         parser.error("--shards must be >= 1")
-    index = index_path(index_args)
-    if index is None:
+    if index_path(index_args) is None:
         parser.error("give glvl-localize index's options after --, with --index")
     if not args.glvl or not os.path.exists(args.glvl):
         parser.error("glvl-localize not found: build it (make build) or give --glvl")
@@ -114,15 +108,10 @@ def main(argv=None):
         client.close()
         if cluster is not None:
             cluster.close()
-    merged = subprocess.run([args.glvl, "index", *index_args, "--merge", str(args.shards)])
+    merge = [args.glvl, "index", *index_args, "--merge", str(args.shards)]
+    merged = subprocess.run(merge + (["--keep-shards"] if args.keep_shards else []))
     if merged.returncode != 0:
         return merged.returncode
-    if not args.keep_shards:
-        for shard in range(args.shards):  # each level's shard files (and a fine level's)
-            for level in (index, fine_level_path(index)):
-                path = f"{level}.shard-{shard}-of-{args.shards}"
-                if os.path.exists(path):
-                    os.remove(path)
     print(f"build_index.py: {args.shards} shards built and merged in "
           f"{time.monotonic() - start:.1f} s", file=sys.stderr)
     return 0

@@ -60,6 +60,7 @@ struct IndexArgs {
   MapArgs map;
   std::string config, preset, index, shard;
   int merge = 0;
+  bool keep_shards = false;
   int threads = 0;
 };
 
@@ -137,7 +138,11 @@ int Index(const IndexArgs& args) {
                             file.signature, shards, level_update);
       level_bar.Finish();
       index.Save(file.path, *retriever);
-      std::cerr << "glvl-localize: " << args.merge << " shards merged into " << file.path << "\n";
+      if (!args.keep_shards) {
+        for (const std::string& shard : shards) std::filesystem::remove(shard);
+      }
+      std::cerr << "glvl-localize: " << args.merge << " shards merged into " << file.path
+                << (args.keep_shards ? "" : " (shard files removed)") << "\n";
     }
   }
   return 0;
@@ -161,9 +166,13 @@ std::function<int()> AddIndexCommand(CLI::App* app) {
                                   "INDEX.shard-I-of-N: its share of the map's feature cells");
   index->add_option("--merge", args->merge,
                     "N: merge INDEX.shard-0-of-N ... INDEX.shard-(N-1)-of-N into INDEX, once "
-                    "every shard is built: the index a whole build gives")
+                    "every shard is built: the index a whole build gives; the shard files are "
+                    "then removed (--keep-shards keeps them)")
       ->check(CLI::PositiveNumber)
       ->excludes(shard);
+  index->add_flag("--keep-shards", args->keep_shards,
+                  "With --merge: keep the shard files (by default removed once the index is "
+                  "saved)");
   index->add_option("--threads", args->threads,
                     "Threads for OpenCV's parallel loops; default: every core")
       ->check(CLI::NonNegativeNumber);

@@ -110,13 +110,18 @@ case "$case_name" in
         expect 0 "shard $shard of 3 written to .*sharded.idx.shard-$shard-of-3" \
           "$localize" index "${args[@]}" --index "$work/sharded.idx" --shard "$shard/3"
       done
-      expect 0 "3 shards merged into" "$localize" index "${args[@]}" --index "$work/sharded.idx" --merge 3
+      expect 0 "3 shards merged into .*sharded.idx$" "$localize" index "${args[@]}" \
+        --index "$work/sharded.idx" --merge 3 --keep-shards
+      [ -e "$work/sharded.idx.shard-0-of-3" ] || fail "--keep-shards did not keep the shard files"
       expect 2 "--merge 4: shard 0, 1, 2, 3 of 4 not built \(no .*sharded.idx.shard-0-of-4\); build it with --shard 0/4" \
         "$localize" index "${args[@]}" --index "$work/sharded.idx" --merge 4
       expect 2 "--shard '3/3': expected I/N with 0 <= I < N" \
         "$localize" index "${args[@]}" --index "$work/x.idx" --shard 3/3
       expect 2 "shard '.*sharded.idx.shard-0-of-3' was built for another map or configuration: the index has 'tiling: 50 25 m', this run 'tiling: 150 75 m'" \
         "$localize" index --map "$data/map/odm_orthophoto.tif" --preset sift --index "$work/sharded.idx" --merge 3
+      expect 0 "3 shards merged into .*sharded.idx \(shard files removed\)" \
+        "$localize" index "${args[@]}" --index "$work/sharded.idx" --merge 3
+      [ ! -e "$work/sharded.idx.shard-0-of-3" ] || fail "the shard files were not removed"
     else
       /usr/bin/python3 -c "import dask.distributed" 2>/dev/null || { echo "SKIP: no Dask"; exit 77; }
       expect 0 "3 shards built and merged" "$source/apps/cluster/build_index.py" --shards 3 \
