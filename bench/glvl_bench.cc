@@ -187,8 +187,8 @@ int Main(int argc, char** argv) {
   app.add_flag("--no-scaling", no_scaling, "Skip the scaling study (and its 16x, 64x indexes)");
   app.add_flag("--region", options.region,
                "Add the region-scale row: 44 x 44 copies of the 1 m/px map (about 1,000 km2, "
-               "sift only; about an hour and 15 GB of disk to build, 12 GB of memory while "
-               "building); run it twice for the memory of a run that loads the index");
+               "sift only; about an hour to build, 3.4 GB of map and 12 GB of index on disk); "
+               "run it twice for the memory of a run that loads the index");
   bool no_crossdate = false;
   app.add_flag("--no-crossdate", no_crossdate,
                "Skip the cross-date scenes (xBD, Joplin) and the matcher table (SRIF, Akagi)");
