@@ -44,10 +44,38 @@ void CompactDescriptors::DecodeRow(int row, cv::Mat out) const {
   for (int c = 0; c < codes_.cols; ++c) values[c] = low + step * codes[c];
 }
 
+float CompactDescriptors::Dot(int row, const float* query, float query_sum) const {
+  GLVL_CHECK(norm_ == DescriptorNorm::kL2 && row >= 0 && row < codes_.rows);
+  const uchar* codes = codes_.ptr<uchar>(row);
+  // Eight partial sums, so that the compiler vectorises the loop without reordering a sum.
+  float partial[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+  int c = 0;
+  for (; c + 8 <= codes_.cols; c += 8) {
+    for (int j = 0; j < 8; ++j) partial[j] += static_cast<float>(codes[c + j]) * query[c + j];
+  }
+  float dot = 0;
+  for (; c < codes_.cols; ++c) dot += static_cast<float>(codes[c]) * query[c];
+  for (float p : partial) dot += p;
+  return ranges_.at<float>(row, 0) * query_sum + ranges_.at<float>(row, 1) * dot;
+}
+
 cv::Mat CompactDescriptors::Decode() const {
   cv::Mat decoded(codes_.rows, codes_.cols, DescriptorType(norm_));
   for (int r = 0; r < codes_.rows; ++r) DecodeRow(r, decoded.row(r));
   return decoded;
+}
+
+void CompactDescriptors::Append(const CompactDescriptors& more) {
+  if (more.rows() == 0) return;
+  if (rows() == 0) {
+    norm_ = more.norm_;
+    codes_ = more.codes_.clone();  // a copy: push_back below must never write into `more`
+    ranges_ = more.ranges_.clone();
+    return;
+  }
+  GLVL_CHECK(more.cols() == cols() && more.norm_ == norm_);
+  codes_.push_back(more.codes_);
+  if (norm_ == DescriptorNorm::kL2) ranges_.push_back(more.ranges_);
 }
 
 void CompactDescriptors::Save(BinaryWriter* out) const {

@@ -33,6 +33,13 @@ class CompactDescriptors {
   void DecodeRow(int row, cv::Mat out) const;
   // Every row, decoded: rows() x cols() of DescriptorType(norm()).
   cv::Mat Decode() const;
+  // kL2: the dot product of row `row`, decoded, with `query` (cols() floats; its sum is
+  // `query_sum`), without decoding it: low * query_sum + step * (codes . query). This is how a
+  // region's index scores its reduced global descriptors (PatchDescriptors::Rank).
+  float Dot(int row, const float* query, float query_sum) const;
+
+  // `more`'s rows after these (the same cols() and norm(), or this one empty).
+  void Append(const CompactDescriptors& more);
 
   // The codes and, for kL2, the ranges, as two matrices.
   void Save(BinaryWriter* out) const;

@@ -54,10 +54,25 @@ void PatchDescriptors::Finish(DescriptorReduction reduction) {
 }
 
 void PatchDescriptors::Decode() {
-  const int cols = reduction_.empty() ? dims_ : reduction_.output_dims();
-  ranked_ = cv::Mat::zeros(static_cast<int>(patches_), cols, CV_32F);
-  for (std::size_t i = 0; i < patches_; ++i) {
-    if (Has(i)) reduction_.Apply(Whole(i)).copyTo(ranked_.row(static_cast<int>(i)));
+  if (reduction_.empty()) {
+    ranked_ = cv::Mat::zeros(static_cast<int>(patches_), dims_, CV_32F);
+    for (std::size_t i = 0; i < patches_; ++i) {
+      if (Has(i)) Whole(i).copyTo(ranked_.row(static_cast<int>(i)));
+    }
+    return;
+  }
+  // In batches, so that the projection is one matrix product per batch (a product per patch
+  // reads the whole projection, 32 MB for VLAD's 8192 x 1024, once per patch) and only the
+  // compact rows are held for all of them.
+  constexpr std::size_t kBatch = 1024;
+  reduced_ = CompactDescriptors();
+  for (std::size_t first = 0; first < patches_; first += kBatch) {
+    const std::size_t count = std::min(kBatch, patches_ - first);
+    cv::Mat batch = cv::Mat::zeros(static_cast<int>(count), dims_, CV_32F);
+    for (std::size_t i = 0; i < count; ++i) {
+      if (Has(first + i)) Whole(first + i).copyTo(batch.row(static_cast<int>(i)));
+    }
+    reduced_.Append(CompactDescriptors(reduction_.Apply(batch), DescriptorNorm::kL2));
   }
 }
 
@@ -74,7 +89,11 @@ CompactDescriptors PatchDescriptors::Compact(std::size_t i) const {
 
 cv::Mat PatchDescriptors::Ranked(std::size_t i) const {
   GLVL_CHECK(i < patches_);
-  return Has(i) ? ranked_.row(static_cast<int>(i)) : cv::Mat();
+  if (!Has(i)) return cv::Mat();
+  if (reduction_.empty()) return ranked_.row(static_cast<int>(i));
+  cv::Mat row(1, reduced_.cols(), CV_32F);
+  reduced_.DecodeRow(static_cast<int>(i), row);
+  return row;
 }
 
 cv::Mat PatchDescriptors::Whole(std::size_t i) const {
@@ -83,33 +102,48 @@ cv::Mat PatchDescriptors::Whole(std::size_t i) const {
 }
 
 std::size_t PatchDescriptors::bytes() const {
-  std::size_t total = ranked_.total() * ranked_.elemSize();
+  std::size_t total = ranked_.total() * ranked_.elemSize() + reduced_.bytes();
   for (const CompactDescriptors& row : whole_) total += row.bytes();
   return total;
 }
 
+std::vector<Candidate> PatchDescriptors::Score(const cv::Mat& query,
+                                               const std::vector<int>& patches) const {
+  std::vector<Candidate> candidates(patches.size());
+  if (reduction_.empty() && patches.size() * 2 > patches_) {  // most of them: one product
+    const cv::Mat scores = ranked_ * query.t();
+    for (std::size_t c = 0; c < patches.size(); ++c) {
+      candidates[c] = {patches[c], scores.at<float>(patches[c])};
+    }
+    return candidates;
+  }
+  // A prior's few patches alone, so that a frame's time does not grow with the map; or every
+  // reduced row, scored compact, in parallel.
+  const float* q = query.ptr<float>();
+  const float query_sum = static_cast<float>(cv::sum(query)[0]);
+  cv::parallel_for_(cv::Range(0, static_cast<int>(patches.size())), [&](const cv::Range& range) {
+    for (int c = range.start; c < range.end; ++c) {
+      const int p = patches[c];
+      candidates[c] = {p, reduction_.empty() ? static_cast<float>(ranked_.row(p).dot(query))
+                                             : reduced_.Dot(p, q, query_sum)};
+    }
+  }, 16);
+  return candidates;
+}
+
 std::vector<Candidate> PatchDescriptors::Rank(const cv::Mat& query, const std::vector<int>& patches,
                                               int k) const {
+  const int ranked_cols = reduction_.empty() ? dims_ : reduction_.output_dims();
   const bool whole_query = query.cols == dims_;
   GLVL_CHECK_ARG(query.type() == CV_32F && query.rows == 1 &&
-                     (whole_query || query.cols == ranked_.cols),
+                     (whole_query || query.cols == ranked_cols),
                  "global descriptor of " << query.cols << " values, the index has " << dims_
                                          << (reduction_.empty()
                                                  ? ""
-                                                 : GLVL_MESSAGE(" (reduced to " << ranked_.cols
+                                                 : GLVL_MESSAGE(" (reduced to " << ranked_cols
                                                                                 << ")")));
   const bool refine = !reduction_.empty() && whole_query;
-  const cv::Mat ranking_query = refine ? reduction_.Apply(query) : query;
-  std::vector<Candidate> candidates;
-  candidates.reserve(patches.size());
-  if (patches.size() * 2 > patches_) {  // most of them: one product
-    const cv::Mat scores = ranked_ * ranking_query.t();
-    for (int p : patches) candidates.push_back({p, scores.at<float>(p)});
-  } else {  // a prior's few: those alone, so that a frame's time does not grow with the map
-    for (int p : patches) {
-      candidates.push_back({p, static_cast<float>(ranked_.row(p).dot(ranking_query))});
-    }
-  }
+  std::vector<Candidate> candidates = Score(refine ? reduction_.Apply(query) : query, patches);
   if (!refine) {
     KeepBest(&candidates, k);
     return candidates;
@@ -138,7 +172,7 @@ void PatchDescriptors::Save(BinaryWriter* out) const {
   out->WriteI32(dims_);
   reduction_.Save(out);
   for (std::size_t i = 0; i < patches_; ++i) Compact(i).Save(out);  // held, or as the file has it
-  if (!reduction_.empty()) out->WriteMat(ranked_);
+  if (!reduction_.empty()) reduced_.Save(out);
 }
 
 void PatchDescriptors::Load(BinaryReader* in, const std::string& path) {
@@ -170,12 +204,11 @@ void PatchDescriptors::Load(BinaryReader* in, const std::string& path) {
     if (dims_ > 0) Decode();
     return;
   }
-  ranked_ = in->ReadMat();
-  GLVL_CHECK_IO(ranked_.rows == static_cast<int>(patches_) &&
-                    ranked_.cols == reduction_.output_dims() && ranked_.type() == CV_32F &&
-                    cv::checkRange(ranked_),
-                where_ << ": its reduced global descriptors are corrupt (" << ranked_.rows << " x "
-                       << ranked_.cols << " for " << patches_ << " patches of "
+  reduced_ = CompactDescriptors::Load(in, DescriptorNorm::kL2, where_);
+  GLVL_CHECK_IO(reduced_.rows() == static_cast<int>(patches_) &&
+                    reduced_.cols() == reduction_.output_dims(),
+                where_ << ": its reduced global descriptors are corrupt (" << reduced_.rows()
+                       << " x " << reduced_.cols() << " for " << patches_ << " patches of "
                        << reduction_.output_dims() << " values)");
 }
 

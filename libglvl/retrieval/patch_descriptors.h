@@ -4,12 +4,13 @@
 // Each patch's descriptor, as its retriever gave it (its "whole" descriptor), is kept compact
 // (CompactDescriptors: a byte per value, within 1/510 of the row's range). An index ranks by them,
 // decoded (and normalised again), in memory. A region's index (IndexOptions::descriptor_dims)
-// keeps them reduced instead (DescriptorReduction: 1 KB a patch instead of VLAD's 32 KB): a frame
-// is ranked by the reduced ones, and the best kShortlist are ranked again by their whole
-// descriptors, which a loaded index reads from its file for those patches alone. This is how
-// FAISS's IndexRefineFlat re-ranks a compressed index's shortlist. On the benchmark's 33 km2
-// mosaic the reduced ranking alone lost 5% of recall@1 and 10% of the frames; with the shortlist
-// ranked again, recall@1 is 95% (90% with the whole descriptors alone) and every frame is fixed.
+// keeps them reduced instead (DescriptorReduction, 1,024 values), compact too: 1 KB a patch instead
+// of VLAD's 32 KB, scored without decoding (CompactDescriptors::Dot). A frame is ranked by the
+// reduced ones, and the best kShortlist are ranked again by their whole descriptors, which a
+// loaded index reads from its file for those patches alone. This is how FAISS's IndexRefineFlat
+// re-ranks a compressed index's shortlist. On the benchmark's 1,000 km2 mosaic (1,936 mirrored
+// copies of one map) 1,024 whitened components put the right patch in the top 5 for every frame,
+// where the whole descriptors alone rank 10% of the frames below 20 and 256 components 25%.
 #pragma once
 
 #include <memory>
@@ -47,12 +48,12 @@ class PatchDescriptors {
   void Finish(DescriptorReduction reduction);
 
   // True when no patch has a descriptor (an exhaustive retriever).
-  bool empty() const { return ranked_.empty(); }
+  bool empty() const { return ranked_.empty() && reduced_.rows() == 0; }
   // The length of the whole descriptors (0 when empty()).
   int dims() const { return dims_; }
   const DescriptorReduction& reduction() const { return reduction_; }
-  // The row patch i is ranked by in memory (reduced, or its whole descriptor decoded), a view;
-  // empty for a patch without one.
+  // The row patch i is ranked by (its whole descriptor decoded, a view; or reduced, decoded into
+  // a new row); empty for a patch without one.
   cv::Mat Ranked(std::size_t i) const;
   // Patch i's whole descriptor, decoded and L2-normalised again (read from the file for a loaded
   // index).
@@ -73,8 +74,11 @@ class PatchDescriptors {
   void Load(BinaryReader* in, const std::string& path);
 
  private:
-  // ranked_ from the whole descriptors: decoded, normalised and reduced by reduction_ (if any).
+  // ranked_ (or, with reduction_, reduced_) from the whole descriptors: decoded, normalised and
+  // reduced.
   void Decode();
+  // The ranking scores of `patches` for `query` (a Ranked() row's length).
+  std::vector<Candidate> Score(const cv::Mat& query, const std::vector<int>& patches) const;
   // True when patch i has a whole descriptor.
   bool Has(std::size_t i) const;
   // Patch i's whole descriptor, compact: held, or read from the file (no rows: none).
@@ -86,7 +90,8 @@ class PatchDescriptors {
   std::size_t first_ = 0;                   // the first patch with a descriptor, for messages
   std::vector<CompactDescriptors> whole_;   // one row per patch (none for a hole), or empty
   DescriptorReduction reduction_;
-  cv::Mat ranked_;                          // patches x (reduced or whole) dims, CV_32F
+  cv::Mat ranked_;                          // without a reduction: patches x dims, CV_32F
+  CompactDescriptors reduced_;              // with one: patches x its output_dims()
   std::shared_ptr<const PositionalFile> file_;  // a loaded reduced index's whole descriptors:
   std::vector<std::pair<std::uintmax_t, std::uintmax_t>> spans_;  // offset and size per patch
 };

@@ -20,7 +20,7 @@ constexpr char kMagic[] = "GLVLINDX";
 // 5: global descriptors in PatchDescriptors (compact, and reduced for a region); 4: local
 // features in FeatureCells (grid or per patch); 3: per patch, compact descriptors; 2: per patch,
 // descriptors as detected.
-constexpr std::uint32_t kFormatVersion = 5;
+constexpr std::uint32_t kFormatVersion = 6;
 constexpr char kShardMagic[] = "glvl-index-shard";
 
 // The feature cells of a detector of context `context_px` (Detector::ContextPx()) on `map` cut
@@ -115,9 +115,9 @@ std::vector<Features> TrainingFeatures(const FeatureCells& cells, std::size_t ma
 }
 
 // The reduction of an index's global descriptors (IndexOptions::descriptor_dims), learned from
-// the whole descriptors of up to kReductionSamples of the patches with data, evenly spread; none
-// (empty) when it is off, the patches are too few, or the descriptors are no longer than
-// descriptor_dims.
+// the whole descriptors of IndexOptions::reduction_samples of the patches with data, evenly
+// spread; none (empty) when it is off, the patches are too few, or the descriptors are no longer
+// than descriptor_dims.
 DescriptorReduction LearnReduction(const IndexOptions& options,
                                    const std::vector<PatchIndex::Entry>& entries,
                                    const PatchDescriptors& descriptors) {
@@ -125,7 +125,7 @@ DescriptorReduction LearnReduction(const IndexOptions& options,
   for (std::size_t i = 0; i < entries.size(); ++i) {
     if (!entries[i].empty) with_data.push_back(i);
   }
-  const std::size_t samples = PatchIndex::kReductionSamples;
+  const std::size_t samples = options.reduction_samples;
   if (options.descriptor_dims == 0 || with_data.size() < samples ||
       descriptors.dims() <= options.descriptor_dims) {
     return {};
@@ -171,10 +171,11 @@ bool IndexOptions::IsValid(std::string* error) const {
     *error = GLVL_MESSAGE("IndexOptions.build_memory_mb = " << build_memory_mb << ", must be >= 0");
     return false;
   }
-  if (descriptor_dims < 0 || descriptor_dims >= PatchIndex::kReductionSamples) {
+  if (descriptor_dims < 0 || descriptor_dims >= reduction_samples) {
     *error = GLVL_MESSAGE("IndexOptions.descriptor_dims = "
-                          << descriptor_dims << ", must be >= 0 (0: never reduced) and below the "
-                          << PatchIndex::kReductionSamples << " descriptors it is learned from");
+                          << descriptor_dims << ", must be >= 0 (0: never reduced) and below "
+                          << "reduction_samples (" << reduction_samples
+                          << ", the descriptors it is learned from)");
     return false;
   }
   return true;
@@ -191,6 +192,7 @@ IndexOptions IndexOptions::FromConfig(Config& block) {
   block.Read("seed", &options.seed);
   block.Read("max_patches", &options.max_patches);
   block.Read("descriptor_dims", &options.descriptor_dims);
+  block.Read("reduction_samples", &options.reduction_samples);
   block.Read("whiten", &options.whiten);
   block.Read("build_memory_mb", &options.build_memory_mb);
   block.CheckNoUnknownKeys();
@@ -262,7 +264,8 @@ std::string PatchIndex::Signature(const GeoMap& map, const IndexOptions& options
   out << "min_resolution_m: " << options.min_resolution_m << "\n";
   out << "upsample: " << options.upsample << "\n";
   out << "seed: " << options.seed << "\n";
-  out << "descriptor_dims: " << options.descriptor_dims << " whiten: " << options.whiten << "\n";
+  out << "descriptor_dims: " << options.descriptor_dims << " from " << options.reduction_samples
+      << " whiten: " << options.whiten << "\n";
   out << "feature_context_px: " << feature_context_px << "\n";
   out << "detector:\n" << detector_yaml << "retriever:\n" << retriever_yaml;
   return out.str();
@@ -325,7 +328,6 @@ void PatchIndex::Finish(const GeoMap& map, const IndexOptions& options,
   // The descriptors are kept whole (compact) as they came; a region's are then reduced
   // (IndexOptions::descriptor_dims) by a reduction learned from a sample of them.
   descriptors_.Finish(LearnReduction(options, entries_, descriptors_));
-  for (std::size_t i = 0; i < entries_.size(); ++i) entries_[i].descriptor = descriptors_.Ranked(i);
 }
 
 std::pair<std::size_t, std::size_t> PatchIndex::ShardCells(std::size_t cells, int shard,
@@ -492,7 +494,6 @@ PatchIndex PatchIndex::Load(const std::string& path, const GeoMap& map, const In
   }
   index.descriptors_ = PatchDescriptors(patches.size(), "index '" + path + "'");
   index.descriptors_.Load(&in, path);
-  for (int i = 0; i < count; ++i) index.entries_[i].descriptor = index.descriptors_.Ranked(i);
   retriever->Load(&in);
   GLVL_CHECK_IO(in.AtEnd(), "index '" << path << "' has trailing data; it is corrupt");
   return index;

@@ -50,12 +50,17 @@ struct IndexOptions {
   // 75 m) cover about 1400 km2. 0: no limit.
   int max_patches = 250000;
   // A region's global descriptors reduced (DescriptorReduction): with at least
-  // PatchIndex::kReductionSamples patches with data and descriptors longer than
-  // `descriptor_dims`, each is projected onto that many principal components, learned from that
-  // many patches' descriptors, and whitened when `whiten`. VLAD over SIFT is 8192 floats a patch
-  // (32 KB: 6 GB at 1000 km2, all of it read per frame); 256 is 1 KB. A smaller index keeps its
-  // descriptors whole. 0: never reduced.
-  int descriptor_dims = 256;  // >= 0
+  // `reduction_samples` patches with data and descriptors longer than `descriptor_dims`, each is
+  // projected onto that many principal components, learned from `reduction_samples` patches'
+  // descriptors, whitened when `whiten`, and kept a byte per value. VLAD over SIFT is 8192 floats
+  // a patch (32 KB: 6 GB at 1000 km2, all of it read per frame); 1024 is 1 KB. A smaller index
+  // keeps its descriptors whole. 0: never reduced. Chosen on the 1,000 km2 benchmark row (1,936
+  // mirrored copies of one map, PatchDescriptors): 1024 whitened components learned from 4096
+  // patches put the right patch in the top 5 for every frame; 256, learned from 1024, for 75%.
+  // Learning takes about a minute and a half on 2 cores, so maps below 4096 patches (about
+  // 25 km2 at 1 m/px) are not reduced.
+  int descriptor_dims = 1024;  // >= 0, below reduction_samples
+  int reduction_samples = 4096;
   bool whiten = true;
   // Local features a build (or a merge) holds in memory, in MB; beyond them, each cell's go to a
   // temporary file and are read back when a patch gathers them (FeatureCells::SpillBeyond): a
@@ -89,9 +94,6 @@ class PatchIndex {
  public:
   struct Entry {
     Patch patch;         // geometry: window in map pixels, WGS 84 footprint
-    // The global descriptor it is ranked by in memory (PatchDescriptors::Ranked: reduced for a
-    // region's index); empty for "exhaustive".
-    cv::Mat descriptor;
     bool empty = false;  // the patch has no map data (a hole in a tile set): never a candidate
   };
 
@@ -163,9 +165,6 @@ class PatchIndex {
   // Cells whose features train a learning retriever (VLAD) at most: enough for its vocabulary
   // (VLAD samples 60000 features of them), bounded for a region's map.
   static constexpr int kTrainingCells = 256;
-  // Patches whose descriptors the reduction learns from (IndexOptions::descriptor_dims), evenly
-  // spread; also the fewest patches with data an index must have to be reduced.
-  static constexpr int kReductionSamples = 1024;
 
   const std::vector<Entry>& entries() const { return entries_; }
   // Patch `patch`'s local features as a detector returns them (keypoints in map pixels, strongest

@@ -75,8 +75,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         PatchIndex::Load(path, setup->map, setup->options, setup->retriever.get(),
                          setup->signature);
     for (std::size_t i = 0; i < index.entries().size(); ++i) {
-      const PatchIndex::Entry& entry = index.entries()[i];
-      if (!entry.descriptor.empty()) index.TopK(entry.descriptor, 1);
+      const cv::Mat descriptor = index.descriptors().Ranked(i);
+      if (!descriptor.empty()) index.TopK(descriptor, 1);
       index.PatchFeatures(static_cast<int>(i));
     }
   });

@@ -54,7 +54,7 @@ TEST_CASE("PatchIndex: patches, features in map pixels and self-retrieval", "[re
       REQUIRE(entry.patch.Contains(features.keypoints[k].pt));
       if (k > 0) REQUIRE_FALSE(StrongerKeypoint(features.keypoints[k], features.keypoints[k - 1]));
     }
-    CHECK(cv::norm(entry.descriptor) == Approx(1.0).epsilon(1e-5));
+    CHECK(cv::norm(index.descriptors().Ranked(i)) == Approx(1.0).epsilon(1e-5));
   }
   // SIFT's features are local: 200 px cells, 4 x 3, each feature stored once, in the cell its
   // pixel lies in.
@@ -64,7 +64,7 @@ TEST_CASE("PatchIndex: patches, features in map pixels and self-retrieval", "[re
   // Each patch's own descriptor retrieves it first.
   int self_first = 0;
   for (std::size_t i = 0; i < index.entries().size(); ++i) {
-    const std::vector<Candidate> top = index.TopK(index.entries()[i].descriptor, 3);
+    const std::vector<Candidate> top = index.TopK(index.descriptors().Ranked(i), 3);
     REQUIRE(top.size() == 3);
     CHECK(top[0].score >= top[1].score);
     self_first += top[0].patch == static_cast<int>(i);
@@ -104,9 +104,9 @@ TEST_CASE("PatchIndex: the build gives Describe() the patch's pixels only when i
     CHECK(retriever.trained_on == (trains ? 12u : 0u));  // the 12 feature cells
     CHECK(retriever.described == 35);
     // 200 x 200 px patches at the index resolution (0.5 m/px): 40000 pixels, or none at all.
-    for (const PatchIndex::Entry& entry : index.entries()) {
+    for (std::size_t i = 0; i < index.entries().size(); ++i) {
       // Kept normalised: (1, 40000) / 40000 or (1, 0).
-      CHECK(entry.descriptor.at<float>(1) == Approx(pixels ? 1.f : 0.f).margin(1e-4));
+      CHECK(index.descriptors().Ranked(i).at<float>(1) == Approx(pixels ? 1.f : 0.f).margin(1e-4));
     }
   }
 }
@@ -127,9 +127,10 @@ class ThumbnailRetriever : public GlobalDescriptor {
 TEST_CASE("PatchIndex: a region's global descriptors are reduced and ranked as reduced",
           "[retrieval]") {
   Fixture f;
-  // 20 m patches every 10 m: 39 x 29 = 1131 of them, more than kReductionSamples.
+  // 20 m patches every 10 m: 39 x 29 = 1131 of them, more than the 1024 learned from.
   f.options.tiling = {20, 10, "m"};
   f.options.descriptor_dims = 16;
+  f.options.reduction_samples = 1024;
   const ThumbnailRetriever retriever;
   Config orb = Config::Parse("{name: orb, max_features: 50}");
   const std::unique_ptr<Detector> orb_detector = DetectorRegistry().Create(orb);
@@ -155,12 +156,19 @@ TEST_CASE("PatchIndex: a region's global descriptors are reduced and ranked as r
   };
   for (int i = 0; i < 1131; ++i) {
     const PatchIndex::Entry& entry = index.entries()[i];
-    REQUIRE(entry.descriptor.cols == 16);
-    // Unit length, or zero for a patch whose thumbnail is flat (a zero descriptor stays zero).
+    const cv::Mat ranked = descriptors.Ranked(i);
+    REQUIRE(ranked.cols == 16);
+    // The reduction of its whole descriptor, kept compact: within 1/510 of the row's range (at
+    // most 2 for unit rows). Zero for a patch whose thumbnail is flat (a zero row stays zero).
+    const cv::Mat exact = descriptors.reduction().Apply(descriptors.Whole(i));
+    REQUIRE(cv::norm(ranked, exact, cv::NORM_INF) <= 2.0 / 510 + 1e-6);
     const bool flat = cv::countNonZero(descriptors.Whole(i)) == 0;
-    REQUIRE(cv::norm(entry.descriptor) == Approx(flat ? 0 : 1).margin(1e-5));
+    REQUIRE(cv::norm(exact) == Approx(flat ? 0 : 1).margin(1e-5));
+    if (flat) REQUIRE(cv::norm(ranked) == 0);
     flats += flat;
-    REQUIRE(cv::norm(entry.descriptor, indexes[1].entries()[i].descriptor, cv::NORM_INF) < 1e-5);
+    // The same reduction learned either way (codes may differ by a step where a value falls on
+    // a rounding boundary).
+    REQUIRE(cv::norm(ranked, indexes[1].descriptors().Ranked(i), cv::NORM_INF) <= 2.0 / 255);
     // A frame's descriptor, as the retriever gives it: its shortlist by the reduced descriptors,
     // ranked by the whole ones.
     const cv::Rect& window = entry.patch.window;
@@ -171,10 +179,11 @@ TEST_CASE("PatchIndex: a region's global descriptors are reduced and ranked as r
     for (int k = 0; k < 5; ++k) REQUIRE(top[k].score == Approx(whole_score(top[k].patch, raw)));
     self_first += top[0].patch == i;
     // A patch's own reduced descriptor ranks by the reduced ones alone.
-    const std::vector<Candidate> reduced = index.TopK(entry.descriptor, 5);
+    // The compact rows are scored without decoding them, as decoded.
+    const std::vector<Candidate> reduced = index.TopK(ranked, 5);
+    REQUIRE(reduced.size() == 5);
     for (const Candidate& c : reduced) {
-      REQUIRE(c.score == Approx(index.entries()[c.patch].descriptor.dot(entry.descriptor))
-                             .margin(1e-5));
+      REQUIRE(c.score == Approx(descriptors.Ranked(c.patch).dot(ranked)).margin(1e-5));
     }
     if (i % 50 == 0) {
       // The shortlist misses nothing: the best by the whole descriptors over every patch.
@@ -203,17 +212,17 @@ TEST_CASE("PatchIndex: a region's global descriptors are reduced and ranked as r
   ThumbnailRetriever loaded_retriever;
   const PatchIndex loaded = PatchIndex::Load(f.dir.File("reduced.idx"), f.map, f.options,
                                              &loaded_retriever, "thumbnails");
-  CHECK(loaded.descriptors().bytes() == 1131 * 16 * sizeof(float));
+  CHECK(loaded.descriptors().bytes() == 1131 * (16 + 2 * sizeof(float)));  // codes and range
   const cv::Mat raw = retriever.Describe(f.map.Read({100, 100, 40, 40}).Gray(), {});
   const std::vector<Candidate> a = index.TopK(raw, 3), b = loaded.TopK(raw, 3);
   for (int k = 0; k < 3; ++k) CHECK((a[k].patch == b[k].patch && a[k].score == b[k].score));
   // Saved again once loaded (its whole descriptors copied from its file): the same file.
   loaded.Save(f.dir.File("again.idx"), loaded_retriever);
   CHECK(test::ReadText(f.dir.File("again.idx")) == test::ReadText(f.dir.File("reduced.idx")));
-  Config wide = Config::Parse("descriptor_dims: 1024\n", "run.yaml");
+  Config wide = Config::Parse("{descriptor_dims: 1024, reduction_samples: 1024}\n", "run.yaml");
   GLVL_CHECK_THROWS(IndexOptions::FromConfig(wide), std::invalid_argument,
                     "IndexOptions.descriptor_dims = 1024, must be >= 0 (0: never reduced) and "
-                    "below the 1024 descriptors it is learned from");
+                    "below reduction_samples (1024, the descriptors it is learned from)");
   // Not reduced: when off, when the descriptors are not longer, when the patches are too few.
   for (const auto& [dims, tiling] : {std::pair{0, TilingOptions{20, 10, "m"}},
                                      {64, TilingOptions{20, 10, "m"}},
@@ -223,7 +232,7 @@ TEST_CASE("PatchIndex: a region's global descriptors are reduced and ranked as r
     ThumbnailRetriever own;
     const PatchIndex whole = PatchIndex::Build(f.map, f.options, *orb_detector, &own, "t");
     CHECK(whole.descriptors().reduction().empty());
-    CHECK(whole.entries()[0].descriptor.cols == 64);
+    CHECK(whole.descriptors().Ranked(0).cols == 64);
   }
 }
 
@@ -250,7 +259,7 @@ TEST_CASE("PatchIndex: the cells detected on one thread or two give the same ind
     const Features a = one.PatchFeatures(i), b = two.PatchFeatures(i);
     REQUIRE(a.size() == b.size());
     CHECK(cv::norm(a.descriptors, b.descriptors, cv::NORM_INF) == 0);
-    CHECK(cv::norm(one.entries()[i].descriptor, two.entries()[i].descriptor, cv::NORM_INF) == 0);
+    CHECK(cv::norm(one.descriptors().Ranked(i), two.descriptors().Ranked(i), cv::NORM_INF) == 0);
   }
 }
 
@@ -265,7 +274,7 @@ void RequireSameIndex(const PatchIndex& a, const GlobalDescriptor& a_retriever,
     REQUIRE(fa.size() == fb.size());
     for (std::size_t k = 0; k < fa.size(); ++k) REQUIRE(fa.keypoints[k].pt == fb.keypoints[k].pt);
     REQUIRE(cv::norm(fa.descriptors, fb.descriptors, cv::NORM_INF) == 0);
-    REQUIRE(cv::norm(a.entries()[i].descriptor, b.entries()[i].descriptor, cv::NORM_INF) == 0);
+    REQUIRE(cv::norm(a.descriptors().Ranked(i), b.descriptors().Ranked(i), cv::NORM_INF) == 0);
   }
   a.Save(dir.File("a.idx"), a_retriever);
   b.Save(dir.File("b.idx"), b_retriever);
@@ -529,7 +538,8 @@ TEST_CASE("PatchIndex: save and load round trip exactly", "[retrieval]") {
     CHECK(a.patch.window == b.patch.window);
     CHECK(a.empty == b.empty);
     CHECK(cv::norm(fa.descriptors, fb.descriptors, cv::NORM_INF) == 0);
-    CHECK(cv::norm(a.descriptor, b.descriptor, cv::NORM_INF) == 0);
+    CHECK(cv::norm(index.descriptors().Ranked(i), loaded.descriptors().Ranked(i), cv::NORM_INF) ==
+          0);
     for (std::size_t k = 0; k < fa.size(); ++k) {
       REQUIRE(fa.keypoints[k].pt == fb.keypoints[k].pt);
       REQUIRE(fa.keypoints[k].size == fb.keypoints[k].size);
