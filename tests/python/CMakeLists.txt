@@ -25,10 +25,10 @@ if(TARGET glvl-simulate)
 endif()
 
 set(files camera config errors feature georef gil localize_vs_cli numpy readme_example simulation
-          stubs)
+          stubs training)
 foreach(file ${files})
   add_test(NAME python/${file}
-           COMMAND "${Python_EXECUTABLE}" -m pytest -q -p no:cacheprovider
+           COMMAND "${Python_EXECUTABLE}" -m pytest -q -rs -p no:cacheprovider
                    "${CMAKE_CURRENT_SOURCE_DIR}/test_${file}.py"
            WORKING_DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}")
   set_tests_properties(python/${file} PROPERTIES ENVIRONMENT "${environment}" TIMEOUT 300)

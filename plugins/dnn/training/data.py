@@ -26,11 +26,15 @@ import os
 import cv2
 import numpy as np
 
-TURKU_TILES = "/work/shared/data/turku/tiles"
+from contract import CELL
+
+ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", "..", ".."))
+# The shared data folder (turku/tiles): $GLVL_DATA, else ../shared/data beside the repository, as
+# glvl-bench's --data.
+DEFAULT_DATA = os.environ.get("GLVL_DATA") or os.path.join(os.path.dirname(ROOT), "shared", "data")
 TRAIN_TILES = ["06", "08", "11", "12", "13", "14"]
 TEST_TILES = ["00", "01", "02", "03", "04", "05"]  # never used for training
-BRIGHTON_MAP = os.path.join(os.path.dirname(__file__), "..", "..", "..", "data", "brighton",
-                            "map", "odm_orthophoto.tif")
+BRIGHTON_MAP = os.path.join(ROOT, "data", "brighton", "map", "odm_orthophoto.tif")
 
 PATCH = 192  # training crop side (pixels)
 # Views are turned at most this far from the map's up. The models are not rotation invariant, so
@@ -42,18 +46,27 @@ MAX_ROTATION_DEG = 25.0
 # Context read around the patch so that views show ground beyond its border (a view offset by a
 # quarter side, turned and enlarged, reaches about this far).
 MARGIN = 64
-CELL = 8
 # A view's centre lies up to this fraction of the patch side from the patch centre, per axis. A glvl
 # index's patches overlap by half, so every frame centre lies within a quarter side of the nearest
 # patch centre, and recall@1 is decided among patches that hold it and neighbours that do not.
 MAX_VIEW_OFFSET = 0.25
 
 
-def write_tile_csv(tiles, path):
+def turku_tiles(data_dir=DEFAULT_DATA):
+    """The turku tile set's folder; a clear error when the shared data is not there."""
+    tiles = os.path.join(data_dir, "turku", "tiles")
+    if not os.path.exists(os.path.join(tiles, "map.csv")):
+        raise SystemExit(f"data.py: no turku tile set at {tiles} (map.csv); pass --data or set "
+                         "GLVL_DATA to the shared data folder")
+    return tiles
+
+
+def write_tile_csv(tiles, path, data_dir=DEFAULT_DATA):
     """A tile-set CSV (glvl format) listing only `tiles` of the turku set, with absolute paths."""
-    with open(os.path.join(TURKU_TILES, "map.csv")) as f:
+    folder = turku_tiles(data_dir)
+    with open(os.path.join(folder, "map.csv")) as f:
         rows = list(csv.reader(f))
-    keep = [rows[0]] + [[os.path.join(TURKU_TILES, r[0].strip().strip('"'))] + r[1:]
+    keep = [rows[0]] + [[os.path.join(folder, r[0].strip().strip('"'))] + r[1:]
                         for r in rows[1:] if any(f"sat_map_{t}.png" in r[0] for t in tiles)]
     assert len(keep) == len(tiles) + 1, f"tiles {tiles} not all in map.csv"
     os.makedirs(os.path.dirname(path), exist_ok=True)
@@ -62,9 +75,13 @@ def write_tile_csv(tiles, path):
     return path
 
 
-def open_maps(cache_dir, tiles=TRAIN_TILES, brighton=True):
+def open_maps(cache_dir, tiles=TRAIN_TILES, brighton=True, data_dir=DEFAULT_DATA):
+    """The training maps as glvl.GeoMap: the turku `tiles` (none: no turku map), then brighton."""
     import glvl
-    maps = [glvl.GeoMap.from_tiles(write_tile_csv(tiles, os.path.join(cache_dir, "tiles.csv")))]
+    maps = []
+    if tiles:
+        csv_path = write_tile_csv(tiles, os.path.join(cache_dir, "tiles.csv"), data_dir)
+        maps.append(glvl.GeoMap.from_tiles(csv_path))
     if brighton:
         maps.append(glvl.GeoMap(os.path.abspath(BRIGHTON_MAP)))
     return maps
@@ -268,14 +285,14 @@ def make_sample(rng, maps, map_weights, max_offset=MAX_VIEW_OFFSET):
                                        nbr_centre[1] * m.resolution, size_m], np.float32))
 
 
-def generate(cache_dir, n, seed, log=print):
+def generate(cache_dir, n, seed, log=print, data_dir=DEFAULT_DATA):
     """Generates n samples once (deterministic from seed) into
     cache_dir/pairs_<n>_<seed>_rot<MAX_ROTATION_DEG>_off<MAX_VIEW_OFFSET>_nbr.npz."""
     path = os.path.join(cache_dir, f"pairs_{n}_{seed}_rot{MAX_ROTATION_DEG:g}"
                                    f"_off{MAX_VIEW_OFFSET:g}_nbr.npz")
     if os.path.exists(path):
         return path
-    maps = open_maps(cache_dir)
+    maps = open_maps(cache_dir, data_dir=data_dir)
     area = np.array([m.width * m.height * m.resolution ** 2 for m in maps])
     weights = np.array([0.88, 0.12]) if len(maps) == 2 else np.ones(1)
     log(f"data: maps {[m.path for m in maps]} areas {np.round(area).tolist()} m2, weights {weights}")

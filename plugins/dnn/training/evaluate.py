@@ -29,7 +29,8 @@ import torch.nn.functional as F
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import data  # noqa: E402
-from model import build_model, GEM_EPS  # noqa: E402
+from contract import GEM_EPS  # noqa: E402
+from model import build_model  # noqa: E402
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", "..", ".."))
 ALL_TILES = [f"{i:02d}" for i in range(15)]
@@ -120,7 +121,7 @@ def recall(q, db, qc, dbc, ks=(1, 5, 10)):
 
 def local_features(net, gray, mask):
     """glvl detector: the reference post-processing of train.py (that of the C++ plugin)."""
-    from train import postprocess
+    from postprocess import postprocess
     with torch.no_grad():
         semi, desc = net.forward_local(torch.from_numpy(gray.astype(np.float32) / 255.0)[None, None])
     kps, descs = postprocess(semi[0].numpy(), desc[0].numpy(), max_features=100000)

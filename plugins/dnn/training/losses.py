@@ -3,7 +3,7 @@
 import torch
 import torch.nn.functional as F
 
-CELL = 8
+from contract import CELL
 
 
 def holds_centre(meta_view, meta_patch):

@@ -23,11 +23,12 @@ import torch
 import torch.nn as nn
 import torch.nn.functional as F
 
+from contract import GEM_EPS
+
 # ImageNet statistics the Lite0 weights were trained with (RGB, on 0..1 input).
 IMAGENET_MEAN = (0.485, 0.456, 0.406)
 IMAGENET_STD = (0.229, 0.224, 0.225)
 BN_EPS = 1e-3  # EfficientNet's batch-norm epsilon
-GEM_EPS = 1e-6  # GeM clamps the map at this value before the power (the C++ plugin must match)
 
 # EfficientNet-Lite0 blocks: (expand ratio, kernel, stride, in, out), in the checkpoint's order.
 LITE0_BLOCKS = [

@@ -27,18 +27,12 @@ import torch
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import data  # noqa: E402
 import losses  # noqa: E402
-from model import build_model, export_onnx, count_parameters, GEM_EPS  # noqa: E402
+from export import export  # noqa: E402
+from model import build_model, count_parameters  # noqa: E402
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", "..", ".."))
 MODELS_DIR = os.path.join(ROOT, "plugins", "dnn", "models")
 TEST_DATA = os.path.join(ROOT, "tests", "dnn", "data")
-TEST_IMAGE = os.path.join(TEST_DATA, "brighton_256x320.png")
-
-# Reference post-processing (the C++ plugin implements the same).
-MAX_FEATURES = 500
-NMS_RADIUS = 4  # 9 x 9 max filter
-DETECTION_THRESHOLD = 0.002  # the trained heads are not peaky: ~any 9x9 local maximum, ranked by probability
-TOLERANCE = 1e-3  # absolute, for the raw outputs
 
 
 class Log:
@@ -176,121 +170,8 @@ def recalibrate_bn(net, d, ids, bs, batches=24):
     net.eval()
 
 
-# --- reference post-processing (same as the C++ plugin) -------------------------------------------
-
-def postprocess(semi, desc, max_features=MAX_FEATURES, nms_radius=NMS_RADIUS,
-                threshold=DETECTION_THRESHOLD):
-    """semi 65 x h x w, desc D x h x w -> keypoints N x 3 (x, y, score), descriptors N x D."""
-    c, h, w = semi.shape
-    e = np.exp(semi - semi.max(axis=0, keepdims=True))
-    prob = e / e.sum(axis=0, keepdims=True)
-    heat = prob[:64].reshape(8, 8, h, w).transpose(2, 0, 3, 1).reshape(h * 8, w * 8)
-    k = 2 * nms_radius + 1
-    peak = cv2.dilate(heat, np.ones((k, k), np.uint8))
-    ys, xs = np.nonzero((heat >= peak) & (heat > threshold))
-    score = heat[ys, xs]
-    order = np.argsort(-score, kind="stable")[:max_features]
-    xs, ys, score = xs[order], ys[order], score[order]
-    # dense L2 normalisation (normalize_dense: true), then bilinear sampling with zero padding:
-    # descriptor (i, j) sits at the cell centre (8 j + 3.5, 8 i + 3.5), grid_sample's
-    # align_corners = false convention, as the C++ SampleMap()
-    desc = desc / np.maximum(np.linalg.norm(desc, axis=0, keepdims=True), 1e-12)
-    padded = np.pad(desc, ((0, 0), (1, 1), (1, 1)))
-    u = (xs + 0.5) / 8.0 - 0.5
-    v = (ys + 0.5) / 8.0 - 0.5
-    x0, y0 = np.floor(u).astype(int), np.floor(v).astype(int)
-    ax, ay = (u - x0)[None], (v - y0)[None]
-    x0, y0 = x0 + 1, y0 + 1  # into the padded map
-    s = (padded[:, y0, x0] * (1 - ax) * (1 - ay) + padded[:, y0, x0 + 1] * ax * (1 - ay)
-         + padded[:, y0 + 1, x0] * (1 - ax) * ay + padded[:, y0 + 1, x0 + 1] * ax * ay).T
-    s = s / np.maximum(np.linalg.norm(s, axis=1, keepdims=True), 1e-12)
-    kps = np.stack([xs, ys, score], 1).astype(np.float32)
-    return kps, s.astype(np.float32)
-
-
-def gem(global_map, p):
-    g = (np.maximum(global_map, GEM_EPS) ** p).mean(axis=(1, 2)) ** (1.0 / p)
-    return (g / max(np.linalg.norm(g), 1e-12)).astype(np.float32)
-
-
-def export(net, name, args, log):
-    models_dir, refs_dir = args.models_dir, args.references_dir
-    os.makedirs(models_dir, exist_ok=True)
-    os.makedirs(refs_dir, exist_ok=True)
-    onnx_path = os.path.join(models_dir, f"{name}.onnx")
-    export_onnx(net, onnx_path, 256, 320)
-    p = float(net.gem.p.clamp(min=1.0).item())
-    with open(os.path.join(models_dir, f"{name}.yaml"), "w") as f:
-        f.write(f"""# GLVL encoder ({'non-joint baseline: two encoders' if net.separate else 'jointly trained'}),
-# made by plugins/dnn/training/train.py; see MODEL_CARD.md.
-# Post-processing (C++): softmax over the 65 semi channels, drop the dustbin, depth-to-space,
-# 9x9 max-filter NMS, threshold, top-k; the desc map L2-normalised per cell, descriptor (i, j) at
-# the pixel (8j + 3.5, 8i + 3.5), sampled bilinearly and L2-normalised again.
-# GeM: (mean(max(x, 1e-6)^p))^(1/p), then L2.
-model: {name}
-onnx: {name}.onnx
-input_scale: {1 / 255.0!r}
-input_multiple: 16
-cell: 8
-semi: semi
-desc: desc
-heatmap: ""
-global: global
-gem_p: {p:.6f}
-descriptor_dim: {net.descriptor_dim}
-global_dim: {net.global_dim}
-detection_threshold: {DETECTION_THRESHOLD}
-nms_radius: {NMS_RADIUS}
-descriptor_sampling: bilinear
-normalize_dense: true
-""")
-    gray = cv2.imread(TEST_IMAGE, cv2.IMREAD_GRAYSCALE)
-    assert gray is not None and gray.shape == (256, 320), TEST_IMAGE
-    x = gray.astype(np.float32)[None, None] * np.float32(1 / 255.0)
-    with torch.no_grad():
-        semi, desc, gmap = [t[0].numpy() for t in net(torch.from_numpy(x))]
-    kps, descs = postprocess(semi, desc)
-    g = gem(gmap, p)
-    ref = os.path.join(refs_dir, f"{name}_reference.yml.gz")
-    fs = cv2.FileStorage(ref, cv2.FILE_STORAGE_WRITE)
-    for key, val in (("semi", semi), ("desc", desc), ("global", gmap)):
-        fs.write(key, np.ascontiguousarray(val.reshape(val.shape[0], -1), np.float32))
-    fs.write("keypoints", kps)
-    fs.write("descriptors", descs)
-    fs.write("global_descriptor", g[None])
-    fs.write("tolerance", TOLERANCE)
-    fs.write("max_features", MAX_FEATURES)
-    fs.write("nms_radius", NMS_RADIUS)
-    fs.write("detection_threshold", DETECTION_THRESHOLD)
-    fs.write("gem_p", p)
-    fs.write("desc_sample", "desc L2-normalised per cell, bilinear at ((x + 0.5) / 8 - 0.5, "
-             "(y + 0.5) / 8 - 0.5) with zero padding, L2-normalised")
-    fs.release()
-    # cv2.dnn on the ONNX must reproduce the PyTorch raw outputs
-    dnn = cv2.dnn.readNetFromONNX(onnx_path)
-    dnn.setInput(x)
-    outs = dnn.forward(["semi", "desc", "global"])
-    diffs = {k: float(np.abs(o[0] - r).max())
-             for k, o, r in zip(("semi", "desc", "global"), outs, (semi, desc, gmap))}
-    k2, d2 = postprocess(outs[0][0], outs[1][0])
-    big = np.zeros((1, 1, 608, 608), np.float32)
-    dnn.setInput(big)
-    dnn.forward(["semi", "desc", "global"])
-    ts = []
-    for _ in range(5):
-        t0 = time.time()
-        dnn.setInput(big)
-        dnn.forward(["semi", "desc", "global"])
-        ts.append(time.time() - t0)
-    log(f"{name}: exported {onnx_path} ({os.path.getsize(onnx_path) / 1e6:.2f} MB), gem_p {p:.3f}, "
-        f"{len(kps)} reference keypoints; cv2.dnn vs PyTorch max abs diff {diffs}; "
-        f"cv2.dnn keypoints {len(k2)} (same: {len(k2) == len(kps) and np.array_equal(k2[:, :2], kps[:, :2])}); "
-        f"cv2.dnn 608x608 forward {np.median(ts) * 1000:.0f} ms median")
-    assert max(diffs.values()) < TOLERANCE / 5, diffs
-    return dict(diffs=diffs, ms_608=np.median(ts) * 1000, keypoints=len(kps), gem_p=p)
-
-
-def main():
+def parse_args():
+    """The command line; --quick and the output folders resolved."""
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="tiny data and 2 epochs: a smoke test")
     ap.add_argument("--seed", type=int, default=0)
@@ -312,6 +193,9 @@ def main():
                     help="no training: load build/train/<model>.pt, recalibrate batch norm, export")
     ap.add_argument("--out", default=os.path.join(ROOT, "build", "train"))
     ap.add_argument("--cache", default=os.path.join(ROOT, "build", "train_cache"))
+    ap.add_argument("--data", default=data.DEFAULT_DATA,
+                    help="the shared data folder with turku/tiles (default $GLVL_DATA, else "
+                         "../shared/data beside the repository)")
     ap.add_argument("--models-dir", default="",
                     help=f"where the ONNX + sidecars go (default {MODELS_DIR}; with --quick <out>/models)")
     ap.add_argument("--references-dir", default="",
@@ -322,9 +206,38 @@ def main():
     args.models_dir = args.models_dir or (os.path.join(args.out, "models") if args.quick else MODELS_DIR)
     args.references_dir = args.references_dir or (
         os.path.join(args.out, "references") if args.quick else TEST_DATA)
-    models = args.models.split(",")
     if args.quick:
         args.samples, args.val, args.epochs, args.pairs_per_epoch = 96, 32, 2, 64
+    return args
+
+
+def train_and_export(model, d, train_ids, val_ids, args, log, writer):
+    """Trains `model` ("joint" or "separate"; with --export-only loads it), saves and exports it;
+    its summary."""
+    name = f"glvl_{model}"
+    if args.export_only:
+        net = build_model(args.descriptor_dim, 256, separate=model == "separate")
+        net.load_state_dict(torch.load(os.path.join(args.out, f"{name}.pt")))
+        before = evaluate_losses(net, d, val_ids, args.batch_local)
+        recalibrate_bn(net, d, train_ids, args.batch_local)
+        val, seconds = evaluate_losses(net, d, val_ids, args.batch_local), 0.0
+        net.eval()
+        log(f"{name}: loaded, batch norm recalibrated; val before "
+            + json.dumps({k: round(v, 4) for k, v in before.items()}) + " after "
+            + json.dumps({k: round(v, 4) for k, v in val.items()}))
+    else:
+        net, seconds, val = train_model(name, model == "separate", d, train_ids, val_ids,
+                                        args, log, writer)
+    torch.save(net.state_dict(), os.path.join(args.out, f"{name}.pt"))
+    info = export(net, name, args.models_dir, args.references_dir, log)
+    log(f"{name}: trained in {seconds / 60:.1f} min")
+    return dict(train_seconds=round(seconds), final_val=val, **info,
+                parameters=count_parameters(net))
+
+
+def main():
+    args = parse_args()
+    models = args.models.split(",")
     if args.jobs > 1 and len(models) > 1 and not args.export_only:
         return run_parallel(args, models)
     torch.set_num_threads(args.threads)
@@ -333,7 +246,7 @@ def main():
     log = Log(os.path.join(args.out, "train.log"))
     log(f"train.py {json.dumps(vars(args))}")
     t0 = time.time()
-    cache = data.generate(args.cache, args.samples, args.seed, log)
+    cache = data.generate(args.cache, args.samples, args.seed, log, args.data)
     d = data.load(cache)
     log(f"data: {cache} ({len(d['patch'])} pairs, {time.time() - t0:.0f} s, "
         f"{(d['lab_p'] != 64).sum((1, 2)).mean():.0f} labelled keypoints per patch)")
@@ -348,26 +261,9 @@ def main():
         writer = csv.DictWriter(f, fieldnames=fields)
         writer.writeheader()
         for model in models:
-            name = f"glvl_{model}"
-            if args.export_only:
-                net = build_model(args.descriptor_dim, 256, separate=model == "separate")
-                net.load_state_dict(torch.load(os.path.join(args.out, f"{name}.pt")))
-                before = evaluate_losses(net, d, val_ids, args.batch_local)
-                recalibrate_bn(net, d, train_ids, args.batch_local)
-                val, seconds = evaluate_losses(net, d, val_ids, args.batch_local), 0.0
-                net.eval()
-                log(f"{name}: loaded, batch norm recalibrated; val before "
-                    + json.dumps({k: round(v, 4) for k, v in before.items()}) + " after "
-                    + json.dumps({k: round(v, 4) for k, v in val.items()}))
-            else:
-                net, seconds, val = train_model(name, model == "separate", d, train_ids, val_ids,
-                                                args, log, writer)
+            summary[f"glvl_{model}"] = train_and_export(model, d, train_ids, val_ids, args, log,
+                                                        writer)
             f.flush()
-            torch.save(net.state_dict(), os.path.join(args.out, f"{name}.pt"))
-            info = export(net, name, args, log)
-            summary[name] = dict(train_seconds=round(seconds), final_val=val, **info,
-                                 parameters=count_parameters(net))
-            log(f"{name}: trained in {seconds / 60:.1f} min")
     with open(os.path.join(args.out, f"summary{suffix}.json"), "w") as f:
         json.dump(dict(args=vars(args), models=summary), f, indent=1)
     log(f"all done in {(time.time() - t0) / 60:.1f} min")
@@ -379,7 +275,7 @@ def run_parallel(args, models):
     os.makedirs(args.out, exist_ok=True)
     log = Log(os.path.join(args.out, "train.log"))
     t0 = time.time()
-    data.generate(args.cache, args.samples, args.seed, log)  # once, before the processes share it
+    data.generate(args.cache, args.samples, args.seed, log, args.data)  # once, before they share it
     threads = max(1, args.threads // args.jobs)
     procs = [subprocess.Popen([sys.executable, os.path.abspath(__file__)] + sys.argv[1:]
                               + ["--models", m, "--jobs", "1", "--threads", str(threads)])
