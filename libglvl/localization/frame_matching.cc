@@ -2,6 +2,7 @@
 // and turn, matched against its candidates, the best attempt per scale.
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -47,24 +48,75 @@ std::vector<char> PriorPatches(const IndexLevel& level, const FrameMeta& meta) {
 
 }  // namespace
 
+namespace {
+
+// The frame's gray image in *gray, or why it cannot be matched.
+std::string FrameGray(const cv::Mat& image, cv::Mat* gray) {
+  if (image.empty()) return "empty image";
+  if (image.depth() != CV_8U || (image.channels() != 1 && image.channels() != 3)) {
+    return "expected an 8-bit gray or BGR image";
+  }
+  *gray = image;
+  if (image.channels() == 3) cv::cvtColor(image, *gray, cv::COLOR_BGR2GRAY);
+  cv::Scalar mean, stddev;
+  cv::meanStdDev(*gray, mean, stddev);
+  if (stddev[0] < 2.0) return "blank frame: no texture to match";
+  return "";
+}
+
+// The resize factors towards the index resolution (`index_mpp`) of the frame resolutions
+// `hypotheses` (m/px) for a frame whose longer side is `longest` px: at most 1 (never enlarged),
+// within max_frame_size and at least 32 px, each once.
+std::vector<double> Resizes(const std::vector<double>& hypotheses, double index_mpp,
+                            double longest, const LocalizerOptions& options) {
+  std::vector<double> resizes;
+  for (double mpp : hypotheses) {
+    double resize = std::min(1.0, mpp / index_mpp);
+    resize = std::max(std::min(resize, options.max_frame_size / longest), 32.0 / longest);
+    // Every hypothesis finer than the index resolution clamps to the same factor: try it once.
+    if (std::find(resizes.begin(), resizes.end(), resize) == resizes.end()) {
+      resizes.push_back(resize);
+    }
+  }
+  return resizes;
+}
+
+// setup->rotations (and searched, local): the turns that put the frame at the map's up.
+void SetRotations(bool invariant, const FrameInput& frame, double map_up_deg,
+                  const LocalizerOptions& options, FrameSetup* setup) {
+  // Turning the content clockwise by the heading puts north up; less the map's up azimuth, the
+  // map's up.
+  const std::optional<double>& yaw = frame.meta.yaw_deg;
+  const double first = invariant || !yaw ? 0 : std::fmod(*yaw - map_up_deg + 720, 360);
+  setup->rotations = {first};
+  if (!invariant && options.rotation_step_deg > 0) {
+    const int steps = static_cast<int>(std::lround(360 / options.rotation_step_deg));
+    // With a heading only its opposite is a fallback: a compass is not 45 degrees off, but a
+    // DJI gimbal yaw can read the reverse of the image's up. Without one, every step.
+    std::vector<int> order;
+    if (yaw) {
+      if (steps % 2 == 0) order.push_back(steps / 2);
+    } else {
+      for (int i = 1; i < steps; ++i) order.push_back(i);
+    }
+    for (int i : order) {
+      setup->rotations.push_back(std::fmod(first + i * options.rotation_step_deg, 360.0));
+    }
+    if (!yaw) setup->searched = setup->rotations.size();
+  }
+  if (frame.local_search) {  // the tracker's heading: no reverse, no search
+    setup->local = true;
+    setup->rotations.resize(1);
+    setup->searched = 1;
+  }
+}
+
+}  // namespace
+
 FrameSetup Localizer::Impl::Setup(const cv::Mat& image, const FrameInput& frame) const {
   FrameSetup setup;
-  if (image.empty()) {
-    setup.failure = "empty image";
-    return setup;
-  }
-  if (image.depth() != CV_8U || (image.channels() != 1 && image.channels() != 3)) {
-    setup.failure = "expected an 8-bit gray or BGR image";
-    return setup;
-  }
-  setup.gray = image;
-  if (image.channels() == 3) cv::cvtColor(image, setup.gray, cv::COLOR_BGR2GRAY);
-  cv::Scalar mean, stddev;
-  cv::meanStdDev(setup.gray, mean, stddev);
-  if (stddev[0] < 2.0) {
-    setup.failure = "blank frame: no texture to match";
-    return setup;
-  }
+  setup.failure = FrameGray(image, &setup.gray);
+  if (!setup.failure.empty()) return setup;
   const cv::Mat& gray = setup.gray;
   try {
     setup.camera = FrameCamera(frame, gray.size());
@@ -73,7 +125,7 @@ FrameSetup Localizer::Impl::Setup(const cv::Mat& image, const FrameInput& frame)
     return setup;
   }
   setup.centre = PrincipalPoint(setup.camera, gray.size());
-  // Frame ground resolutions to try, as resize factors towards the index resolution.
+  // Frame ground resolutions to try.
   std::vector<double> hypotheses;
   if (setup.camera && frame.meta.rel_alt_m && *frame.meta.rel_alt_m > 0) {
     setup.expected_mpp = *frame.meta.rel_alt_m / ((setup.camera->fx + setup.camera->fy) / 2);
@@ -92,7 +144,6 @@ FrameSetup Localizer::Impl::Setup(const cv::Mat& image, const FrameInput& frame)
                            std::min(1.0, *setup.expected_mpp / levels[0].index.resolution_m());
     if (shorter < options.index.fine_frame_px) setup.level = &levels[1];
   }
-  const PatchIndex& index = setup.level->index;
   if (frame.meta.prior_lat || frame.meta.prior_lon || frame.meta.prior_radius_m) {
     if (!frame.meta.HasValidPrior()) {  // a bad prior is this frame's, not the run's, failure
       setup.failure = "the position prior (" + frame.meta.ToString() +
@@ -109,41 +160,10 @@ FrameSetup Localizer::Impl::Setup(const cv::Mat& image, const FrameInput& frame)
       return setup;
     }
   }
-  const double longest = std::max(gray.cols, gray.rows);
-  for (double mpp : hypotheses) {
-    double resize = std::min(1.0, mpp / index.resolution_m());
-    resize = std::max(std::min(resize, options.max_frame_size / longest), 32.0 / longest);
-    // Every hypothesis finer than the index resolution clamps to the same factor: try it once.
-    if (std::find(setup.resizes.begin(), setup.resizes.end(), resize) == setup.resizes.end()) {
-      setup.resizes.push_back(resize);
-    }
-  }
-  // Turning the content clockwise by the heading puts north up; less the map's up azimuth, the
-  // map's up.
-  const bool invariant = detector->RotationInvariant() && retriever->RotationInvariant();
-  const double first =
-      invariant || !frame.meta.yaw_deg ? 0 : std::fmod(*frame.meta.yaw_deg - map_up_deg + 720, 360);
-  setup.rotations = {first};
-  if (!invariant && options.rotation_step_deg > 0) {
-    const int steps = static_cast<int>(std::lround(360 / options.rotation_step_deg));
-    // With a heading only its opposite is a fallback: a compass is not 45 degrees off, but a
-    // DJI gimbal yaw can read the reverse of the image's up. Without one, every step.
-    std::vector<int> order;
-    if (frame.meta.yaw_deg) {
-      if (steps % 2 == 0) order.push_back(steps / 2);
-    } else {
-      for (int i = 1; i < steps; ++i) order.push_back(i);
-    }
-    for (int i : order) {
-      setup.rotations.push_back(std::fmod(first + i * options.rotation_step_deg, 360.0));
-    }
-    if (!frame.meta.yaw_deg) setup.searched = setup.rotations.size();
-  }
-  if (frame.local_search) {  // the tracker's heading: no reverse, no search
-    setup.local = true;
-    setup.rotations.resize(1);
-    setup.searched = 1;
-  }
+  setup.resizes = Resizes(hypotheses, setup.level->index.resolution_m(),
+                          std::max(gray.cols, gray.rows), options);
+  SetRotations(detector->RotationInvariant() && retriever->RotationInvariant(), frame, map_up_deg,
+               options, &setup);
   return setup;
 }
 

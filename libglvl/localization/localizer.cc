@@ -190,6 +190,58 @@ FixEvidence Localizer::Impl::Evidence(const FrameSetup& setup, const Attempt& be
   return evidence;
 }
 
+Attempt Localizer::Impl::MatchScales(const FrameSetup& setup, const FrameMeta& meta,
+                                     int* candidates_tried,
+                                     std::vector<Sighting>* sightings) const {
+  Attempt best;
+  std::string first_reason;
+  int failure_inliers = -2;
+  for (double resize : setup.resizes) {
+    int tried = 0;
+    Attempt attempt = MatchScale(setup, resize, meta, &tried);
+    *candidates_tried += tried;
+    sightings->insert(sightings->end(), attempt.sightings.begin(), attempt.sightings.end());
+    if (!attempt.success && attempt.failure_inliers > failure_inliers) {
+      failure_inliers = attempt.failure_inliers;
+      first_reason = attempt.reason;
+    }
+    if (attempt.success &&
+        (!best.success || attempt.homography.num_inliers > best.homography.num_inliers)) {
+      best = std::move(attempt);
+      if (options.early_exit_inliers > 0 &&
+          best.homography.num_inliers >= options.early_exit_inliers) {
+        break;
+      }
+    }
+  }
+  if (!best.success) {
+    best.reason = first_reason.empty() ? "no acceptable homography at any scale" : first_reason;
+  }
+  return best;
+}
+
+namespace {
+
+// Refines *H (frame -> index pixels) on `best`'s inliers, and returns the 68% radius in metres
+// (`res` metres per index pixel) of its covariance propagated to the frame centre
+// (RadialGaussianQuantile: trace = 2 sigma^2 for an isotropic error); without a covariance, of
+// the residual RMS over the inliers' degrees of freedom.
+double RefineAndPropagate(const Attempt& best, const cv::Point2d& centre, double res,
+                          const RefinementOptions& options, cv::Matx33d* H) {
+  const RefinementReport refined =
+      RefineHomography(best.source, best.target, best.homography.inlier_mask, *H, options);
+  if (refined.success) *H = refined.target_from_source;
+  const double radial_68 = RadialGaussianQuantile(kOneSigmaProbability);
+  if (refined.success && refined.has_covariance) {
+    const cv::Matx22d cov = MapPointCovariance(*H, refined.covariance, centre);
+    return radial_68 / std::sqrt(2.0) * std::sqrt(std::max(0.0, cov(0, 0) + cov(1, 1))) * res;
+  }
+  const double rms = refined.success ? refined.final_rms_px : 1.0;
+  return radial_68 * rms * res / std::sqrt(std::max(1, best.homography.num_inliers - 4));
+}
+
+}  // namespace
+
 Fix Localizer::Localize(const cv::Mat& image, const FrameInput& frame) const {
   const Impl& impl = *impl_;
   Timer timer;
@@ -203,52 +255,13 @@ Fix Localizer::Localize(const cv::Mat& image, const FrameInput& frame) const {
   const FrameSetup setup = impl.Setup(image, frame);
   if (!setup.failure.empty()) return fail(setup.failure);
   const cv::Point2d& centre = setup.centre;
-  Attempt best;
-  // Without a fix, the reason of the scale whose best failure had the most inliers (the first
-  // scale's on ties).
-  std::string first_reason;
-  int failure_inliers = -2;
   std::vector<Sighting> sightings;  // of every scale
-  for (double resize : setup.resizes) {
-    int tried = 0;
-    Attempt attempt = impl.MatchScale(setup, resize, frame.meta, &tried);
-    fix.candidates_tried += tried;
-    sightings.insert(sightings.end(), attempt.sightings.begin(), attempt.sightings.end());
-    if (!attempt.success && attempt.failure_inliers > failure_inliers) {
-      failure_inliers = attempt.failure_inliers;
-      first_reason = attempt.reason;
-    }
-    if (attempt.success &&
-        (!best.success || attempt.homography.num_inliers > best.homography.num_inliers)) {
-      best = std::move(attempt);
-      if (impl.options.early_exit_inliers > 0 &&
-          best.homography.num_inliers >= impl.options.early_exit_inliers) {
-        break;
-      }
-    }
-  }
-  if (!best.success) {
-    return fail(first_reason.empty() ? "no acceptable homography at any scale" : first_reason);
-  }
-
-  // Refine on the inliers and propagate the covariance to the frame centre.
-  cv::Matx33d H = best.homography.target_from_source;
-  double s_cov_m = 0;
-  const RefinementReport refined = RefineHomography(
-      best.source, best.target, best.homography.inlier_mask, H, impl.options.refinement);
+  const Attempt best = impl.MatchScales(setup, frame.meta, &fix.candidates_tried, &sightings);
+  if (!best.success) return fail(best.reason);
   const IndexLevel& level = *setup.level;
   const double res = level.index.resolution_m();
-  if (refined.success) H = refined.target_from_source;
-  // The covariance's 68% radius (RadialGaussianQuantile): trace = 2 sigma^2 for an isotropic
-  // error; without a covariance, the residual RMS over the inliers' degrees of freedom.
-  const double radial_68 = RadialGaussianQuantile(kOneSigmaProbability);
-  if (refined.success && refined.has_covariance) {
-    const cv::Matx22d cov = MapPointCovariance(H, refined.covariance, centre);
-    s_cov_m = radial_68 / std::sqrt(2.0) * std::sqrt(std::max(0.0, cov(0, 0) + cov(1, 1))) * res;
-  } else {
-    const double rms = refined.success ? refined.final_rms_px : 1.0;
-    s_cov_m = radial_68 * rms * res / std::sqrt(std::max(1, best.homography.num_inliers - 4));
-  }
+  cv::Matx33d H = best.homography.target_from_source;
+  const double s_cov_m = RefineAndPropagate(best, centre, res, impl.options.refinement, &H);
   const cv::Point2d centre_index = ApplyHomography(H, centre);
   if (!std::isfinite(centre_index.x) || !std::isfinite(centre_index.y)) {
     return fail("the homography sends the frame centre to infinity");

@@ -161,6 +161,12 @@ struct Localizer::Impl {
   // fallback of the one before. Counts the patches matched in *candidates_tried.
   Attempt MatchScale(const FrameSetup& setup, double resize, const FrameMeta& meta,
                      int* candidates_tried) const;
+  // The best attempt over the setup's scales (the most inliers; stops early on a strong one),
+  // with every scale's sightings appended to *sightings and the patches matched counted in
+  // *candidates_tried. Without a success, its reason is the scale's whose best failure had the
+  // most inliers (the first scale's on ties).
+  Attempt MatchScales(const FrameSetup& setup, const FrameMeta& meta, int* candidates_tried,
+                      std::vector<Sighting>* sightings) const;
   // The evidence of the chosen attempt `best`, refined to H (frame -> index pixels), which puts
   // the frame centre at `centre_index` with `frame_mpp` metres per frame pixel, against every fit
   // of the frame (`sightings`).

@@ -80,6 +80,53 @@ void AddMotionBlur(cv::Mat* linear, double length, double angle) {
   cv::filter2D(*linear, *linear, -1, kernel, cv::Point(-1, -1), 0, cv::BORDER_REFLECT);
 }
 
+// Darkens the corners of a linear-light image: the gain falls from 1 at the centre to
+// 1 - amount at the corners (1 - amount r^2 (2 - r^2), r the normalised radius).
+void AddVignetting(cv::Mat* linear, double amount) {
+  cv::Mat falloff(linear->size(), CV_32FC3);
+  const double cx = (linear->cols - 1) / 2.0, cy = (linear->rows - 1) / 2.0;
+  const double r2_max = cx * cx + cy * cy;
+  for (int y = 0; y < linear->rows; ++y) {
+    cv::Vec3f* row = falloff.ptr<cv::Vec3f>(y);
+    for (int x = 0; x < linear->cols; ++x) {
+      const double r2 = ((x - cx) * (x - cx) + (y - cy) * (y - cy)) / r2_max;
+      const float gain = static_cast<float>(1 - amount * r2 * (2 - r2));
+      row[x] = cv::Vec3f(gain, gain, gain);
+    }
+  }
+  cv::multiply(*linear, falloff, *linear);
+}
+
+// Read noise (noise_sigma, in 8-bit levels) and shot noise (variance shot_noise per level of
+// signal), in linear light.
+void AddSensorNoise(cv::Mat* linear, const ImagingOptions& o, cv::RNG& rng) {
+  cv::Mat normal(linear->size(), CV_32FC3);
+  rng.fill(normal, cv::RNG::NORMAL, 0, 1);
+  const float read2 = static_cast<float>(o.noise_sigma * o.noise_sigma);
+  const float shot = static_cast<float>(o.shot_noise);
+  for (int y = 0; y < linear->rows; ++y) {
+    float* value = linear->ptr<float>(y);
+    const float* n = normal.ptr<float>(y);
+    for (int x = 0; x < linear->cols * 3; ++x) {
+      const float levels = std::max(0.0f, value[x]) * 255;
+      value[x] += std::sqrt(read2 + shot * levels) * n[x] / 255;
+    }
+  }
+}
+
+// Scales each pixel's colour away from (or towards) its luma by `saturation`.
+void Saturate(cv::Mat* image, double saturation) {
+  for (int y = 0; y < image->rows; ++y) {
+    cv::Vec3f* row = image->ptr<cv::Vec3f>(y);
+    for (int x = 0; x < image->cols; ++x) {
+      const float luma = 0.114f * row[x][0] + 0.587f * row[x][1] + 0.299f * row[x][2];
+      for (int c = 0; c < 3; ++c) {
+        row[x][c] = luma + (row[x][c] - luma) * static_cast<float>(saturation);
+      }
+    }
+  }
+}
+
 }  // namespace
 
 cv::Mat ApplyImaging(const cv::Mat& image, const ImagingOptions& o, cv::RNG& rng) {
@@ -114,20 +161,7 @@ cv::Mat ApplyImaging(const cv::Mat& image, const ImagingOptions& o, cv::RNG& rng
     const double angle = motion_rng.uniform(0.0, CV_PI);
     if (length > 0.5) AddMotionBlur(&linear, length, angle);
   }
-  if (o.vignetting > 0) {
-    cv::Mat falloff(linear.size(), CV_32FC3);
-    const double cx = (linear.cols - 1) / 2.0, cy = (linear.rows - 1) / 2.0;
-    const double r2_max = cx * cx + cy * cy;
-    for (int y = 0; y < linear.rows; ++y) {
-      cv::Vec3f* row = falloff.ptr<cv::Vec3f>(y);
-      for (int x = 0; x < linear.cols; ++x) {
-        const double r2 = ((x - cx) * (x - cx) + (y - cy) * (y - cy)) / r2_max;
-        const float gain = static_cast<float>(1 - o.vignetting * r2 * (2 - r2));
-        row[x] = cv::Vec3f(gain, gain, gain);
-      }
-    }
-    cv::multiply(linear, falloff, linear);
-  }
+  if (o.vignetting > 0) AddVignetting(&linear, o.vignetting);
 
   // Sensor.
   const double exposure = std::pow(2.0, Symmetric(exposure_rng, o.exposure_ev));
@@ -136,20 +170,7 @@ cv::Mat ApplyImaging(const cv::Mat& image, const ImagingOptions& o, cv::RNG& rng
   if (exposure != 1 || red != 1 || blue != 1) {
     cv::multiply(linear, cv::Scalar(exposure * blue, exposure, exposure * red), linear);
   }
-  if (o.noise_sigma > 0 || o.shot_noise > 0) {
-    cv::Mat normal(linear.size(), CV_32FC3);
-    noise_rng.fill(normal, cv::RNG::NORMAL, 0, 1);
-    const float read2 = static_cast<float>(o.noise_sigma * o.noise_sigma);
-    const float shot = static_cast<float>(o.shot_noise);
-    for (int y = 0; y < linear.rows; ++y) {
-      float* value = linear.ptr<float>(y);
-      const float* n = normal.ptr<float>(y);
-      for (int x = 0; x < linear.cols * 3; ++x) {
-        const float levels = std::max(0.0f, value[x]) * 255;
-        value[x] += std::sqrt(read2 + shot * levels) * n[x] / 255;
-      }
-    }
-  }
+  if (o.noise_sigma > 0 || o.shot_noise > 0) AddSensorNoise(&linear, o, noise_rng);
   cv::max(linear, 0.0, linear);
   cv::min(linear, 1.0, linear);
 
@@ -157,17 +178,7 @@ cv::Mat ApplyImaging(const cv::Mat& image, const ImagingOptions& o, cv::RNG& rng
   const double gamma = o.gamma + Symmetric(tone_rng, o.gamma_jitter);
   const double saturation = o.saturation + Symmetric(tone_rng, o.saturation_jitter);
   cv::pow(linear, 1.0 / (kDisplayGamma * gamma), linear);
-  if (saturation != 1) {
-    for (int y = 0; y < linear.rows; ++y) {
-      cv::Vec3f* row = linear.ptr<cv::Vec3f>(y);
-      for (int x = 0; x < linear.cols; ++x) {
-        const float luma = 0.114f * row[x][0] + 0.587f * row[x][1] + 0.299f * row[x][2];
-        for (int c = 0; c < 3; ++c) {
-          row[x][c] = luma + (row[x][c] - luma) * static_cast<float>(saturation);
-        }
-      }
-    }
-  }
+  if (saturation != 1) Saturate(&linear, saturation);
   cv::Mat out;
   linear.convertTo(out, CV_8UC3, 255.0);
   return out;

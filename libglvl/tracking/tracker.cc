@@ -155,6 +155,16 @@ struct Tracker::Impl {
   bool StartFromPrior(const FrameInput& frame, const cv::Size& size, const cv::Point2d& centre);
   // The frame's search prior: around the track, widening while lost; the frame's own otherwise.
   void SetSearchPrior(FrameMeta* meta) const;
+  // Whether this frame searches the map: at the interval the track's state asks for, or at once
+  // when the track has only a prediction or a prior (`source`).
+  bool SearchDue(const cv::Mat& image, FixSource source) const;
+  // The map search of this frame and its fix weighed against the track (result->map_*).
+  void Search(const cv::Mat& image, const FrameInput& frame, const cv::Point2d& centre,
+              FrameResult* result);
+  // This frame as the odometry's next reference, as the track now stands.
+  void KeepAnchor(const FrameMeta& meta);
+  // result->fix: the track's estimate, or why there is none.
+  void Report(const cv::Point2d& centre, FrameResult* result) const;
   // Steps 3: what the track makes of a map fix; updates the filter and the chain.
   std::string UseMapFix(const Fix& map_fix, const cv::Point2d& centre, FixSource* source);
   // The map fix's homography as the chain's next link: its ground scale replaced by the one the
@@ -341,6 +351,85 @@ void Tracker::Reset() {
   impl_ = std::make_unique<Impl>(impl_->localizer, impl_->options);
 }
 
+bool Tracker::Impl::SearchDue(const cv::Mat& image, FixSource source) const {
+  // A search costs 10-30 times a motion step, and one that fails costs as much: past
+  // search_sigma_m the interval halves rather than searching every frame.
+  // Without a track, every frame is searched over the map (or the prior's widening circle),
+  // but where the map does not match at all each failed search costs a second: after every 8
+  // failures on frames with texture in a row, one frame more is skipped, up to map_interval.
+  const int interval =
+      !Tracked()                          ? 1 + std::min(failed_searches / 8,
+                                                         options.map_interval - 1)
+      : Sigma() > options.search_sigma_m ? (options.map_interval + 1) / 2
+                                          : options.map_interval;
+  return !image.empty() &&
+         (frames_since_search >= interval ||
+          (Tracked() && (source == FixSource::kPredicted || source == FixSource::kPrior)));
+}
+
+void Tracker::Impl::Search(const cv::Mat& image, const FrameInput& frame,
+                           const cv::Point2d& centre, FrameResult* result) {
+  FrameInput input = frame;
+  SetSearchPrior(&input.meta);
+  if (options.local_search && Tracked()) {  // near the track, at the chain's heading
+    input.local_search = true;
+    input.meta.yaw_deg = MapFramePose(localizer.map(), map_from_frame, centre).heading_deg;
+  }
+  result->map_fix = localizer.Localize(image, input);
+  result->map_searched = true;
+  frames_since_search = 0;
+  // The map fix against the track. A frame without features (blank) says nothing of the map:
+  // it resets the count.
+  const bool textured = odometry.last_frame_kept();
+  failed_searches = result->map_fix.success || !textured ? 0 : failed_searches + 1;
+  if (result->map_fix.success) {
+    result->map_status = UseMapFix(result->map_fix, centre, &result->source);
+  } else {
+    result->map_status = result->map_fix.rejected ? result->map_fix.reason
+                                                  : "no fix: " + result->map_fix.reason;
+  }
+}
+
+void Tracker::Impl::KeepAnchor(const FrameMeta& meta) {
+  anchor.valid = true;
+  anchor.index = index;
+  anchor.filter = filter;
+  anchor.map_from_frame = map_from_frame;
+  anchor.distance_m = distance_m;
+  anchor.altitude_m = meta.rel_alt_m;
+  anchor.heading_var = heading_var;
+}
+
+void Tracker::Impl::Report(const cv::Point2d& centre, FrameResult* result) const {
+  Fix& fix = result->fix;
+  if (result->source == FixSource::kMap) fix = result->map_fix;  // its evidence and homography
+  if (Tracked()) {
+    const LatLon position = filter.position();
+    fix.success = true;
+    fix.rejected = false;
+    fix.reason.clear();
+    fix.lat = position.lat;
+    fix.lon = position.lon;
+    fix.heading_deg = MapFramePose(localizer.map(), map_from_frame, centre).heading_deg;
+    fix.sigma_m = Sigma();
+    fix.pl_m = ProtectionLevel(fix.sigma_m, localizer.options().integrity.risk);
+    fix.map_from_frame = map_from_frame;
+    return;
+  }
+  result->source = FixSource::kNone;
+  fix = Fix();
+  if (filter.initialized()) {
+    fix.reason = GLVL_MESSAGE("lost: the track's sigma " << std::lround(Sigma())
+                              << " m exceeds tracking.lost_sigma_m " << options.lost_sigma_m
+                              << " after " << coast_frames << " frames without motion; map: "
+                              << (result->map_fix.reason.empty() ? "no search"
+                                                                 : result->map_fix.reason));
+  } else {
+    fix.reason = result->map_fix.reason;  // no track yet: why the map search found nothing
+  }
+}
+
+
 FrameResult Tracker::Track(const cv::Mat& image, const FrameInput& frame) {
   Impl& impl = *impl_;
   const TrackingOptions& options = impl.options;
@@ -370,87 +459,20 @@ FrameResult Tracker::Track(const cv::Mat& image, const FrameInput& frame) {
   }
   ++impl.frames_since_search;
 
-  // 2. The map search, when the track needs one.
-  // A search costs 10-30 times a motion step, and one that fails costs as much: past
-  // search_sigma_m the interval halves rather than searching every frame.
-  // Without a track, every frame is searched over the map (or the prior's widening circle),
-  // but where the map does not match at all each failed search costs a second: after every 8
-  // failures on frames with texture in a row, one frame more is skipped, up to map_interval.
-  const int interval =
-      !impl.Tracked()                          ? 1 + std::min(impl.failed_searches / 8,
-                                                              options.map_interval - 1)
-      : impl.Sigma() > options.search_sigma_m ? (options.map_interval + 1) / 2
-                                               : options.map_interval;
-  const bool search =
-      !image.empty() && (impl.frames_since_search >= interval ||
-                         (impl.Tracked() && (result.source == FixSource::kPredicted ||
-                                             result.source == FixSource::kPrior)));
-  if (search) {
-    FrameInput input = frame;
-    impl.SetSearchPrior(&input.meta);
-    if (options.local_search && impl.Tracked()) {  // near the track, at the chain's heading
-      input.local_search = true;
-      input.meta.yaw_deg =
-          MapFramePose(impl.localizer.map(), impl.map_from_frame, centre).heading_deg;
-    }
-    result.map_fix = impl.localizer.Localize(image, input);
-    result.map_searched = true;
-    impl.frames_since_search = 0;
-    // 3. The map fix against the track.
-    // A frame without features (blank) says nothing of the map: it resets the count.
-    const bool textured = impl.odometry.last_frame_kept();
-    impl.failed_searches = result.map_fix.success || !textured ? 0 : impl.failed_searches + 1;
-    if (result.map_fix.success) {
-      result.map_status = impl.UseMapFix(result.map_fix, centre, &result.source);
-    } else {
-      result.map_status = result.map_fix.rejected ? result.map_fix.reason
-                                                  : "no fix: " + result.map_fix.reason;
-    }
+  // 2. The map search, when the track needs one, and its fix against the track.
+  if (impl.SearchDue(image, result.source)) {
+    impl.Search(image, frame, centre, &result);
   } else {
     result.map_status = "not searched";
   }
   impl.frames_lost = impl.Tracked() ? 0 : impl.frames_lost + 1;
-
-  // The odometry's next reference: this frame, as the track now stands, when it had features.
+  // The odometry's next reference: this frame, when it had features.
   if (!image.empty() && impl.odometry.last_frame_kept() && impl.filter.initialized()) {
-    impl.anchor.valid = true;
-    impl.anchor.index = impl.index;
-    impl.anchor.filter = impl.filter;
-    impl.anchor.map_from_frame = impl.map_from_frame;
-    impl.anchor.distance_m = impl.distance_m;
-    impl.anchor.altitude_m = frame.meta.rel_alt_m;
-    impl.anchor.heading_var = impl.heading_var;
+    impl.KeepAnchor(frame.meta);
   }
-
-  // 4. The report: the track's estimate.
-  Fix& fix = result.fix;
-  if (result.source == FixSource::kMap) fix = result.map_fix;  // its evidence and homography
-  if (impl.Tracked()) {
-    const LatLon position = impl.filter.position();
-    fix.success = true;
-    fix.rejected = false;
-    fix.reason.clear();
-    fix.lat = position.lat;
-    fix.lon = position.lon;
-    fix.heading_deg = MapFramePose(impl.localizer.map(), impl.map_from_frame, centre).heading_deg;
-    fix.sigma_m = impl.Sigma();
-    fix.pl_m = ProtectionLevel(fix.sigma_m, impl.localizer.options().integrity.risk);
-    fix.map_from_frame = impl.map_from_frame;
-  } else {
-    result.source = FixSource::kNone;
-    fix = Fix();
-    if (impl.filter.initialized()) {
-      fix.reason = GLVL_MESSAGE("lost: the track's sigma " << std::lround(impl.Sigma())
-                                << " m exceeds tracking.lost_sigma_m " << options.lost_sigma_m
-                                << " after " << impl.coast_frames
-                                << " frames without motion; map: "
-                                << (result.map_fix.reason.empty() ? "no search"
-                                                                   : result.map_fix.reason));
-    } else {
-      fix.reason = result.map_fix.reason;  // no track yet: why the map search found nothing
-    }
-  }
-  fix.time_s = timer.Seconds();
+  // 3. The report: the track's estimate.
+  impl.Report(centre, &result);
+  result.fix.time_s = timer.Seconds();
   return result;
 }
 

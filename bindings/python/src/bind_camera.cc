@@ -92,8 +92,10 @@ FrameMeta FrameMetaFromPython(py::handle object) {
   throw py::type_error("frame metadata must be a FrameMeta or a dict, got " +
                        std::string(py::str(py::type::handle_of(object).attr("__name__"))));
 }
+namespace {
 
-void BindCamera(py::module_& m) {
+// Camera: the pinhole model and its file formats.
+void BindCameraModel(py::module_& m) {
   py::class_<Camera>(
       m, "Camera",
       "Pinhole intrinsics with radial distortion (OpenCV's model), for images of "
@@ -155,7 +157,10 @@ void BindCamera(py::module_& m) {
                ", fx=" + Repr(c.fx) + ", fy=" + Repr(c.fy) + ", cx=" + Repr(c.cx) +
                ", cy=" + Repr(c.cy) + ", k1=" + Repr(c.k1) + ", k2=" + Repr(c.k2) + ")";
       });
+}
 
+// FrameMeta: what is known about a frame besides its pixels.
+void BindFrameMeta(py::module_& m) {
   py::class_<FrameMeta>(m, "FrameMeta",
                         "What a flight controller knows about a frame without satellite "
                         "navigation. Every field is optional (None); the localizer uses what is "
@@ -210,7 +215,10 @@ void BindCamera(py::module_& m) {
         }
         return "FrameMeta(" + text + ")";
       });
+}
 
+// Module functions: reading frames, metadata and cameras.
+void BindCameraFunctions(py::module_& m) {
   m.def(
       "read_image_meta",
       [](const std::filesystem::path& path) { return ReadImageMeta(path.string()); }, "path"_a,
@@ -241,6 +249,14 @@ void BindCamera(py::module_& m) {
       "Reads an image file with OpenCV as the glvl-localize tool does: HxWx3 uint8 in BGR order, "
       "or HxW when gray. The array shares the decoded buffer (no copy). RuntimeError when the "
       "file cannot be read.");
+}
+
+}  // namespace
+
+void BindCamera(py::module_& m) {
+  BindCameraModel(m);
+  BindFrameMeta(m);
+  BindCameraFunctions(m);
 }
 
 }  // namespace glvl::python

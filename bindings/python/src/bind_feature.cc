@@ -69,9 +69,8 @@ Features FeaturesOf(const NumpyDescriptors& descriptors) {
   return features;
 }
 
-}  // namespace
-
-void BindFeature(py::module_& m) {
+// Detector.
+void BindDetector(py::module_& m) {
   py::class_<PyDetector>(m, "Detector",
                          "A local-feature detector plugin (glvl.registry.detectors()), created by "
                          "name: Detector.create('sift') or Detector.create({'name': 'orb', "
@@ -123,7 +122,10 @@ void BindFeature(py::module_& m) {
           "float32 (L2) or uint8 (Hamming). The GIL is released while detecting.")
       .def("__repr__",
            [](const PyDetector& d) { return "Detector('" + d.detector->Name() + "')"; });
+}
 
+// Matcher.
+void BindMatcher(py::module_& m) {
   py::class_<PyMatcher>(m, "Matcher",
                         "A descriptor matcher (glvl.registry.matchers()): nearest neighbours with "
                         "Lowe's ratio test and a mutual check. Matcher.create('bruteforce') or "
@@ -169,6 +171,13 @@ void BindFeature(py::module_& m) {
           "Mx2 int32 (query row, train row) and M float32, by increasing distance. ValueError when "
           "the two sides differ in type or width. The GIL is released while matching.")
       .def("__repr__", [](const PyMatcher& mt) { return "Matcher('" + mt.matcher->Name() + "')"; });
+}
+
+}  // namespace
+
+void BindFeature(py::module_& m) {
+  BindDetector(m);
+  BindMatcher(m);
 }
 
 }  // namespace glvl::python

@@ -60,138 +60,9 @@ py::tuple RectTuple(const cv::Rect& rect) {
   return py::make_tuple(rect.x, rect.y, rect.width, rect.height);
 }
 
-}  // namespace
-
-void BindGeoref(py::module_& m) {
-  py::class_<LatLon>(m, "LatLon",
-                     "A WGS 84 position in degrees, with named fields (latitude first is the "
-                     "geodesists' order, longitude first the GIS order). Unpacks as "
-                     "`lat, lon = position`; a (lat, lon) tuple is accepted wherever a LatLon is.")
-      .def(py::init<>())
-      .def(py::init([](double lat, double lon) {
-             return LatLon{lat, lon};
-           }),
-           "lat"_a, "lon"_a)
-      .def(py::init([](const py::tuple& pair) {
-             GLVL_CHECK_ARG(pair.size() == 2,
-                            "a LatLon tuple must be (lat, lon), got " << pair.size() << " items");
-             return LatLon{pair[0].cast<double>(), pair[1].cast<double>()};
-           }),
-           "lat_lon"_a)
-      .def_readwrite("lat", &LatLon::lat, "Degrees north, [-90, 90].")
-      .def_readwrite("lon", &LatLon::lon, "Degrees east, [-180, 180].")
-      .def("__iter__", [](const LatLon& p) { return py::iter(py::make_tuple(p.lat, p.lon)); })
-      .def("__len__", [](const LatLon&) { return 2; })
-      .def("__eq__",
-           [](const LatLon& a, const LatLon& b) { return a.lat == b.lat && a.lon == b.lon; })
-      .def("__repr__", &LatLonRepr);
-  py::implicitly_convertible<py::tuple, LatLon>();
-
-  m.def("geodesic_distance", &GeodesicDistance, "a"_a, "b"_a,
-        "Geodesic distance in metres between two WGS 84 positions (GeographicLib).");
-  m.def("geodesic_azimuth", &GeodesicAzimuth, "a"_a, "b"_a,
-        "Initial azimuth of the geodesic from a to b, degrees clockwise from north, [0, 360).");
-  m.def("geodesic_destination", &GeodesicDestination, "origin"_a, "azimuth_deg"_a, "distance_m"_a,
-        "The point distance_m metres from origin along azimuth_deg.");
-
-  py::class_<LocalEnu>(m, "LocalEnu",
-                       "A local east-north frame tangent to the WGS 84 ellipsoid at `origin`, in "
-                       "metres.")
-      .def(py::init<const LatLon&>(), "origin"_a)
-      .def_property_readonly("origin", &LocalEnu::origin)
-      .def(
-          "forward",
-          [](const LocalEnu& enu, const LatLon& position) {
-            const cv::Point2d en = enu.Forward(position);
-            return py::make_tuple(en.x, en.y);
-          },
-          "position"_a, "(east, north) in metres of a WGS 84 position.")
-      .def(
-          "reverse",
-          [](const LocalEnu& enu, double east, double north) {
-            return enu.Reverse({east, north});
-          },
-          "east"_a, "north"_a, "The WGS 84 position at (east, north) metres.");
-
-  py::class_<GeoBounds>(m, "GeoBounds", "A WGS 84 bounding box in degrees.")
-      .def(py::init<>())
-      .def_readwrite("min_lat", &GeoBounds::min_lat)
-      .def_readwrite("min_lon", &GeoBounds::min_lon)
-      .def_readwrite("max_lat", &GeoBounds::max_lat)
-      .def_readwrite("max_lon", &GeoBounds::max_lon)
-      .def("contains", &GeoBounds::Contains, "position"_a)
-      .def("to_dict",
-           [](const GeoBounds& b) {
-             return py::dict("min_lat"_a = b.min_lat, "min_lon"_a = b.min_lon,
-                             "max_lat"_a = b.max_lat, "max_lon"_a = b.max_lon);
-           })
-      .def("__repr__", [](const GeoBounds& b) {
-        return "GeoBounds(min_lat=" + Repr(b.min_lat) + ", min_lon=" + Repr(b.min_lon) +
-               ", max_lat=" + Repr(b.max_lat) + ", max_lon=" + Repr(b.max_lon) + ")";
-      });
-
-  py::class_<GeoMap>(m, "GeoMap",
-                     "A geo-referenced raster map read through GDAL: a GeoTIFF or any GDAL raster "
-                     "with a geotransform and CRS (or a world file), a VRT, or a tile-set CSV "
-                     "(path ending in .csv). Pixel coordinates use OpenCV's convention: (0, 0) is "
-                     "the centre of the top-left pixel. Reads are windowed, so large maps are read "
-                     "one patch at a time; the GIL is released while GDAL reads.")
-      .def(py::init([](const std::filesystem::path& path, const std::string& crs) {
-             return GeoMap::Open(path.string(), GeoMapOptions{crs});
-           }),
-           "path"_a, "crs"_a = "", ReleaseGil(),
-           "Opens a map. `crs` gives the CRS of a raster that has none (a world file without "
-           ".prj) or overrides it (\"EPSG:32615\", WKT, PROJ). RuntimeError when the file is "
-           "missing or unreadable, ValueError when it is not geo-referenced.")
-      .def_static(
-          "from_tiles",
-          [](const std::filesystem::path& csv_path) {
-            return GeoMap::FromTileCsv(csv_path.string());
-          },
-          "csv_path"_a, ReleaseGil(),
-          "Opens a tile set: a CSV with Filename, Top_left_lat, Top_left_lon, Bottom_right_lat, "
-          "Bottom_right_lon, mosaicked in EPSG:4326; absent tiles are holes (missing_tiles).")
-      .def_static(
-          "from_corners",
-          [](const std::filesystem::path& image_path, const LatLon& lower_left,
-             const LatLon& upper_right) {
-            return GeoMap::FromCorners(image_path.string(), lower_left, upper_right);
-          },
-          "image_path"_a, "lower_left"_a, "upper_right"_a, ReleaseGil(),
-          "Opens a plain image spanning the given WGS 84 corners.")
-      .def_property_readonly("path", &GeoMap::path)
-      .def_property_readonly("width", &GeoMap::width)
-      .def_property_readonly("height", &GeoMap::height)
-      .def_property_readonly("channels", &GeoMap::channels,
-                             "Channels of the patches read_patch returns: 3 (BGR) or 1 (gray).")
-      .def_property_readonly(
-          "crs", [](const GeoMap& map) { return map.crs().Name(); },
-          "The CRS name, e.g. 'WGS 84 / UTM zone 15N'.")
-      .def_property_readonly(
-          "crs_authority", [](const GeoMap& map) { return map.crs().Authority(); },
-          "'EPSG:32615', or '' when OGR finds no authority code.")
-      .def_property_readonly("crs_wkt", [](const GeoMap& map) { return map.crs().Wkt(); })
-      .def_property_readonly(
-          "geo_transform", [](const GeoMap& map) { return map.geo_transform().gdal(); },
-          "GDAL's six geotransform coefficients (GDAL's pixel-corner convention).")
-      .def_property_readonly("resolution", &GeoMap::meters_per_pixel,
-                             "Metres per pixel: the geometric mean of ground_resolution.")
-      .def_property_readonly(
-          "ground_resolution",
-          [](const GeoMap& map) {
-            const cv::Point2d r = map.ground_resolution();
-            return py::make_tuple(r.x, r.y);
-          },
-          "(x, y) ground size of one pixel in metres, at the map centre.")
-      .def_property_readonly(
-          "extent",
-          [](const GeoMap& map) {
-            py::gil_scoped_release release;
-            return map.extent();
-          },
-          "The WGS 84 bounding box of the whole raster (its edges, densified).")
-      .def_property_readonly("tile_count", &GeoMap::tile_count)
-      .def_property_readonly("missing_tiles", &GeoMap::missing_tiles)
+// GeoMap's reads, conversions and writes.
+void DefGeoMapMethods(py::class_<GeoMap>& geo_map) {
+  geo_map
       .def(
           "pixel_to_wgs84",
           [](const GeoMap& map, double x, double y) {
@@ -258,7 +129,147 @@ void BindGeoref(py::module_& m) {
             << " m/px)";
         return out.str();
       });
+}
 
+// Coordinates and geodesy: LatLon, the geodesic functions, LocalEnu, GeoBounds.
+void BindCoordinates(py::module_& m) {
+  py::class_<LatLon>(m, "LatLon",
+                     "A WGS 84 position in degrees, with named fields (latitude first is the "
+                     "geodesists' order, longitude first the GIS order). Unpacks as "
+                     "`lat, lon = position`; a (lat, lon) tuple is accepted wherever a LatLon is.")
+      .def(py::init<>())
+      .def(py::init([](double lat, double lon) {
+             return LatLon{lat, lon};
+           }),
+           "lat"_a, "lon"_a)
+      .def(py::init([](const py::tuple& pair) {
+             GLVL_CHECK_ARG(pair.size() == 2,
+                            "a LatLon tuple must be (lat, lon), got " << pair.size() << " items");
+             return LatLon{pair[0].cast<double>(), pair[1].cast<double>()};
+           }),
+           "lat_lon"_a)
+      .def_readwrite("lat", &LatLon::lat, "Degrees north, [-90, 90].")
+      .def_readwrite("lon", &LatLon::lon, "Degrees east, [-180, 180].")
+      .def("__iter__", [](const LatLon& p) { return py::iter(py::make_tuple(p.lat, p.lon)); })
+      .def("__len__", [](const LatLon&) { return 2; })
+      .def("__eq__",
+           [](const LatLon& a, const LatLon& b) { return a.lat == b.lat && a.lon == b.lon; })
+      .def("__repr__", &LatLonRepr);
+  py::implicitly_convertible<py::tuple, LatLon>();
+
+  m.def("geodesic_distance", &GeodesicDistance, "a"_a, "b"_a,
+        "Geodesic distance in metres between two WGS 84 positions (GeographicLib).");
+  m.def("geodesic_azimuth", &GeodesicAzimuth, "a"_a, "b"_a,
+        "Initial azimuth of the geodesic from a to b, degrees clockwise from north, [0, 360).");
+  m.def("geodesic_destination", &GeodesicDestination, "origin"_a, "azimuth_deg"_a, "distance_m"_a,
+        "The point distance_m metres from origin along azimuth_deg.");
+
+  py::class_<LocalEnu>(m, "LocalEnu",
+                       "A local east-north frame tangent to the WGS 84 ellipsoid at `origin`, in "
+                       "metres.")
+      .def(py::init<const LatLon&>(), "origin"_a)
+      .def_property_readonly("origin", &LocalEnu::origin)
+      .def(
+          "forward",
+          [](const LocalEnu& enu, const LatLon& position) {
+            const cv::Point2d en = enu.Forward(position);
+            return py::make_tuple(en.x, en.y);
+          },
+          "position"_a, "(east, north) in metres of a WGS 84 position.")
+      .def(
+          "reverse",
+          [](const LocalEnu& enu, double east, double north) {
+            return enu.Reverse({east, north});
+          },
+          "east"_a, "north"_a, "The WGS 84 position at (east, north) metres.");
+
+  py::class_<GeoBounds>(m, "GeoBounds", "A WGS 84 bounding box in degrees.")
+      .def(py::init<>())
+      .def_readwrite("min_lat", &GeoBounds::min_lat)
+      .def_readwrite("min_lon", &GeoBounds::min_lon)
+      .def_readwrite("max_lat", &GeoBounds::max_lat)
+      .def_readwrite("max_lon", &GeoBounds::max_lon)
+      .def("contains", &GeoBounds::Contains, "position"_a)
+      .def("to_dict",
+           [](const GeoBounds& b) {
+             return py::dict("min_lat"_a = b.min_lat, "min_lon"_a = b.min_lon,
+                             "max_lat"_a = b.max_lat, "max_lon"_a = b.max_lon);
+           })
+      .def("__repr__", [](const GeoBounds& b) {
+        return "GeoBounds(min_lat=" + Repr(b.min_lat) + ", min_lon=" + Repr(b.min_lon) +
+               ", max_lat=" + Repr(b.max_lat) + ", max_lon=" + Repr(b.max_lon) + ")";
+      });
+}
+
+// GeoMap: a geo-referenced raster.
+void BindGeoMap(py::module_& m) {
+  py::class_<GeoMap> geo_map = py::class_<GeoMap>(m, "GeoMap",
+                     "A geo-referenced raster map read through GDAL: a GeoTIFF or any GDAL raster "
+                     "with a geotransform and CRS (or a world file), a VRT, or a tile-set CSV "
+                     "(path ending in .csv). Pixel coordinates use OpenCV's convention: (0, 0) is "
+                     "the centre of the top-left pixel. Reads are windowed, so large maps are read "
+                     "one patch at a time; the GIL is released while GDAL reads.")
+      .def(py::init([](const std::filesystem::path& path, const std::string& crs) {
+             return GeoMap::Open(path.string(), GeoMapOptions{crs});
+           }),
+           "path"_a, "crs"_a = "", ReleaseGil(),
+           "Opens a map. `crs` gives the CRS of a raster that has none (a world file without "
+           ".prj) or overrides it (\"EPSG:32615\", WKT, PROJ). RuntimeError when the file is "
+           "missing or unreadable, ValueError when it is not geo-referenced.")
+      .def_static(
+          "from_tiles",
+          [](const std::filesystem::path& csv_path) {
+            return GeoMap::FromTileCsv(csv_path.string());
+          },
+          "csv_path"_a, ReleaseGil(),
+          "Opens a tile set: a CSV with Filename, Top_left_lat, Top_left_lon, Bottom_right_lat, "
+          "Bottom_right_lon, mosaicked in EPSG:4326; absent tiles are holes (missing_tiles).")
+      .def_static(
+          "from_corners",
+          [](const std::filesystem::path& image_path, const LatLon& lower_left,
+             const LatLon& upper_right) {
+            return GeoMap::FromCorners(image_path.string(), lower_left, upper_right);
+          },
+          "image_path"_a, "lower_left"_a, "upper_right"_a, ReleaseGil(),
+          "Opens a plain image spanning the given WGS 84 corners.")
+      .def_property_readonly("path", &GeoMap::path)
+      .def_property_readonly("width", &GeoMap::width)
+      .def_property_readonly("height", &GeoMap::height)
+      .def_property_readonly("channels", &GeoMap::channels,
+                             "Channels of the patches read_patch returns: 3 (BGR) or 1 (gray).")
+      .def_property_readonly(
+          "crs", [](const GeoMap& map) { return map.crs().Name(); },
+          "The CRS name, e.g. 'WGS 84 / UTM zone 15N'.")
+      .def_property_readonly(
+          "crs_authority", [](const GeoMap& map) { return map.crs().Authority(); },
+          "'EPSG:32615', or '' when OGR finds no authority code.")
+      .def_property_readonly("crs_wkt", [](const GeoMap& map) { return map.crs().Wkt(); })
+      .def_property_readonly(
+          "geo_transform", [](const GeoMap& map) { return map.geo_transform().gdal(); },
+          "GDAL's six geotransform coefficients (GDAL's pixel-corner convention).")
+      .def_property_readonly("resolution", &GeoMap::meters_per_pixel,
+                             "Metres per pixel: the geometric mean of ground_resolution.")
+      .def_property_readonly(
+          "ground_resolution",
+          [](const GeoMap& map) {
+            const cv::Point2d r = map.ground_resolution();
+            return py::make_tuple(r.x, r.y);
+          },
+          "(x, y) ground size of one pixel in metres, at the map centre.")
+      .def_property_readonly(
+          "extent",
+          [](const GeoMap& map) {
+            py::gil_scoped_release release;
+            return map.extent();
+          },
+          "The WGS 84 bounding box of the whole raster (its edges, densified).")
+      .def_property_readonly("tile_count", &GeoMap::tile_count)
+      .def_property_readonly("missing_tiles", &GeoMap::missing_tiles);
+  DefGeoMapMethods(geo_map);
+}
+
+// Tiling: TilingOptions, Patch and tile_map.
+void BindTiling(py::module_& m) {
   py::class_<TilingOptions>(m, "TilingOptions",
                             "How a map is cut into overlapping square patches. Built from keyword "
                             "arguments or a dict ({'size': 150, 'stride': 75, 'unit': 'm'}); a "
@@ -333,6 +344,14 @@ void BindGeoref(py::module_& m) {
       "map"_a, "options"_a = py::none(),
       "Cuts a map into overlapping patches (the unit of retrieval); the last row and column "
       "end on the map's edge.");
+}
+
+}  // namespace
+
+void BindGeoref(py::module_& m) {
+  BindCoordinates(m);
+  BindGeoMap(m);
+  BindTiling(m);
 }
 
 }  // namespace glvl::python

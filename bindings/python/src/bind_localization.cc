@@ -207,9 +207,40 @@ py::dict SummaryToDict(const Summary& s) {
                   "mean_time_s"_a = s.mean_time_s, "index_time_s"_a = s.index_time_s);
 }
 
-}  // namespace
+// Localizer's read-only properties: its map, config and index.
+void DefLocalizerProperties(py::class_<Localizer>& localizer) {
+  localizer
+      .def_property_readonly("map", &Localizer::map)
+      .def_property_readonly(
+          "config", [](const Localizer& l) { return DictFromConfig(l.config()); },
+          "The fully resolved config, every default filled in.")
+      .def_property_readonly(
+          "config_yaml", [](const Localizer& l) { return l.config().ToYaml(); },
+          "The same as YAML (what glvl-localize writes to config.yaml).")
+      .def_property_readonly("index_loaded", &Localizer::index_loaded,
+                             "True when the index was loaded from index_path rather than built.")
+      .def_property_readonly("index_rebuild_reason", &Localizer::index_rebuild_reason,
+                             "Why an existing index file was rebuilt and replaced; '' when none "
+                             "was.")
+      .def_property_readonly("index_build_seconds",
+                             [](const Localizer& l) { return l.index().build_seconds(); })
+      .def_property_readonly(
+          "index_resolution_m", [](const Localizer& l) { return l.index().resolution_m(); },
+          "Metres per pixel the map patches were indexed at.")
+      .def_property_readonly(
+          "patches",
+          [](const Localizer& l) {
+            std::vector<Patch> patches;
+            for (const PatchIndex::Entry& entry : l.index().entries()) {
+              patches.push_back(entry.patch);
+            }
+            return patches;
+          },
+          "The indexed patches; Fix.patch indexes this list.");
+}
 
-void BindLocalization(py::module_& m) {
+// FixEvidence and Fix: one frame's answer.
+void BindFix(py::module_& m) {
   py::class_<FixEvidence>(m, "FixEvidence",
                           "What a fix rests on: the measures an integrity check weighs.")
       .def(py::init<>())
@@ -272,7 +303,10 @@ void BindLocalization(py::module_& m) {
       .def_readwrite("time_s", &Fix::time_s, "Wall-clock seconds spent on this frame.")
       .def("to_dict", &FixToDict, "Every field; map_from_frame as three row tuples.")
       .def("__repr__", &FixRepr);
+}
 
+// FrameResult: one frame of localize_many.
+void BindFrameResult(py::module_& m) {
   py::class_<FrameResult>(m, "FrameResult", "One localized frame of localize_many.")
       .def(py::init([](const std::string& frame, const Fix& fix, bool has_truth, double error_m) {
              FrameResult result;
@@ -329,7 +363,10 @@ void BindLocalization(py::module_& m) {
         if (r.has_truth && r.fix.success) text += ", error_m=" + Format("%.3f", r.error_m);
         return text + ")";
       });
+}
 
+// Summary: statistics of scored results.
+void BindSummary(py::module_& m) {
   py::class_<Summary>(m, "Summary", "Summary statistics of scored results (summarize()).")
       .def_readonly("frames", &Summary::frames)
       .def_readonly("localized", &Summary::localized)
@@ -367,8 +404,11 @@ void BindLocalization(py::module_& m) {
                ", localized=" + std::to_string(s.localized) + ", ale_m=" + Format("%.3f", s.ale_m) +
                ")";
       });
+}
 
-  py::class_<Localizer>(m, "Localizer",
+// Localizer: the pipeline for one map.
+void BindLocalizer(py::module_& m) {
+  py::class_<Localizer> localizer = py::class_<Localizer>(m, "Localizer",
                         "The two-stage GLVL pipeline for one map: retrieve -> match -> robust "
                         "homography -> refinement -> georeference -> Fix. Construction builds "
                         "the patch index (or loads it from index_path); the GIL is released "
@@ -435,35 +475,12 @@ void BindLocalization(py::module_& m) {
            "path or {name: FrameMeta}); camera: Camera, dict or file path; truth_csv (a CSV path "
            "or {name: LatLon}) scores the results. With `output`, writes config.yaml, "
            "fixes.csv, track.geojson, track.png and, with truth, summary.json there. "
-           "progress(done, total) is called per frame. Returns the FrameResults in frame order.")
-      .def_property_readonly("map", &Localizer::map)
-      .def_property_readonly(
-          "config", [](const Localizer& l) { return DictFromConfig(l.config()); },
-          "The fully resolved config, every default filled in.")
-      .def_property_readonly(
-          "config_yaml", [](const Localizer& l) { return l.config().ToYaml(); },
-          "The same as YAML (what glvl-localize writes to config.yaml).")
-      .def_property_readonly("index_loaded", &Localizer::index_loaded,
-                             "True when the index was loaded from index_path rather than built.")
-      .def_property_readonly("index_rebuild_reason", &Localizer::index_rebuild_reason,
-                             "Why an existing index file was rebuilt and replaced; '' when none "
-                             "was.")
-      .def_property_readonly("index_build_seconds",
-                             [](const Localizer& l) { return l.index().build_seconds(); })
-      .def_property_readonly(
-          "index_resolution_m", [](const Localizer& l) { return l.index().resolution_m(); },
-          "Metres per pixel the map patches were indexed at.")
-      .def_property_readonly(
-          "patches",
-          [](const Localizer& l) {
-            std::vector<Patch> patches;
-            for (const PatchIndex::Entry& entry : l.index().entries()) {
-              patches.push_back(entry.patch);
-            }
-            return patches;
-          },
-          "The indexed patches; Fix.patch indexes this list.");
+           "progress(done, total) is called per frame. Returns the FrameResults in frame order.");
+  DefLocalizerProperties(localizer);
+}
 
+// Module functions: presets, configs, scoring and the outputs.
+void BindLocalizationFunctions(py::module_& m) {
   m.def(
       "presets",
       []() {
@@ -520,6 +537,16 @@ void BindLocalization(py::module_& m) {
       "path"_a, "map"_a, "results"_a, "truth"_a = std::map<std::string, LatLon>(),
       "max_size"_a = 1200, ReleaseGil(),
       "track.png: the map with the track, 1-sigma circles and the truth.");
+}
+
+}  // namespace
+
+void BindLocalization(py::module_& m) {
+  BindFix(m);
+  BindFrameResult(m);
+  BindSummary(m);
+  BindLocalizer(m);
+  BindLocalizationFunctions(m);
 }
 
 }  // namespace glvl::python

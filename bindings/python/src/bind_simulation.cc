@@ -34,9 +34,8 @@ struct PySimulator {
   std::unique_ptr<FlightSimulator> simulator;
 };
 
-}  // namespace
-
-void BindSimulation(py::module_& m) {
+// Truth and report types: CameraPose, SimulationReport, SimulatedFrame.
+void BindTruth(py::module_& m) {
   py::class_<CameraPose>(m, "CameraPose",
                          "Where a simulated camera is and how it is turned: the WGS 84 ground "
                          "point below it, its height above the flat ground, and yaw (clockwise "
@@ -89,7 +88,10 @@ void BindSimulation(py::module_& m) {
         return "SimulatedFrame('" + f.name + "', centre=LatLon(lat=" + Repr(f.centre.lat) +
                ", lon=" + Repr(f.centre.lon) + "))";
       });
+}
 
+// FlightSimulator.
+void BindSimulator(py::module_& m) {
   py::class_<PySimulator>(m, "FlightSimulator",
                           "A flight over a map, frame by frame in memory: `for frame in "
                           "glvl.FlightSimulator(map, config)`. Same options as simulate(); the "
@@ -130,7 +132,10 @@ void BindSimulation(py::module_& m) {
           "Renders the next frame (the GIL released); StopIteration when flight.frames are done "
           "or the waypoints path ended. RuntimeError when no valid pose was found for too many "
           "path positions.");
+}
 
+// Module functions: presets and one-call simulation.
+void BindSimulationFunctions(py::module_& m) {
   m.def("simulation_presets", &SimulationPresetNames,
         "Names of the simulation presets: 'clean', 'realistic' (the defaults), 'hard'.");
   m.def(
@@ -166,6 +171,14 @@ void BindSimulation(py::module_& m) {
       "'realistic', 'hard'). progress(done, total) is called after each frame. The GIL is "
       "released while it renders. ValueError for a bad config or a map too small for the "
       "footprint, RuntimeError when files cannot be written.");
+}
+
+}  // namespace
+
+void BindSimulation(py::module_& m) {
+  BindTruth(m);
+  BindSimulator(m);
+  BindSimulationFunctions(m);
 }
 
 }  // namespace glvl::python
