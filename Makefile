@@ -17,7 +17,7 @@ PYTHON ?= /usr/bin/python3
 DEBIAN_PACKAGES = cmake ninja-build g++ make pkg-config python3-distributed \
   libopencv-dev libeigen3-dev libceres-dev libgeographiclib-dev libgdal-dev libyaml-cpp-dev \
   libcli11-dev pybind11-dev catch2 python3-dev python3-numpy python3-pytest python3-venv \
-  libmatio-dev python3-opencv python3-yaml
+  libmatio-dev python3-opencv python3-yaml nlohmann-json3-dev
 
 .PHONY: all deps configure build test sanitize fuzz demo bench train-deps train export-xfeat export-lighterglue clean
 

@@ -151,20 +151,16 @@ bool CachedRowMatches(const std::string& path, const std::string& signature) {
   return text.str() == signature;
 }
 
-int Main(int argc, char** argv) {
-  CLI::App app(
-      "glvl-bench: the glvl benchmark suite. Localizes brighton, simulated turku flights and "
-      "cross-date flights (xBD, Joplin) with every preset and a naive OpenCV baseline, scores "
-      "matchers on cross-date pairs (SRIF, Akagi), measures retrieval recall and how time grows "
-      "with the map, and writes RESULTS/<date>.md, <date>.json and plots.",
-      "glvl-bench");
+// The command line: the suite's options, the driver's flags and the child modes' arguments.
+struct CommandLine {
   SuiteOptions options;
-  options.root = GLVL_BENCH_SOURCE_DIR;
-  options.date = Today();
-  bool no_scaling = false;
+  bool no_scaling = false, no_crossdate = false, report_only = false;
   std::string child_row, child_matcher, child_out;
   bool child_prepare = false;
-  bool report_only = false;
+};
+
+void AddOptions(CLI::App& app, CommandLine* cl) {
+  SuiteOptions& options = cl->options;
   app.add_option("--root", options.root, "Repository root (data/brighton)")->capture_default_str();
   app.add_option("--data", options.data,
                  "Shared data folder with turku/ (default ROOT/../shared/data)");
@@ -184,13 +180,12 @@ int Main(int argc, char** argv) {
   app.add_option("--scaling-exhaustive-frames", options.scaling_exhaustive_frames,
                  "Frames of the scaling study's exhaustive rows")
       ->capture_default_str();
-  app.add_flag("--no-scaling", no_scaling, "Skip the scaling study (and its 16x, 64x indexes)");
+  app.add_flag("--no-scaling", cl->no_scaling, "Skip the scaling study (and its 16x, 64x indexes)");
   app.add_flag("--region", options.region,
                "Add the region-scale row: 44 x 44 copies of the 1 m/px map (about 1,000 km2, "
                "sift only; about an hour to build, 3.4 GB of map and 12 GB of index on disk); "
                "run it twice for the memory of a run that loads the index");
-  bool no_crossdate = false;
-  app.add_flag("--no-crossdate", no_crossdate,
+  app.add_flag("--no-crossdate", cl->no_crossdate,
                "Skip the cross-date scenes (xBD, Joplin) and the matcher table (SRIF, Akagi)");
   app.add_option("--crossdate-tile-frames", options.crossdate_tile_frames,
                  "Frames per xBD tile of the cross-date scene")
@@ -208,21 +203,36 @@ int Main(int argc, char** argv) {
   app.add_flag("--reuse", options.reuse,
                "Take every row whose cached result matches (same options and preset) instead of "
                "running it again");
-  app.add_flag("--report-only", report_only,
+  app.add_flag("--report-only", cl->report_only,
                "Write the results from the cached rows and run information of the last run, "
                "running nothing (after editing the closing note, say)");
   app.add_option("--notes", options.notes,
                  "Markdown appended as the closing note (default ROOT/bench/closing_note.md)");
-  app.add_option("--child-row", child_row)->group("");
-  app.add_option("--child-matcher", child_matcher)->group("");
-  app.add_option("--child-out", child_out)->group("");
-  app.add_flag("--child-prepare", child_prepare)->group("");
+  app.add_option("--child-row", cl->child_row)->group("");
+  app.add_option("--child-matcher", cl->child_matcher)->group("");
+  app.add_option("--child-out", cl->child_out)->group("");
+  app.add_flag("--child-prepare", cl->child_prepare)->group("");
   app.footer(
       "Examples:\n"
       "  make bench                               # the whole suite (about 90 min on 2 cores)\n"
       "  build/bench/glvl-bench --quick           # a smaller run for development\n"
       "  build/bench/glvl-bench --only turku-native:sift,turku-native:naive  # rerun rows\n"
       "  build/bench/glvl-bench --only 'scale-64x:sift$'  # that row, not sift-exhaustive\n");
+}
+
+// Parses the command line into *cl and fills the defaults; an exit code when it is done (help,
+// an error), else -1.
+int ParseCommandLine(int argc, char** argv, CommandLine* cl) {
+  CLI::App app(
+      "glvl-bench: the glvl benchmark suite. Localizes brighton, simulated turku flights and "
+      "cross-date flights (xBD, Joplin) with every preset and a naive OpenCV baseline, scores "
+      "matchers on cross-date pairs (SRIF, Akagi), measures retrieval recall and how time grows "
+      "with the map, and writes RESULTS/<date>.md, <date>.json and plots.",
+      "glvl-bench");
+  SuiteOptions& options = cl->options;
+  options.root = GLVL_BENCH_SOURCE_DIR;
+  options.date = Today();
+  AddOptions(app, cl);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -233,8 +243,8 @@ int Main(int argc, char** argv) {
   if (options.work.empty()) options.work = options.root + "/bench/work";
   if (options.results.empty()) options.results = options.root + "/bench/results";
   if (options.notes.empty()) options.notes = options.root + "/bench/closing_note.md";
-  options.scaling = !no_scaling;
-  options.crossdate = !no_crossdate;
+  options.scaling = !cl->no_scaling;
+  options.crossdate = !cl->no_crossdate;
   if (options.quick) {
     if (!app.count("--crossdate-tile-frames")) options.crossdate_tile_frames = 1;
     if (!app.count("--crossdate-frames")) options.crossdate_frames = 10;
@@ -243,34 +253,41 @@ int Main(int argc, char** argv) {
     if (!app.count("--scaling-frames")) options.scaling_frames = 6;
     if (!app.count("--scaling-exhaustive-frames")) options.scaling_exhaustive_frames = 2;
   }
+  return -1;
+}
 
-  // Child modes.
-  if (child_prepare) {
+// A child process's work (preparing the scenes, one row, one matcher row); false when this is
+// the driver.
+bool RunChildMode(const CommandLine& cl) {
+  const SuiteOptions& options = cl.options;
+  if (cl.child_prepare) {
     PrepareScenes(options);
-    return 0;
+    return true;
   }
-  if (!child_row.empty()) {
-    const std::size_t colon = child_row.find(':');
+  if (!cl.child_row.empty()) {
+    const std::size_t colon = cl.child_row.find(':');
     const std::vector<Scene> scenes = Scenes(options);
-    const Scene& scene = FindScene(scenes, child_row.substr(0, colon));
-    const Method method = FindMethod(child_row.substr(colon + 1));
-    RunRow(options, scene, method).Save(child_out);
-    return 0;
+    const Scene& scene = FindScene(scenes, cl.child_row.substr(0, colon));
+    const Method method = FindMethod(cl.child_row.substr(colon + 1));
+    RunRow(options, scene, method).Save(cl.child_out);
+    return true;
   }
-  if (!child_matcher.empty()) {
-    const std::size_t colon = child_matcher.find(':');
+  if (!cl.child_matcher.empty()) {
+    const std::size_t colon = cl.child_matcher.find(':');
     for (const PairSet& set : MatcherPairSets(options)) {
-      if (set.name == child_matcher.substr(0, colon)) {
-        SaveMatcherRow(RunMatcherRow(set, FindMethod(child_matcher.substr(colon + 1))), child_out);
-        return 0;
+      if (set.name == cl.child_matcher.substr(0, colon)) {
+        SaveMatcherRow(RunMatcherRow(set, FindMethod(cl.child_matcher.substr(colon + 1))),
+                       cl.child_out);
+        return true;
       }
     }
-    GLVL_THROW_ARG("unknown pair set in '" << child_matcher << "'");
+    GLVL_THROW_ARG("unknown pair set in '" << cl.child_matcher << "'");
   }
+  return false;
+}
 
-  // The driver.
-  Timer wall;
-  const std::string run_info_path = RowsDir(options) + "/run.yaml";
+// The machine and the commit the run is on.
+RunInfo StartRunInfo(const SuiteOptions& options) {
   RunInfo info;
   info.load_start = LoadAverage();
   info.cpu = CpuModel();
@@ -280,18 +297,12 @@ int Main(int argc, char** argv) {
   if (!Command("git -C '" + options.root + "' status --porcelain -- libglvl plugins").empty()) {
     info.commit += " + uncommitted changes to libglvl or plugins";
   }
-  const std::vector<std::string> args(argv, argv + argc);
-  if (report_only) {
-    options.reuse = true;
-    options.only = {"(none)"};
-  }
-  std::cerr << "glvl-bench: preparing scenes in " << options.work << "\n";
-  if (!report_only && RunChild(args, {"--child-prepare"}, nullptr) != 0) {
-    std::cerr << "glvl-bench: preparing the scenes failed\n";
-    return 1;
-  }
+  return info;
+}
 
-  const std::vector<Scene> scenes = Scenes(options);
+// Every (scene, method) row: run in a child process when selected, else from the cache.
+std::vector<RowResult> RunRows(const SuiteOptions& options, const std::vector<Scene>& scenes,
+                               const std::vector<std::string>& args, int* failures) {
   struct Planned {
     const Scene* scene;
     Method method;
@@ -302,7 +313,6 @@ int Main(int argc, char** argv) {
   }
   fs::create_directories(RowsDir(options));
   std::vector<RowResult> rows;
-  int failures = 0;
   for (std::size_t i = 0; i < plan.size(); ++i) {
     const Scene& scene = *plan[i].scene;
     const Method& method = plan[i].method;
@@ -329,7 +339,7 @@ int Main(int argc, char** argv) {
     const int code = RunChild(args, {"--child-row", id, "--child-out", path}, &peak_rss_mb);
     if (code != 0 || !fs::exists(path)) {
       std::cerr << "glvl-bench: row " << id << " failed (exit code " << code << ")\n";
-      ++failures;
+      ++*failures;
       continue;
     }
     RowResult row = RowResult::Load(path);
@@ -345,10 +355,14 @@ int Main(int argc, char** argv) {
                  row.peak_rss_mb, row.load_after);
     rows.push_back(row);
   }
-  // The matcher table: one child per (pair set, method), cached like the rows.
-  std::vector<PairSet> pair_sets;
+  return rows;
+}
+
+// The matcher table: one child per (pair set, method), cached like the rows.
+std::vector<MatcherRow> RunMatcherRows(const SuiteOptions& options,
+                                       const std::vector<PairSet>& pair_sets,
+                                       const std::vector<std::string>& args, int* failures) {
   std::vector<MatcherRow> matcher_rows;
-  if (options.crossdate) pair_sets = MatcherPairSets(options);
   for (const PairSet& set : pair_sets) {
     for (const Method& method : MatcherMethods()) {
       const std::string id = "matcher-" + set.name + ":" + method.name;
@@ -367,7 +381,7 @@ int Main(int argc, char** argv) {
                    nullptr);
       if (code != 0 || !fs::exists(path)) {
         std::cerr << "glvl-bench: " << id << " failed (exit code " << code << ")\n";
-        ++failures;
+        ++*failures;
         continue;
       }
       std::ofstream(signature_path) << signature;
@@ -380,11 +394,41 @@ int Main(int argc, char** argv) {
       matcher_rows.push_back(row);
     }
   }
+  return matcher_rows;
+}
+
+int Main(int argc, char** argv) {
+  CommandLine cl;
+  if (const int code = ParseCommandLine(argc, argv, &cl); code >= 0) return code;
+  if (RunChildMode(cl)) return 0;
+  SuiteOptions& options = cl.options;
+
+  // The driver.
+  Timer wall;
+  const std::string run_info_path = RowsDir(options) + "/run.yaml";
+  RunInfo info = StartRunInfo(options);
+  const std::vector<std::string> args(argv, argv + argc);
+  if (cl.report_only) {
+    options.reuse = true;
+    options.only = {"(none)"};
+  }
+  std::cerr << "glvl-bench: preparing scenes in " << options.work << "\n";
+  if (!cl.report_only && RunChild(args, {"--child-prepare"}, nullptr) != 0) {
+    std::cerr << "glvl-bench: preparing the scenes failed\n";
+    return 1;
+  }
+  const std::vector<Scene> scenes = Scenes(options);
+  int failures = 0;
+  const std::vector<RowResult> rows = RunRows(options, scenes, args, &failures);
+  std::vector<PairSet> pair_sets;
+  if (options.crossdate) pair_sets = MatcherPairSets(options);
+  const std::vector<MatcherRow> matcher_rows =
+      RunMatcherRows(options, pair_sets, args, &failures);
   info.wall_s = wall.Seconds();
   info.load_end = LoadAverage();
-  if (report_only && fs::exists(run_info_path)) {
+  if (cl.report_only && fs::exists(run_info_path)) {
     info = LoadRunInfo(run_info_path);
-  } else if (!report_only) {
+  } else if (!cl.report_only) {
     SaveRunInfo(info, run_info_path);
   }
   const std::string report = WriteReport(options, info, scenes, rows, pair_sets, matcher_rows);

@@ -7,6 +7,7 @@
 
 #include "bench/bench.h"
 #include "bench/matcher_table.h"
+#include "bench/report_util.h"
 
 namespace glvl::bench {
 
@@ -21,9 +22,6 @@ struct RunInfo {
 };
 
 // Number formatting shared by the report's sections: Fmt(1.234, 1) "1.2", Pct(12.34) "12.3%".
-std::string Fmt(double value, int precision);
-std::string Pct(double value);
-
 // Writes the markdown, JSON and plots into options.results and returns the markdown's path.
 std::string WriteReport(const SuiteOptions& options, const RunInfo& info,
                         const std::vector<Scene>& scenes, const std::vector<RowResult>& rows,

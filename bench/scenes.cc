@@ -507,8 +507,8 @@ void AddSequentialScenes(const SuiteOptions& options, std::vector<Scene>* scenes
   }
 }
 
-std::vector<Scene> Scenes(const SuiteOptions& options) {
-  std::vector<Scene> scenes;
+// brighton (real photos) and the simulated turku scenes, the same-source accuracy scenes.
+void AddAccuracyScenes(const SuiteOptions& options, std::vector<Scene>* scenes) {
   const std::string brighton = options.root + "/data/brighton";
   Scene scene;
   scene.name = "brighton";
@@ -525,7 +525,7 @@ std::vector<Scene> Scenes(const SuiteOptions& options) {
   // truth_centre.csv from the same reconstruction. Its frames' fixes are 2 map pixels off (the
   // relief the orthophoto's surface smooths, its 0.5 m pixels), not the default 4.
   scene.map_accuracy_m = 1.0;
-  scenes.push_back(scene);
+  scenes->push_back(scene);
 
   const std::string sim = options.SimDir();
   scene = Scene();
@@ -542,7 +542,7 @@ std::vector<Scene> Scenes(const SuiteOptions& options) {
   scene.truth = sim + "/turku/truth.csv";
   scene.meta = sim + "/turku/meta.csv";
   scene.camera = sim + "/turku/camera.yaml";
-  scenes.push_back(scene);
+  scenes->push_back(scene);
 
   scene.name = "turku-1m";
   scene.description =
@@ -550,7 +550,7 @@ std::vector<Scene> Scenes(const SuiteOptions& options) {
   scene.map = DegradedMapPath(options);
   scene.map_label = "turku at 1 m/px";
   scene.index_key = "turku-1m";
-  scenes.push_back(scene);
+  scenes->push_back(scene);
 
   scene.name = "turku-hard";
   scene.description =
@@ -563,153 +563,122 @@ std::vector<Scene> Scenes(const SuiteOptions& options) {
   scene.truth = sim + "/turku-hard/truth.csv";
   scene.meta = sim + "/turku-hard/meta.csv";
   scene.camera = sim + "/turku-hard/camera.yaml";
-  scenes.push_back(scene);
+  scenes->push_back(scene);
+}
 
+// The cross-date scenes of the shared data: the xBD tiles (one scene of many maps) and Joplin.
+void AddCrossDateScenes(const SuiteOptions& options, std::vector<Scene>* scenes) {
+  // xBD: each tile a map of its own (pre-fire), searched for frames rendered from its post-fire
+  // image: a frame knows its area to about 460 m, as with a coarse position prior.
+  Scene xbd;
+  xbd.name = "xbd-santa-rosa";
+  xbd.simulated = xbd.cross_date = true;
+  xbd.map_label = "xBD pre-fire tiles";
+  int tiles = 0;
+  std::vector<std::string> skipped;
+  for (const XbdTile& tile : XbdTiles(options)) {
+    ++tiles;
+    const std::string dir = XbdSimDir(options, tile);
+    if (!fs::exists(dir + "/truth.csv") || fs::exists(dir + "/skipped.txt")) {
+      skipped.push_back(tile.name.substr(tile.name.rfind('_') + 1));
+      continue;
+    }
+    Scene part;
+    part.name = tile.name.substr(tile.name.rfind('_') + 1);  // "00000012"
+    part.simulated = part.cross_date = true;
+    part.map = tile.pre;
+    part.map_label = "xBD " + part.name + " pre-fire";
+    part.index_key = "xbd-" + part.name;
+    UseSimulatedFlight(dir, &part);
+    xbd.parts.push_back(part);
+  }
+  if (!xbd.parts.empty()) {
+    xbd.description = GLVL_MESSAGE(
+        "cross-date: frames rendered from the post-fire (Oct 2017) satellite tiles of Santa "
+        "Rosa, searched on the pre-fire ones (May/June 2017, partly another satellite and "
+        "off-nadir angle), each tile its own 460 m map; "
+        << options.crossdate_tile_frames << " frames per tile, 72 m apart, 100-150 m, "
+        << xbd.parts.size() << " of " << tiles << " tiles"
+        << (skipped.empty() ? std::string()
+                            : " (no room for a footprint in the post image of " +
+                                  Join(skipped) + ")")
+        << "; pre/post co-registered to 1-4 m");
+    scenes->push_back(xbd);
+  }
+  if (fs::exists(options.SimDir() + "/joplin/truth.csv")) {
+    Scene scene;
+    scene.name = "joplin";
+    scene.simulated = scene.cross_date = true;
+    scene.targeted = false;
+    scene.description = GLVL_MESSAGE(
+        "cross-date stress case: frames rendered from the aerial image of Joplin after the May "
+        "2011 tornado, searched on the one before (debris, stripped trees, tarps); "
+        << options.crossdate_frames << " frames, 48 m apart, 100-150 m; reported, not targeted");
+    scene.map = JoplinDir(options) + "/joplin_pre.tif";
+    scene.map_label = "Joplin before the tornado";
+    scene.index_key = "joplin";
+    const std::string dir = options.SimDir() + "/joplin";
+    UseSimulatedFlight(dir, &scene);
+    scenes->push_back(scene);
+  }
+}
+
+// The scaling study: turku-1m's frames on mosaics of 1 to ScalingCopies() copies of its map.
+void AddScalingScenes(const SuiteOptions& options, std::vector<Scene>* scenes) {
+  for (int copies : ScalingCopies(options)) {
+    Scene scene = FindScene(*scenes, "turku-1m");  // its frames
+    scene.name = "scale-" + std::to_string(copies) + "x";
+    scene.copies = copies;
+    scene.map = MosaicPath(options, copies);
+    const int n = static_cast<int>(std::lround(std::sqrt(copies)));
+    scene.description = copies == 1 ? "the turku 1 m/px map"
+                                    : GLVL_MESSAGE(n << " x " << n
+                                                     << " mosaic of the 1 m/px map: the "
+                                                        "original and mirrored, rolled, "
+                                                        "graded copies");
+    scene.map_label = GLVL_MESSAGE("turku 1 m/px, " << n << " x " << n << " copies");
+    scene.index_key = copies == 1 ? "turku-1m" : "turku-1m-x" + std::to_string(copies);
+    scenes->push_back(scene);
+  }
+}
+
+std::vector<Scene> Scenes(const SuiteOptions& options) {
+  std::vector<Scene> scenes;
+  AddAccuracyScenes(options, &scenes);
   if (options.crossdate) {
-    // xBD: each tile a map of its own (pre-fire), searched for frames rendered from its post-fire
-    // image: a frame knows its area to about 460 m, as with a coarse position prior.
-    Scene xbd;
-    xbd.name = "xbd-santa-rosa";
-    xbd.simulated = xbd.cross_date = true;
-    xbd.map_label = "xBD pre-fire tiles";
-    int tiles = 0;
-    std::vector<std::string> skipped;
-    for (const XbdTile& tile : XbdTiles(options)) {
-      ++tiles;
-      const std::string dir = XbdSimDir(options, tile);
-      if (!fs::exists(dir + "/truth.csv") || fs::exists(dir + "/skipped.txt")) {
-        skipped.push_back(tile.name.substr(tile.name.rfind('_') + 1));
-        continue;
-      }
-      Scene part;
-      part.name = tile.name.substr(tile.name.rfind('_') + 1);  // "00000012"
-      part.simulated = part.cross_date = true;
-      part.map = tile.pre;
-      part.map_label = "xBD " + part.name + " pre-fire";
-      part.index_key = "xbd-" + part.name;
-      UseSimulatedFlight(dir, &part);
-      xbd.parts.push_back(part);
-    }
-    if (!xbd.parts.empty()) {
-      xbd.description = GLVL_MESSAGE(
-          "cross-date: frames rendered from the post-fire (Oct 2017) satellite tiles of Santa "
-          "Rosa, searched on the pre-fire ones (May/June 2017, partly another satellite and "
-          "off-nadir angle), each tile its own 460 m map; "
-          << options.crossdate_tile_frames << " frames per tile, 72 m apart, 100-150 m, "
-          << xbd.parts.size() << " of " << tiles << " tiles"
-          << (skipped.empty() ? std::string()
-                              : " (no room for a footprint in the post image of " +
-                                    Join(skipped) + ")")
-          << "; pre/post co-registered to 1-4 m");
-      scenes.push_back(xbd);
-    }
-    if (fs::exists(options.SimDir() + "/joplin/truth.csv")) {
-      scene = Scene();
-      scene.name = "joplin";
-      scene.simulated = scene.cross_date = true;
-      scene.targeted = false;
-      scene.description = GLVL_MESSAGE(
-          "cross-date stress case: frames rendered from the aerial image of Joplin after the May "
-          "2011 tornado, searched on the one before (debris, stripped trees, tarps); "
-          << options.crossdate_frames << " frames, 48 m apart, 100-150 m; reported, not targeted");
-      scene.map = JoplinDir(options) + "/joplin_pre.tif";
-      scene.map_label = "Joplin before the tornado";
-      scene.index_key = "joplin";
-      const std::string dir = options.SimDir() + "/joplin";
-      UseSimulatedFlight(dir, &scene);
-      scenes.push_back(scene);
-    }
+    AddCrossDateScenes(options, &scenes);
+    AddSequentialScenes(options, &scenes);
   }
-
-  if (options.crossdate) AddSequentialScenes(options, &scenes);
-
-  if (options.scaling) {
-    for (int copies : ScalingCopies(options)) {
-      scene = scenes[2];  // turku-1m's frames
-      scene.name = "scale-" + std::to_string(copies) + "x";
-      scene.copies = copies;
-      scene.map = MosaicPath(options, copies);
-      const int n = static_cast<int>(std::lround(std::sqrt(copies)));
-      scene.description = copies == 1 ? "the turku 1 m/px map"
-                                      : GLVL_MESSAGE(n << " x " << n
-                                                       << " mosaic of the 1 m/px map: the "
-                                                          "original and mirrored, rolled, "
-                                                          "graded copies");
-      scene.map_label = GLVL_MESSAGE("turku 1 m/px, " << n << " x " << n << " copies");
-      scene.index_key = copies == 1 ? "turku-1m" : "turku-1m-x" + std::to_string(copies);
-      scenes.push_back(scene);
-    }
-  }
+  if (options.scaling) AddScalingScenes(options, &scenes);
   return scenes;
 }
 
 std::vector<Method> Methods() {
-  std::vector<Method> methods;
-  Method method;
-  method.name = method.preset = "sift";
-  methods.push_back(method);
-  method.name = method.preset = "orb";
-  methods.push_back(method);
-  method = Method();
-  method.retrieval = false;
-  method.exhaustive = true;
-  method.name = method.preset = "sift-exhaustive";
-  methods.push_back(method);
-  method.name = method.preset = "orb-exhaustive";
-  methods.push_back(method);
-  method = Method();
-  method.name = "naive-sift";
-  method.naive = true;
-  method.retrieval = false;
-  methods.push_back(method);
-  method.name = "naive-sift-flann";
-  method.flann = true;
-  methods.push_back(method);
-  method = Method();
-  method.name = "sift-no-altitude";
-  method.preset = "sift";
-  method.altitude = false;
-  methods.push_back(method);
-  // The learned plugins (plugins/dnn), as the paper's table: joint and non-joint GLVL encoder,
-  // GLVL retrieval + SIFT, classical retrieval + GLVL matching, XFeat with either retrieval.
-  method = Method();
-  method.learned = true;
-  for (const char* preset : {"dnn-glvl", "dnn-glvl-separate", "dnn-glvl-sift", "dnn-xfeat"}) {
-    method.name = method.preset = preset;
-    methods.push_back(method);
-  }
-  method.name = "vlad-glvl";
-  method.preset = "dnn-glvl";
-  method.overrides = "retriever: {name: vlad, words: 64}\n";
-  methods.push_back(method);
-  method.name = "glvl-xfeat";
-  method.preset = "dnn-xfeat";
-  method.overrides = "retriever: {name: dnn, model: glvl_joint}\n";
-  methods.push_back(method);
-  // XFeat on a finer index (a coarse map enlarged 3x rather than 2x) with the frame smoothed to
-  // match (localizer.frame_blur_px): more accurate, slower; not a preset.
-  method.name = "xfeat-fine";
-  method.preset = "dnn-xfeat";
-  method.overrides = "index: {upsample: 3}\nlocalizer: {frame_blur_px: 1}\n";
-  methods.push_back(method);
-  // XFeat + LightGlue behind the screen (issue 12), and the learned methods without the compass
-  // heading in meta.csv: the rotation search.
-  method = Method();
-  method.learned = true;
-  method.name = method.preset = "xfeat-lightglue";
-  methods.push_back(method);
-  method.heading = false;
-  method.name = "xfeat-lightglue-no-heading";
-  methods.push_back(method);
-  method.name = "dnn-xfeat-no-heading";
-  method.preset = "dnn-xfeat";
-  methods.push_back(method);
-  // Tracking (issue 14): the default preset on the sequential flights, tracked.
-  method = Method();
-  method.name = "xfeat-lightglue-track";
-  method.preset = "xfeat-lightglue";
-  method.learned = method.tracking = true;
-  methods.push_back(method);
+  // Read once: every part of the report asks for them.
+  static const std::vector<Method> methods = [] {
+    Config file = Config::Load(GLVL_BENCH_SOURCE_DIR "/bench/methods.yaml");
+    std::vector<Method> all;
+    for (const std::string& name : file.Keys()) {
+      Config block = file.Block(name);
+      Method method;
+      method.name = name;
+      block.Read("preset", &method.preset);
+      if (block.Has("overrides")) method.overrides = block.Block("overrides").ToYaml();
+      block.Read("learned", &method.learned);
+      block.Read("naive", &method.naive);
+      block.Read("flann", &method.flann);
+      block.Read("altitude", &method.altitude);
+      block.Read("heading", &method.heading);
+      block.Read("retrieval", &method.retrieval);
+      block.Read("exhaustive", &method.exhaustive);
+      block.Read("tracking", &method.tracking);
+      block.CheckNoUnknownKeys();
+      GLVL_CHECK_ARG(method.naive == method.preset.empty(),
+                     block.Where() << ": a method names a preset, or is the naive baseline");
+      all.push_back(method);
+    }
+    return all;
+  }();
   return methods;
 }
 

@@ -86,6 +86,38 @@ TrackingStats Tracking(const Scene& scene, const RowResult& row) {
   return stats;
 }
 
+namespace {
+
+// The cold row (tracking off) of a tracked row's flights: the same scene's row of the method
+// without "-track", or, for the blackout scene, the cold row of the same flights without it.
+const RowResult* ColdRow(const Scene& scene, const RowResult& row,
+                         const std::vector<RowResult>& rows) {
+  const std::string base = row.method.substr(0, row.method.rfind("-track"));
+  const RowResult* cold = nullptr;
+  for (const RowResult& other : rows) {
+    if (other.scene == row.scene && other.method == base) cold = &other;
+  }
+  if (cold == nullptr && scene.blackout_end > 0) {
+    for (const RowResult& other : rows) {
+      if (other.scene + "-blackout" == row.scene && !IsTracked(other)) cold = &other;
+    }
+  }
+  return cold;
+}
+
+// The frames each flight took to be back within 5 m after its blackout: "3, 1, never frames".
+std::string Recovered(const TrackingStats& t) {
+  if (t.recovery_frames.empty()) return "-";
+  std::string recovered;
+  for (int frames : t.recovery_frames) {
+    recovered += (recovered.empty() ? "" : ", ") +
+                 (frames < 0 ? std::string("never") : std::to_string(frames));
+  }
+  return recovered + " frames";
+}
+
+}  // namespace
+
 std::string TrackingSection(const std::vector<Scene>& scenes, const std::vector<RowResult>& rows) {
   std::ostringstream md;
   std::vector<std::string> targets;
@@ -109,32 +141,14 @@ std::string TrackingSection(const std::vector<Scene>& scenes, const std::vector<
     }
     const Scene& scene = FindScene(scenes, row.scene);
     const TrackingStats t = Tracking(scene, row);
-    const RowResult* cold = nullptr;
-    for (const RowResult& other : rows) {
-      const std::string base = row.method.substr(0, row.method.rfind("-track"));
-      if (other.scene == row.scene && other.method == base) cold = &other;
-    }
-    // The cold row of the same flights without the blackout, for the blackout scene.
-    if (cold == nullptr && scene.blackout_end > 0) {
-      for (const RowResult& other : rows) {
-        if (other.scene + "-blackout" == row.scene && !IsTracked(other)) cold = &other;
-      }
-    }
+    const RowResult* cold = ColdRow(scene, row, rows);
     const double cold_fps = cold ? FramesPerSecond(*cold) : 0;
-    std::string recovered = "-";
-    if (!t.recovery_frames.empty()) {
-      recovered.clear();
-      for (int frames : t.recovery_frames) {
-        recovered += (recovered.empty() ? "" : ", ") +
-                     (frames < 0 ? std::string("never") : std::to_string(frames));
-      }
-      recovered += " frames";
-    }
+    const std::string recovered = Recovered(t);
     md << "| " << row.scene << " | " << row.method << " | " << t.frames << " | "
        << Pct(t.within_5m_pct) << " | " << t.matched_flights << " of " << t.flights << ": "
        << Pct(t.matched_within_5m_pct) << " | " << Fmt(t.max_error_m, 1) << " m | " << t.over_10m
-       << " | " << t.false_fixes << " | " << Pct(t.within_sigma_pct) << " | " << t.from_map << " / " << t.from_odometry
-       << " / " << t.from_predicted << " | " << Fmt(t.frames_per_s, 1) << " | "
+       << " | " << t.false_fixes << " | " << Pct(t.within_sigma_pct) << " | " << t.from_map
+       << " / " << t.from_odometry << " / " << t.from_predicted << " | " << Fmt(t.frames_per_s, 1) << " | "
        << (cold ? Fmt(cold_fps, 1) : "-") << " | "
        << (cold && cold_fps > 0 ? Fmt(t.frames_per_s / cold_fps, 1) + "x" : "-") << " | "
        << recovered << " |\n";

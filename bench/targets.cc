@@ -1,0 +1,333 @@
+#include "bench/targets.h"
+
+#include <string>
+#include <vector>
+
+#include "bench/report_util.h"
+#include "libglvl/util/strings.h"
+
+namespace glvl::bench {
+namespace {
+
+std::string Missed(double measured, double target, const std::string& unit, bool upper) {
+  const double by = upper ? measured - target : target - measured;
+  return "missed by " + Fmt(by, unit == "s" ? 3 : 2) + " " + unit + " (" +
+         Fmt(100.0 * by / target, 0) + "% of the target)";
+}
+
+
+std::string Label(const std::string& preset, const std::vector<RowResult>& rows) {
+  std::string label = preset;
+  if (preset == BestPreset(rows)) label += ", best";
+  if (preset == DefaultPreset()) label += ", default";
+  return label;
+}
+
+// The method that runs `preset` without the heading in meta.csv ("<preset>-no-heading"); the
+// preset itself when there is none (a rotation-invariant one: the heading changes nothing).
+std::string NoHeadingMethod(const std::string& preset) {
+  for (const Method& method : Methods()) {
+    if (method.preset == preset && !method.heading && method.overrides.empty()) return method.name;
+  }
+  return preset;
+}
+
+// Frames of `method` over the targeted cross-date scenes: pooled within 5 m, the worst scene,
+// fixes wrong by more than 10 m and the median time per frame.
+std::vector<Target> CrossDateTargets(const std::vector<Scene>& scenes,
+                                     const std::vector<RowResult>& rows,
+                                     const std::string& method, const std::string& label) {
+  int frames = 0, within = 0, wrong = 0;
+  double worst = 101;
+  std::string worst_scene;
+  std::vector<double> times;
+  std::vector<std::string> names;
+  for (const Scene& scene : scenes) {
+    if (!scene.cross_date || !scene.targeted) continue;
+    const RowResult* row = FindRow(rows, scene.name, method);
+    if (!row) continue;
+    names.push_back(scene.name);
+    for (const FrameRecord& r : row->records) {
+      ++frames;
+      within += r.success && r.error_m >= 0 && r.error_m <= 5;
+      wrong += r.success && r.error_m > 10;
+      times.push_back(r.time_s);
+    }
+    if (row->summary.within_5m_pct < worst) {
+      worst = row->summary.within_5m_pct;
+      worst_scene = scene.name;
+    }
+  }
+  std::vector<Target> targets(3);
+  targets[0].what = "cross-date (" + label + "): within 5 m >= 70% of all frames, >= 40% in each "
+                    "scene";
+  targets[1].what = "cross-date (" + label + "): no reported fix wrong by more than 10 m";
+  targets[2].what = "cross-date (" + label + "): median time per frame <= 0.5 s";
+  if (frames == 0) return targets;
+  for (Target& t : targets) t.evaluated = true;
+  std::sort(times.begin(), times.end());
+  const double pct = 100.0 * within / frames;
+  const double median = times[times.size() / 2];
+  targets[0].measured = Pct(pct) + " of " + std::to_string(frames) + " frames (" + Join(names) +
+                        "); worst scene " + worst_scene + " " + Pct(worst);
+  targets[0].met = pct >= 70 && worst >= 40;
+  if (pct < 70) targets[0].note = "missed by " + Fmt(70 - pct, 1) + " points";
+  if (worst < 40) {
+    targets[0].note += (targets[0].note.empty() ? "" : "; ") + worst_scene + " missed by " +
+                       Fmt(40 - worst, 1) + " points";
+  }
+  targets[1].measured = std::to_string(wrong) + " fixes wrong by more than 10 m";
+  targets[1].met = wrong == 0;
+  if (wrong > 0) targets[1].note = std::to_string(wrong) + " such fixes";
+  targets[2].measured = Seconds(median) + " s median over the frames";
+  targets[2].met = median <= 0.5;
+  if (!targets[2].met) targets[2].note = Missed(median, 0.5, "s", true);
+  return targets;
+}
+
+// The same-source scenes: every frame within 5 m with the default preset; turku-native and
+// turku-1m against the paper with each target preset.
+std::vector<Target> SameSourceTargets(const std::vector<RowResult>& rows) {
+  std::vector<Target> targets;
+  for (const char* scene : {"turku-native", "turku-1m", "turku-hard"}) {
+    Target t;
+    t.what = std::string(scene) + " (" + DefaultPreset() + ", default): within 5 m 100%";
+    if (const RowResult* row = FindRow(rows, scene, DefaultPreset())) {
+      t.evaluated = true;
+      t.measured = "within 5 m " + Pct(row->summary.within_5m_pct);
+      t.met = row->summary.within_5m_pct >= 100;
+      if (!t.met) t.note = "missed by " + Fmt(100 - row->summary.within_5m_pct, 1) + " points";
+    }
+    targets.push_back(t);
+  }
+  for (const std::string& preset : TargetPresets(rows)) {
+    Target t;
+    t.what = "turku-native (" + Label(preset, rows) + "): median error <= 0.5 m, within 5 m >= 99%";
+    if (const RowResult* row = FindRow(rows, "turku-native", preset)) {
+      t.evaluated = true;
+      t.measured = "median " + Metres(row->summary.median_m) + " m, within 5 m " +
+                   Pct(row->summary.within_5m_pct);
+      t.met = row->summary.median_m <= 0.5 && row->summary.within_5m_pct >= 99;
+      if (row->summary.median_m > 0.5) t.note += Missed(row->summary.median_m, 0.5, "m", true);
+      if (row->summary.within_5m_pct < 99) {
+        t.note += (t.note.empty() ? "" : "; ") + std::string("within 5 m missed by ") +
+                  Fmt(99 - row->summary.within_5m_pct, 1) + " points";
+      }
+    }
+    targets.push_back(t);
+  }
+  for (const std::string& preset : TargetPresets(rows)) {
+    Target t;
+    t.what = "turku-1m (" + Label(preset, rows) +
+             "): within 5 m >= 90% and ALE <= 2.39 m (the paper's Village)";
+    if (const RowResult* row = FindRow(rows, "turku-1m", preset)) {
+      t.evaluated = true;
+      t.measured = "within 5 m " + Pct(row->summary.within_5m_pct) + ", ALE " +
+                   Metres(row->summary.ale_m) + " m";
+      t.met = row->summary.within_5m_pct >= 90 && row->summary.ale_m <= 2.39;
+      if (row->summary.within_5m_pct < 90) {
+        t.note += "within 5 m missed by " + Fmt(90 - row->summary.within_5m_pct, 1) + " points";
+      }
+      if (row->summary.ale_m > 2.39) {
+        t.note += (t.note.empty() ? "" : "; ") + Missed(row->summary.ale_m, 2.39, "m", true);
+      }
+    }
+    targets.push_back(t);
+  }
+  return targets;
+}
+
+// Against the naive OpenCV baseline, and the time per frame on the paper-size map.
+std::vector<Target> BaselineTargets(const std::vector<RowResult>& rows) {
+  std::vector<Target> targets;
+  for (const char* naive_method : {"naive-sift", "naive-sift-flann"}) {
+    Target t;
+    t.what = std::string("turku-1m: the naive baseline (") + naive_method +
+             ") loses more than half the frames (within 5 m < 50%)";
+    if (const RowResult* row = FindRow(rows, "turku-1m", naive_method)) {
+      t.evaluated = true;
+      t.measured = "naive within 5 m " + Pct(row->summary.within_5m_pct) + ", localized " +
+                   Pct(LocalizedPct(*row));
+      t.met = row->summary.within_5m_pct < 50;
+      if (!t.met) {
+        t.note = "it keeps " + Pct(row->summary.within_5m_pct) + " of the frames within 5 m";
+      }
+    }
+    targets.push_back(t);
+  }
+  for (const std::string& preset : TargetPresets(rows)) {
+    Target t;
+    t.what = "turku-native (" + Label(preset, rows) +
+             "): median time per frame <= 0.2 s, no position prior, paper-size map";
+    if (const RowResult* row = FindRow(rows, "turku-native", preset)) {
+      t.evaluated = true;
+      t.measured = Seconds(row->summary.median_time_s) + " s median (" +
+                   std::to_string(row->map_width) + " x " + std::to_string(row->map_height) +
+                   " px map)";
+      t.met = row->summary.median_time_s <= 0.2;
+      if (!t.met) t.note = Missed(row->summary.median_time_s, 0.2, "s", true);
+    }
+    targets.push_back(t);
+  }
+  for (const std::string& preset : TargetPresets(rows)) {
+    for (const char* naive_method : {"naive-sift", "naive-sift-flann"}) {
+      Target t;
+      t.what = "turku-native (" + Label(preset, rows) + "): >= 5x faster than " + naive_method +
+               " at equal or better accuracy";
+      const RowResult* row = FindRow(rows, "turku-native", preset);
+      const RowResult* naive = FindRow(rows, "turku-native", naive_method);
+      if (row && naive) {
+        t.evaluated = true;
+        const double ratio = naive->summary.median_time_s / row->summary.median_time_s;
+        const bool accurate =
+            row->summary.within_5m_pct >= naive->summary.within_5m_pct &&
+            (naive->summary.localized == 0 || row->summary.median_m <= naive->summary.median_m);
+        t.measured = Fmt(ratio, 1) + "x (" + Seconds(naive->summary.median_time_s) + " s vs " +
+                     Seconds(row->summary.median_time_s) + " s); within 5 m " +
+                     Pct(row->summary.within_5m_pct) + " vs " + Pct(naive->summary.within_5m_pct) +
+                     ", median " + Metres(row->summary.median_m) + " m vs " +
+                     Metres(naive->summary.median_m) + " m";
+        t.met = ratio >= 5 && accurate;
+        if (ratio < 5) t.note = "speed-up missed by " + Fmt(5 - ratio, 1) + "x";
+        if (!accurate) t.note += (t.note.empty() ? "" : "; ") + std::string("less accurate");
+      }
+      targets.push_back(t);
+    }
+  }
+  return targets;
+}
+
+// How the time per frame grows with the map.
+std::vector<Target> ScalingTargets(const std::vector<RowResult>& rows) {
+  std::vector<Target> targets;
+  {
+    Target t;
+    t.what = "scaling (sift): time per frame grows < 2x when the map area grows 16x";
+    const RowResult* one = FindRow(rows, "scale-1x", "sift");
+    const RowResult* sixteen = FindRow(rows, "scale-16x", "sift");
+    if (one && sixteen) {
+      t.evaluated = true;
+      const double growth = sixteen->summary.median_time_s / one->summary.median_time_s;
+      t.measured = Fmt(growth, 2) + "x (" + Seconds(one->summary.median_time_s) + " s -> " +
+                   Seconds(sixteen->summary.median_time_s) + " s)";
+      const RowResult* e1 = FindRow(rows, "scale-1x", "sift-exhaustive");
+      const RowResult* e16 = FindRow(rows, "scale-16x", "sift-exhaustive");
+      if (e1 && e16) {
+        t.measured +=
+            "; exhaustive " + Fmt(e16->summary.median_time_s / e1->summary.median_time_s, 1) + "x";
+      }
+      t.met = growth < 2;
+      if (!t.met) t.note = "missed by " + Fmt(growth - 2, 2) + "x";
+    }
+    targets.push_back(t);
+  }
+  return targets;
+}
+
+// The learned plugins (issue 6), on the turku test region with the map at 1 m/px.
+std::vector<Target> LearnedTargets(const std::vector<RowResult>& rows) {
+  std::vector<Target> targets;
+  {
+    Target t;
+    t.what = "turku-1m: GLVL retrieval (dnn-glvl) recall@1 above the classical retriever's (sift)";
+    const RowResult* glvl = FindRow(rows, "turku-1m", "dnn-glvl");
+    const RowResult* classical = FindRow(rows, "turku-1m", "sift");
+    const RowResult* separate = FindRow(rows, "turku-1m", "dnn-glvl-separate");
+    if (glvl && classical && !glvl->recall.empty() && !classical->recall.empty()) {
+      t.evaluated = true;
+      t.measured = "R@1 " + Pct(glvl->recall[0]) + " vs " + Pct(classical->recall[0]) +
+                   " (dnn-glvl-separate " +
+                   (separate && !separate->recall.empty() ? Pct(separate->recall[0]) : "-") + ")";
+      t.met = glvl->recall[0] > classical->recall[0];
+      if (!t.met)
+        t.note = "missed by " + Fmt(classical->recall[0] - glvl->recall[0], 1) + " points";
+    }
+    targets.push_back(t);
+  }
+  {
+    // The best learned method (Method::learned): the most frames within 5 m, then the lowest
+    // median error.
+    const RowResult* best = nullptr;
+    for (const Method& method : Methods()) {
+      if (!method.learned) continue;
+      const RowResult* row = FindRow(rows, "turku-1m", method.name);
+      if (!row) continue;
+      if (!best || row->summary.within_5m_pct > best->summary.within_5m_pct ||
+          (row->summary.within_5m_pct == best->summary.within_5m_pct &&
+           row->summary.median_m < best->summary.median_m)) {
+        best = row;
+      }
+    }
+    const RowResult* sift = FindRow(rows, "turku-1m", "sift");
+    Target t;
+    t.what = "turku-1m: the best learned method (" + (best ? best->method : std::string("-")) +
+             ") at least as accurate as sift and faster per frame";
+    if (best && sift) {
+      t.evaluated = true;
+      t.measured = "within 5 m " + Pct(best->summary.within_5m_pct) + " vs " +
+                   Pct(sift->summary.within_5m_pct) + ", median " + Metres(best->summary.median_m) +
+                   " m vs " + Metres(sift->summary.median_m) + " m, " +
+                   Seconds(best->summary.median_time_s) + " s vs " +
+                   Seconds(sift->summary.median_time_s) + " s per frame (mean " +
+                   Seconds(best->summary.mean_time_s) + " s vs " +
+                   Seconds(sift->summary.mean_time_s) + " s)";
+      // Equal at the table's precision (1 cm) counts as "as accurate".
+      const bool accurate = best->summary.within_5m_pct >= sift->summary.within_5m_pct &&
+                            best->summary.median_m <= sift->summary.median_m + 0.005;
+      // Faster by the median and by the mean: a lower median alone was a 1% tie (2026-12-15).
+      const bool faster = best->summary.median_time_s < sift->summary.median_time_s &&
+                          best->summary.mean_time_s < sift->summary.mean_time_s;
+      t.met = accurate && faster;
+      if (!accurate) t.note = "less accurate";
+      if (!faster) {
+        t.note += (t.note.empty() ? "" : "; ") + std::string("time ") +
+                  Fmt(best->summary.median_time_s / sift->summary.median_time_s, 2) +
+                  "x sift's by the median, " +
+                  Fmt(best->summary.mean_time_s / sift->summary.mean_time_s, 2) + "x by the mean";
+      }
+    }
+    targets.push_back(t);
+  }
+  return targets;
+}
+
+}  // namespace
+
+std::vector<std::string> TargetPresets(const std::vector<RowResult>& rows) {
+  const std::string best = BestPreset(rows);
+  if (best == DefaultPreset()) return {best};
+  return {best, DefaultPreset()};
+}
+
+std::string BestPreset(const std::vector<RowResult>& rows) {
+  const RowResult* best = nullptr;
+  for (const char* preset : {"sift", "orb", "sift-exhaustive", "orb-exhaustive"}) {
+    const RowResult* row = FindRow(rows, "turku-native", preset);
+    if (!row) continue;
+    if (!best || row->summary.within_5m_pct > best->summary.within_5m_pct ||
+        (row->summary.within_5m_pct == best->summary.within_5m_pct &&
+         row->summary.median_time_s < best->summary.median_time_s)) {
+      best = row;
+    }
+  }
+  return best ? best->method : "sift";
+}
+
+std::vector<Target> Targets(const std::vector<Scene>& scenes, const std::vector<RowResult>& rows) {
+  std::vector<Target> targets;
+  // Cross-date (issue 12), the default preset with the compass heading and without it; the
+  // same-source scenes keep every frame within 5 m with it.
+  for (const std::vector<Target>& group :
+       {CrossDateTargets(scenes, rows, DefaultPreset(), DefaultPreset() + ", default"),
+        CrossDateTargets(scenes, rows, NoHeadingMethod(DefaultPreset()),
+                         NoHeadingMethod(DefaultPreset()) + ", no heading")}) {
+    targets.insert(targets.end(), group.begin(), group.end());
+  }
+  for (const auto& group : {SameSourceTargets(rows), BaselineTargets(rows), ScalingTargets(rows),
+                            LearnedTargets(rows)}) {
+    targets.insert(targets.end(), group.begin(), group.end());
+  }
+  return targets;
+}
+
+}  // namespace glvl::bench
