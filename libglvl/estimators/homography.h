@@ -33,7 +33,9 @@ struct RansacOptions {
   // Upper bound on the number of sampling iterations; > 0.
   int max_iterations = 10000;
   // A model with fewer inliers is a failure ("42 inliers of 300 ..."); >= 4, the minimal sample.
-  int min_inliers = 12;
+  // 10: what the benchmark's presets settled on for RootSIFT and learned features (ORB's asks
+  // for 12).
+  int min_inliers = 10;
   // Seed of the sampler of "magsac" and "usac" (cv::UsacParams::randomGeneratorState): the same
   // inputs and seed give the same result. OpenCV's classic RANSAC always seeds its own generator
   // with a fixed constant, so "ransac" is deterministic and ignores the seed.

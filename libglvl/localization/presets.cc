@@ -1,15 +1,57 @@
 #include "libglvl/localization/presets.h"
 
+#include <string>
+
 #include "libglvl/util/check.h"
 #include "libglvl/util/strings.h"
 
 namespace glvl {
 namespace {
 
+// Each stage's configurations, named as hloc names its extractor and matcher confs; a preset
+// composes one of each (Preset()). Only what differs from the defaults is written; Localizer fills
+// in the rest and a run writes the resolved config beside its outputs.
+namespace detectors {
+constexpr const char* kSift = "{name: sift, max_features: 2500, contrast_threshold: 0.01}";
+constexpr const char* kOrb = "{name: orb, max_features: 2000, fast_threshold: 10}";
+constexpr const char* kXfeat = "{name: dnn, model: xfeat, max_features: 2000}";
+constexpr const char* kGlvlJoint = "{name: dnn, model: glvl_joint, max_features: 2000}";
+constexpr const char* kGlvlSeparate = "{name: dnn, model: glvl_separate, max_features: 2000}";
+}  // namespace detectors
+
+namespace matchers {
+// The ratio test one way: RootSIFT, whose nearest neighbours are distinctive enough.
+constexpr const char* kRatio = "{name: bruteforce, ratio: 0.9, mutual: false}";
+// With the mutual check: binary and learned descriptors, whose nearest neighbours are more
+// ambiguous.
+constexpr const char* kMutualRatio = "{name: bruteforce, ratio: 0.9, mutual: true}";
+constexpr const char* kLightGlue = "{name: lightglue, max_keypoints: 512}";
+}  // namespace matchers
+
+namespace retrievers {
+constexpr const char* kVlad = "{name: vlad, words: 64}";
+constexpr const char* kExhaustive = "{name: exhaustive}";
+constexpr const char* kGlvlJoint = "{name: dnn, model: glvl_joint}";
+constexpr const char* kGlvlSeparate = "{name: dnn, model: glvl_separate}";
+}  // namespace retrievers
+
+// An exhaustive retriever matches every patch.
+constexpr const char* kAllPatches = "localizer: {top_k: 0}\n";
+// ORB's binary descriptors give more chance matches: it asks for more inliers than the default.
+constexpr const char* kOrbInliers = "ransac: {min_inliers: 12}\n";
+// The GLVL heads' keypoints are coarse and their fits have 10-25 inliers whose residuals the
+// RANSAC threshold cuts short, so the covariance understates the error 3-5 times: the uncertainty
+// scale 4.5 puts about two thirds of their simulated fixes within sigma_m
+// (bench/results/2026-12-15.md; 7% with the default 1).
+constexpr const char* kGlvlUncertainty = "localizer: {uncertainty_scale: 4.5}\n";
+
 struct PresetEntry {
   const char* name;
   const char* description;
-  const char* yaml;
+  const char* detector;
+  const char* matcher;
+  const char* retriever;
+  std::string rest = "";  // the other blocks, YAML
 };
 
 // Only what differs from the defaults is written; Localizer fills in the rest and a run writes
@@ -39,68 +81,40 @@ const PresetEntry kPresets[] = {
     {"xfeat-lightglue",
      "XFeat + LightGlue behind a nearest-neighbour screen: robust to a map of another date (the "
      "default)",
-     "detector: {name: dnn, model: xfeat, max_features: 2000}\n"
-     "matcher: {name: lightglue, max_keypoints: 512}\n"
-     "retriever: {name: vlad, words: 64}\n"
+     detectors::kXfeat, matchers::kLightGlue, retrievers::kVlad,
      "index: {upsample: 1, fine_upsample: 2}\n"
      "localizer: {top_k: 10, early_exit_inliers: 40}\n"
-     "screen: {keep: 1, max_features: 1000}\n"
-     "ransac: {min_inliers: 10}\n"},
+     "screen: {keep: 1, max_features: 1000}\n"},
     {"sift", "VLAD retrieval + RootSIFT matching: accurate and fast on a map of the same date",
-     "detector: {name: sift, max_features: 2500, contrast_threshold: 0.01}\n"
-     "matcher: {name: bruteforce, ratio: 0.9, mutual: false}\n"
-     "retriever: {name: vlad, words: 64}\n"
-     "ransac: {min_inliers: 10}\n"},
-    {"orb", "VLAD retrieval + ORB matching: fastest, less accurate",
-     "detector: {name: orb, max_features: 2000, fast_threshold: 10}\n"
-     "matcher: {name: bruteforce, ratio: 0.9, mutual: true}\n"
-     "retriever: {name: vlad, words: 64}\n"
-     "ransac: {min_inliers: 12}\n"},
+     detectors::kSift, matchers::kRatio, retrievers::kVlad},
+    {"orb", "VLAD retrieval + ORB matching: fastest, less accurate", detectors::kOrb,
+     matchers::kMutualRatio, retrievers::kVlad, kOrbInliers},
     {"sift-exhaustive", "no retrieval: every patch matched with RootSIFT (the paper's baseline)",
-     "detector: {name: sift, max_features: 2500, contrast_threshold: 0.01}\n"
-     "matcher: {name: bruteforce, ratio: 0.9, mutual: false}\n"
-     "retriever: {name: exhaustive}\n"
-     "ransac: {min_inliers: 10}\n"
-     "localizer: {top_k: 0}\n"},
-    {"orb-exhaustive", "no retrieval: every patch matched with ORB",
-     "detector: {name: orb, max_features: 2000, fast_threshold: 10}\n"
-     "matcher: {name: bruteforce, ratio: 0.9, mutual: true}\n"
-     "retriever: {name: exhaustive}\n"
-     "ransac: {min_inliers: 12}\n"
-     "localizer: {top_k: 0}\n"},
+     detectors::kSift, matchers::kRatio, retrievers::kExhaustive, kAllPatches},
+    {"orb-exhaustive", "no retrieval: every patch matched with ORB", detectors::kOrb,
+     matchers::kMutualRatio, retrievers::kExhaustive, std::string(kOrbInliers) + kAllPatches},
     // The learned presets (plugins/dnn). They are not rotation invariant: the localizer turns
     // frames north up by their heading, or searches turns (rotation_step_deg). XFeat's VLAD
     // retrieval reuses the XFeat descriptors, as sift's does: the "dnn" retriever over XFeat's map
     // (no global head) localized the same simulated frames but doubles the index's forward passes.
     // The glvl presets need the trained models (plugins/dnn/models/glvl_*.onnx, `make train`);
     // without them a run stops with an error that names the missing file.
-    {"dnn-xfeat", "VLAD retrieval + XFeat matching (learned, pretrained)",
-     "detector: {name: dnn, model: xfeat, max_features: 2000}\n"
-     "matcher: {name: bruteforce, ratio: 0.9, mutual: true}\n"
-     "retriever: {name: vlad, words: 64}\n"
-     "ransac: {min_inliers: 10}\n"},
-    // The GLVL heads' keypoints are coarse and their fits have 10-25 inliers whose residuals the
-    // RANSAC threshold cuts short, so the covariance understates the error 3-5 times: the
-    // uncertainty scale 4.5 puts about two thirds of their simulated fixes within sigma_m
-    // (bench/results/2026-12-15.md; 7% with the default 1).
+    {"dnn-xfeat", "VLAD retrieval + XFeat matching (learned, pretrained)", detectors::kXfeat,
+     matchers::kMutualRatio, retrievers::kVlad},
     {"dnn-glvl", "GLVL encoder, jointly trained: learned retrieval + learned matching",
-     "detector: {name: dnn, model: glvl_joint, max_features: 2000}\n"
-     "matcher: {name: bruteforce, ratio: 0.9, mutual: true}\n"
-     "retriever: {name: dnn, model: glvl_joint}\n"
-     "ransac: {min_inliers: 10}\n"
-     "localizer: {uncertainty_scale: 4.5}\n"},
+     detectors::kGlvlJoint, matchers::kMutualRatio, retrievers::kGlvlJoint, kGlvlUncertainty},
     {"dnn-glvl-separate", "GLVL encoder, non-joint ablation: one encoder per objective",
-     "detector: {name: dnn, model: glvl_separate, max_features: 2000}\n"
-     "matcher: {name: bruteforce, ratio: 0.9, mutual: true}\n"
-     "retriever: {name: dnn, model: glvl_separate}\n"
-     "ransac: {min_inliers: 10}\n"
-     "localizer: {uncertainty_scale: 4.5}\n"},
-    {"dnn-glvl-sift", "GLVL learned retrieval + RootSIFT matching",
-     "detector: {name: sift, max_features: 2500, contrast_threshold: 0.01}\n"
-     "matcher: {name: bruteforce, ratio: 0.9, mutual: false}\n"
-     "retriever: {name: dnn, model: glvl_joint}\n"
-     "ransac: {min_inliers: 10}\n"},
+     detectors::kGlvlSeparate, matchers::kMutualRatio, retrievers::kGlvlSeparate,
+     kGlvlUncertainty},
+    {"dnn-glvl-sift", "GLVL learned retrieval + RootSIFT matching", detectors::kSift,
+     matchers::kRatio, retrievers::kGlvlJoint},
 };
+
+// The preset's config as YAML: its detector, matcher and retriever, then the rest.
+std::string PresetYaml(const PresetEntry& entry) {
+  return std::string("detector: ") + entry.detector + "\nmatcher: " + entry.matcher +
+         "\nretriever: " + entry.retriever + "\n" + entry.rest;
+}
 
 }  // namespace
 
@@ -115,7 +129,7 @@ std::string DefaultPresetName() { return kPresets[0].name; }
 Config Preset(const std::string& name) {
   std::vector<std::string> names;
   for (const PresetEntry& entry : kPresets) {
-    if (name == entry.name) return Config::Parse(entry.yaml, "preset '" + name + "'");
+    if (name == entry.name) return Config::Parse(PresetYaml(entry), "preset '" + name + "'");
     names.push_back(entry.name);
   }
   GLVL_THROW_ARG("unknown preset '" << name << "'; presets: " << Join(names));

@@ -49,7 +49,7 @@ TEST_CASE("EstimateHomography: too few correspondences or inliers fail with a re
   test::Correspondences data = MakeCorrespondences(7, 0.0, 1.0, 1);
   HomographyReport report = EstimateHomography(data.source, data.target, {});
   CHECK_FALSE(report.success);
-  CHECK(report.reason == "only 7 correspondences, need at least 12");
+  CHECK(report.reason == "only 7 correspondences, need at least 10");
   CHECK(report.num_inliers == 0);
   CHECK(report.inlier_mask == std::vector<char>(7, 0));
 
@@ -209,7 +209,7 @@ TEST_CASE("RansacOptions: FromConfig reads fields, writes defaults back, names t
   CHECK(options.seed == 9);
   CHECK(options.confidence == RansacOptions().confidence);
   CHECK(options.max_iterations == RansacOptions().max_iterations);
-  CHECK(block.Require<int>("min_inliers") == 12);  // the default, written back
+  CHECK(block.Require<int>("min_inliers") == 10);  // the default, written back
 
   Config typo = Config::Parse("ransac:\n  treshold_px: 2\n", "run.yaml").Block("ransac");
   GLVL_CHECK_THROWS(RansacOptions::FromConfig(typo), std::invalid_argument,

@@ -2,6 +2,7 @@
 
 #include <stdexcept>
 
+#include "libglvl/estimators/homography.h"
 #include "libglvl/localization/localizer.h"
 #include "libglvl/testing/synthetic_map.h"
 #include "plugins/builtin_plugins.h"
@@ -37,6 +38,23 @@ TEST_CASE("Presets: a user's file overrides its preset key by key", "[localizati
                     "unknown preset 'superglue'; presets: xfeat-lightglue, sift, orb");
   GLVL_CHECK_THROWS(ResolveConfig(Config::Parse("preset: orb\n", "mine.yaml"), "sift"),
                     std::invalid_argument, "mine.yaml: preset = 'orb' but the preset 'sift'");
+}
+
+TEST_CASE("Presets: a detector, a matcher and a retriever each; only ORB's ask for more inliers",
+          "[localization]") {
+  for (const PresetInfo& preset : Presets()) {
+    CAPTURE(preset.name);
+    Config config = Preset(preset.name);
+    for (const char* stage : {"detector", "matcher", "retriever"}) CHECK(config.Has(stage));
+    const bool orb = preset.name.rfind("orb", 0) == 0;
+    REQUIRE(config.Has("ransac") == orb);
+    if (orb) CHECK(config.Block("ransac").Require<int>("min_inliers") == 12);
+    CHECK(config.Has("localizer") == (preset.name.find("exhaustive") != std::string::npos ||
+                                      preset.name == "xfeat-lightglue" ||
+                                      preset.name.rfind("dnn-glvl", 0) == 0 &&
+                                          preset.name != "dnn-glvl-sift"));
+  }
+  CHECK(RansacOptions().min_inliers == 10);  // what the other presets use
 }
 
 }  // namespace
