@@ -9,8 +9,8 @@ pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
 find_package(nlohmann_json 3 REQUIRED)
 
 add_executable(glvl-bench calibration.cc glvl_bench.cc integrity_report.cc matcher_table.cc
-                          naive_baseline.cc plots.cc report.cc report_json.cc report_util.cc
-                          rows.cc scenes.cc targets.cc tracking_report.cc)
+                          methods.cc naive_baseline.cc plots.cc report.cc report_json.cc report_util.cc
+                          rows.cc scene_maps.cc scenes.cc targets.cc tracking_report.cc)
 target_link_libraries(glvl-bench PRIVATE glvl glvl_plugins CLI11::CLI11 PkgConfig::MATIO
                                          nlohmann_json::nlohmann_json)
 # Headers are included as "bench/..." from the repository root; the data paths default to it.

@@ -1,6 +1,6 @@
-// The benchmark's scenes and methods, and their preparation: simulated flights over the turku
-// test region, the turku map degraded to 1 m/px, the mosaics of the scaling study, and the
-// cross-date flights (frames rendered from one date of the shared crossdate pairs, searched on
+// The benchmark's scenes and their preparation: simulated flights over the turku test region
+// (the degraded map and the mosaics of the scaling study: scene_maps.cc), and the cross-date
+// flights (frames rendered from one date of the shared crossdate pairs, searched on
 // the other).
 #include <algorithm>
 #include <array>
@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include "bench/bench.h"
+#include "bench/scene_files.h"
 #include "libglvl/georef/geo_map.h"
 #include "libglvl/georef/geodesy.h"
 #include "libglvl/georef/raster_writer.h"
@@ -27,9 +28,6 @@
 #include "libglvl/util/strings.h"
 
 namespace glvl::bench {
-namespace {
-
-namespace fs = std::filesystem;
 
 std::string TurkuTiles(const SuiteOptions& options) {
   return options.data + "/turku/tiles/map.csv";
@@ -54,6 +52,11 @@ void WriteText(const std::string& path, const std::string& text) {
   out << text;
   GLVL_CHECK_IO(out.good(), "cannot write '" << path << "'");
 }
+
+namespace {
+
+namespace fs = std::filesystem;
+
 
 // The test region: the bounding box of tiles sat_map_00 ... sat_map_05 in map.csv,
 // [min_lat, min_lon, max_lat, max_lon]. The learned-encoder work trains on the other tiles.
@@ -329,99 +332,6 @@ void SimulateSequential(const SuiteOptions& options) {
   }
 }
 
-void WriteDegraded(const SuiteOptions& options) {
-  const std::string path = DegradedMapPath(options);
-  const std::string marker = path + ".txt";
-  MapDegradationOptions degradation;
-  degradation.resolution_m = 1.0;
-  const std::string signature = "turku tiles degraded: resolution_m 1, no blur, no colour grade\n";
-  if (fs::exists(path) && fs::exists(marker) && ReadText(marker) == signature) return;
-  fs::create_directories(fs::path(path).parent_path());
-  std::cerr << "glvl-bench: writing " << path << " (turku map at 1 m/px)\n";
-  WriteDegradedMap(GeoMap::Open(TurkuTiles(options)), degradation, path);
-  WriteText(marker, signature);
-}
-
-// A copy of the map that no rotation-invariant feature confuses with the original: mirrored
-// (a reflection is never a rotation), rolled cyclically by a random offset (so that patches cut
-// different content) and colour graded. Seeded by `seed`.
-void MakeDistinctCopy(const cv::Mat& image, const cv::Mat& mask, std::uint64_t seed,
-                      cv::Mat* copy_image, cv::Mat* copy_mask) {
-  cv::RNG rng(seed);
-  const int flip = rng.uniform(0, 2);  // 0: upside down, 1: left-right
-  cv::Mat flipped, flipped_mask;
-  cv::flip(image, flipped, flip);
-  cv::flip(mask, flipped_mask, flip);
-  const int dx = rng.uniform(0, image.cols), dy = rng.uniform(0, image.rows);
-  const auto roll = [dx, dy](const cv::Mat& in) {
-    cv::Mat out(in.size(), in.type());
-    for (int y = 0; y < in.rows; ++y) {
-      const int sy = (y + dy) % in.rows;
-      for (int x = 0; x < in.cols; ++x) {
-        const int sx = (x + dx) % in.cols;
-        std::memcpy(out.ptr(y, x), in.ptr(sy, sx), in.elemSize());
-      }
-    }
-    return out;
-  };
-  *copy_mask = roll(flipped_mask);
-  cv::Mat rolled = roll(flipped);
-  // Colour grade: per-channel gain, gamma and offset.
-  double gain[3];
-  for (double& g : gain) g = rng.uniform(0.8, 1.2);
-  const double gamma = rng.uniform(0.75, 1.33);
-  const double offset = rng.uniform(-20.0, 20.0);
-  cv::Mat lut(1, 256, CV_8UC3);
-  for (int v = 0; v < 256; ++v) {
-    for (int c = 0; c < 3; ++c) {
-      const double graded = 255.0 * std::pow(v / 255.0, 1.0 / gamma) * gain[c] + offset;
-      lut.at<cv::Vec3b>(0, v)[c] = cv::saturate_cast<uchar>(graded);
-    }
-  }
-  GLVL_CHECK(rolled.type() == CV_8UC3);
-  cv::LUT(rolled, lut, *copy_image);
-}
-
-// The n x n mosaic: the 1 m/px map once, unchanged and with its own georeference, at cell
-// (n / 2, n / 2), and n^2 - 1 distinct copies around it.
-void WriteMosaic(const SuiteOptions& options, int n) {
-  const std::string path = MosaicPath(options, n * n);
-  const std::string marker = path + ".txt";
-  const std::string signature = GLVL_MESSAGE(
-      "mosaic " << n << "x" << n << " of turku-1m.tif; original at cell (" << n / 2 << ", " << n / 2
-                << "); copies mirrored, rolled and graded, seeds 1000 + n * 100 + cell\n");
-  if (fs::exists(path) && fs::exists(marker) && ReadText(marker) == signature) return;
-  std::cerr << "glvl-bench: writing " << path << " (" << n << " x " << n << " copies)\n";
-  const GeoMap map = GeoMap::Open(DegradedMapPath(options));
-  const MapPatch whole = map.Read(cv::Rect(0, 0, map.width(), map.height()));
-  GLVL_CHECK(whole.image.type() == CV_8UC3);
-  const int w = map.width(), h = map.height();
-  cv::Mat image(n * h, n * w, CV_8UC3, cv::Scalar::all(0));
-  cv::Mat mask(n * h, n * w, CV_8UC1, cv::Scalar(0));
-  const int origin_row = n / 2, origin_col = n / 2;
-  for (int row = 0; row < n; ++row) {
-    for (int col = 0; col < n; ++col) {
-      const cv::Rect cell(col * w, row * h, w, h);
-      if (row == origin_row && col == origin_col) {
-        whole.image.copyTo(image(cell));
-        whole.mask.copyTo(mask(cell));
-        continue;
-      }
-      cv::Mat copy_image, copy_mask;
-      MakeDistinctCopy(whole.image, whole.mask, 1000 + n * 100 + row * n + col, &copy_image,
-                       &copy_mask);
-      copy_image.copyTo(image(cell));
-      copy_mask.copyTo(mask(cell));
-    }
-  }
-  std::array<double, 6> g = map.geo_transform().gdal();
-  GLVL_CHECK_ARG(g[2] == 0 && g[4] == 0, path << ": the 1 m/px map is not north-up");
-  g[0] -= origin_col * w * g[1];
-  g[3] -= origin_row * h * g[5];
-  WriteGeoTiff(path, image, GeoTransform::FromGdal(g), map.crs().Wkt(), mask);
-  WriteText(marker, signature);
-}
-
 }  // namespace
 
 std::vector<int> ScalingCopies(const SuiteOptions& options) {
@@ -653,98 +563,11 @@ std::vector<Scene> Scenes(const SuiteOptions& options) {
   return scenes;
 }
 
-std::vector<Method> Methods() {
-  // Read once: every part of the report asks for them.
-  static const std::vector<Method> methods = [] {
-    Config file = Config::Load(GLVL_BENCH_SOURCE_DIR "/bench/methods.yaml");
-    std::vector<Method> all;
-    for (const std::string& name : file.Keys()) {
-      Config block = file.Block(name);
-      Method method;
-      method.name = name;
-      block.Read("preset", &method.preset);
-      if (block.Has("overrides")) method.overrides = block.Block("overrides").ToYaml();
-      block.Read("learned", &method.learned);
-      block.Read("naive", &method.naive);
-      block.Read("flann", &method.flann);
-      block.Read("altitude", &method.altitude);
-      block.Read("heading", &method.heading);
-      block.Read("retrieval", &method.retrieval);
-      block.Read("exhaustive", &method.exhaustive);
-      block.Read("tracking", &method.tracking);
-      block.CheckNoUnknownKeys();
-      GLVL_CHECK_ARG(method.naive == method.preset.empty(),
-                     block.Where() << ": a method names a preset, or is the naive baseline");
-      all.push_back(method);
-    }
-    return all;
-  }();
-  return methods;
-}
-
-Config MethodConfig(const Method& method) {
-  Config config = Preset(method.preset);
-  if (!method.overrides.empty()) {
-    config.Merge(Config::Parse(method.overrides, "glvl-bench method " + method.name));
-  }
-  return config;
-}
-
-std::vector<Method> MethodsFor(const Scene& scene) {
-  std::vector<Method> methods;
-  for (const Method& method : Methods()) {
-    if (scene.sequential) {
-      // Tracked, and cold on the same flights for the speed-up (not on the blackout copy).
-      if (method.tracking ||
-          (method.name == "xfeat-lightglue" && scene.blackout_end == 0)) {
-        methods.push_back(method);
-      }
-    } else if (method.tracking) {
-      continue;  // tracking needs a dense flight
-    } else if (scene.copies > 0) {
-      // Exhaustive search over 1,000 km2 would take an hour a frame.
-      if (method.name == "sift" || (method.name == "sift-exhaustive" && scene.copies <= 64)) {
-        methods.push_back(method);
-      }
-    } else if (scene.cross_date) {
-      // Every preset, with and without a heading for the learned ones, and the naive baseline;
-      // not the non-preset variants of the learned-plugin study.
-      if (method.overrides.empty() && method.name != "sift-no-altitude") {
-        methods.push_back(method);
-      }
-    } else if (method.name == "xfeat-lightglue" || !method.heading) {
-      // The cross-date methods also where the same-source figures must hold (turku, brighton);
-      // without a heading on the 1 m/px map, where the issue measured the rotation search.
-      if (method.heading || scene.name == "turku-1m") methods.push_back(method);
-    } else if (method.name == "sift-no-altitude") {
-      if (scene.name == "turku-native") methods.push_back(method);
-    } else if (method.learned) {
-      // All of them where the issue's targets are (turku-1m) and on the real frames; the two
-      // learned end-to-end methods on the native map.
-      if (scene.name == "turku-1m" || scene.name == "brighton" ||
-          (scene.name == "turku-native" &&
-           (method.name == "dnn-glvl" || method.name == "dnn-xfeat"))) {
-        methods.push_back(method);
-      }
-    } else {
-      methods.push_back(method);
-    }
-  }
-  return methods;
-}
-
 const Scene& FindScene(const std::vector<Scene>& scenes, const std::string& name) {
   for (const Scene& scene : scenes) {
     if (scene.name == name) return scene;
   }
   GLVL_THROW_ARG("unknown scene '" << name << "'");
-}
-
-Method FindMethod(const std::string& name) {
-  for (const Method& method : Methods()) {
-    if (method.name == name) return method;
-  }
-  GLVL_THROW_ARG("unknown method '" << name << "'");
 }
 
 void PrepareScenes(const SuiteOptions& options) {
