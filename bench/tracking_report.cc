@@ -148,7 +148,8 @@ std::string TrackingSection(const std::vector<Scene>& scenes, const std::vector<
        << Pct(t.within_5m_pct) << " | " << t.matched_flights << " of " << t.flights << ": "
        << Pct(t.matched_within_5m_pct) << " | " << Fmt(t.max_error_m, 1) << " m | " << t.over_10m
        << " | " << t.false_fixes << " | " << Pct(t.within_sigma_pct) << " | " << t.from_map
-       << " / " << t.from_odometry << " / " << t.from_predicted << " | " << Fmt(t.frames_per_s, 1) << " | "
+       << " / " << t.from_odometry << " / " << t.from_predicted << " | "
+       << Fmt(t.frames_per_s, 1) << " | "
        << (cold ? Fmt(cold_fps, 1) : "-") << " | "
        << (cold && cold_fps > 0 ? Fmt(t.frames_per_s / cold_fps, 1) + "x" : "-") << " | "
        << recovered << " |\n";
