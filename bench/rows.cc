@@ -80,29 +80,18 @@ struct RowFrame {
   std::string name;
 };
 
-// Localizes `frames` (all of part `part`) with `method` and appends them to `row`, `results` and
-// `alt` (scored against the part's truth and second truth), and the part's map and index figures
-// to the row's. `prefix` goes before each frame's name in the records ("tile/").
-void RunPart(const SuiteOptions& options, const Scene& part, const Method& method,
-             const std::vector<std::string>& frames, const std::string& label,
-             const std::string& prefix, RowResult* row, std::vector<FrameResult>* results,
-             std::vector<FrameResult>* alt) {
-  const GeoMap map = GeoMap::Open(part.map);
-  if (row->map_width == 0) {
-    row->map_width = map.width();
-    row->map_height = map.height();
-  }
-  row->map_area_km2 += map.width() * map.height() * std::pow(map.meters_per_pixel(), 2) / 1e6;
-  const Camera camera = Camera::Load(part.camera);
-  const std::map<std::string, FrameMeta> metas =
-      part.meta.empty() ? std::map<std::string, FrameMeta>() : ReadFrameMetaCsv(part.meta);
-  const std::map<std::string, LatLon> truth = ReadTruthCsv(part.truth);
-  std::map<std::string, LatLon> truth_alt;
-  if (!part.truth_alt.empty()) truth_alt = ReadTruthCsv(part.truth_alt);
-
-  const bool interactive = ProgressBar::IsTerminal(2);
+// What localizes a part's frames: glvl's Localizer, or the naive baseline.
+struct PartLocalizer {
   std::unique_ptr<Localizer> localizer;
   std::unique_ptr<NaiveSiftBaseline> naive;
+};
+
+// The part's localizer for `method`, its index built or loaded; the index's figures added to
+// `row` (`first`: no part before this one).
+PartLocalizer MakePartLocalizer(const SuiteOptions& options, const Scene& part,
+                                const Method& method, const GeoMap& map, const std::string& label,
+                                bool first, RowResult* row) {
+  PartLocalizer made;
   const std::string index_path = options.work + "/index/" + part.index_key + "-" +
                                  (method.overrides.empty() ? method.preset : method.name) + ".idx";
   if (method.naive) {
@@ -111,34 +100,39 @@ void RunPart(const SuiteOptions& options, const Scene& part, const Method& metho
     naive_options.flann = method.flann;
     std::cerr << label << ": SIFT over the whole map at " << naive_options.resolution_m
               << " m/px\n";
-    naive = std::make_unique<NaiveSiftBaseline>(map, naive_options);
-    row->index_build_s += naive->build_seconds();
-    row->map_features += naive->map_features();
-    row->index_resolution_m = naive->resolution_m();
+    made.naive = std::make_unique<NaiveSiftBaseline>(map, naive_options);
+    row->index_build_s += made.naive->build_seconds();
+    row->map_features += made.naive->map_features();
+    row->index_resolution_m = made.naive->resolution_m();
     row->patches += 1;
-  } else {
-    ProgressBar bar(std::cerr, label + " index", interactive);
-    Config config = MethodConfig(method);
-    if (part.map_accuracy_m >= 0) config.Block("map").Set("accuracy_m", part.map_accuracy_m);
-    localizer = std::make_unique<Localizer>(
-        map, config, index_path,
-        [&](std::size_t done, std::size_t total) { bar.Update(done, total); });
-    bar.Finish();
-    const PatchIndex& index = localizer->index();
-    row->index_build_s += index.build_seconds();
-    row->index_loaded = localizer->index_loaded() && (row->index_loaded || results->empty());
-    row->index_file_mb += fs::file_size(index_path) / 1e6;
-    row->index_resolution_m = index.resolution_m();
-    row->uncertainty_scale = localizer->options().uncertainty_scale;
-    row->uncertainty_floor_px = localizer->options().uncertainty_floor_px;
-    for (const PatchIndex::Entry& entry : index.entries()) row->patches += entry.empty ? 0 : 1;
+    return made;
   }
+  ProgressBar bar(std::cerr, label + " index", ProgressBar::IsTerminal(2));
+  Config config = MethodConfig(method);
+  if (part.map_accuracy_m >= 0) config.Block("map").Set("accuracy_m", part.map_accuracy_m);
+  made.localizer = std::make_unique<Localizer>(
+      map, config, index_path,
+      [&](std::size_t done, std::size_t total) { bar.Update(done, total); });
+  bar.Finish();
+  const Localizer& localizer = *made.localizer;
+  const PatchIndex& index = localizer.index();
+  row->index_build_s += index.build_seconds();
+  row->index_loaded = localizer.index_loaded() && (row->index_loaded || first);
+  row->index_file_mb += fs::file_size(index_path) / 1e6;
+  row->index_resolution_m = index.resolution_m();
+  row->uncertainty_scale = localizer.options().uncertainty_scale;
+  row->uncertainty_floor_px = localizer.options().uncertainty_floor_px;
+  for (const PatchIndex::Entry& entry : index.entries()) row->patches += entry.empty ? 0 : 1;
+  return made;
+}
 
-  // The flight as glvl-localize and Python run it (LocalizeFlight), less what the method ignores.
+// The part's frames as a flight, as glvl-localize and Python run it (LocalizeFlight), less what
+// the method ignores.
+Flight PartFlight(const Scene& part, const Method& method, const std::vector<std::string>& frames) {
   Flight flight;
   for (const std::string& name : frames) flight.frames.push_back(part.frames + "/" + name);
-  flight.camera = camera;
-  flight.metas = metas;
+  flight.camera = Camera::Load(part.camera);
+  if (!part.meta.empty()) flight.metas = ReadFrameMetaCsv(part.meta);
   flight.use_altitude = method.altitude;
   flight.use_heading = method.heading;
   if (method.tracking) {
@@ -146,28 +140,41 @@ void RunPart(const SuiteOptions& options, const Scene& part, const Method& metho
     flight.tracking = TrackingOptions::FromConfig(config);
   }
   flight.tracking.enabled = method.tracking;
+  return flight;
+}
 
+// Every frame's fix; a Localizer's results (sources and map fixes) also in *tracked.
+std::vector<Fix> LocalizeFrames(const PartLocalizer& with, const Flight& flight,
+                                const std::vector<std::string>& frames, const std::string& label,
+                                std::vector<FrameResult>* tracked) {
   std::vector<Fix> fixes;
-  std::vector<FrameResult> tracked;  // LocalizeFlight's results (sources and map fixes)
-  ProgressBar bar(std::cerr, label, interactive, "frames");
+  ProgressBar bar(std::cerr, label, ProgressBar::IsTerminal(2), "frames");
   const auto progress = [&](std::size_t done, std::size_t total) {
     bar.Update(done, total, done < total ? frames[done] : std::string());
   };
-  if (naive) {  // not a Localizer: the same frames and inputs, its own Localize()
+  if (with.naive) {  // not a Localizer: the same frames and inputs, its own Localize()
     for (std::size_t i = 0; i < frames.size(); ++i) {
       progress(i, frames.size());
       Fix fix;
       const cv::Mat image = ReadFrameImage(flight.frames[i], &fix.reason);
-      if (!image.empty()) fix = naive->Localize(image, FlightFrame(flight, i));
+      if (!image.empty()) fix = with.naive->Localize(image, FlightFrame(flight, i));
       fixes.push_back(fix);
     }
     progress(frames.size(), frames.size());
   } else {
-    tracked = LocalizeFlight(*localizer, flight, progress);
-    for (const FrameResult& result : tracked) fixes.push_back(result.fix);
+    *tracked = LocalizeFlight(*with.localizer, flight, progress);
+    for (const FrameResult& result : *tracked) fixes.push_back(result.fix);
   }
   bar.Finish();
+  return fixes;
+}
 
+// One record per frame from its fix (and, tracked, its source and map fix's error).
+std::vector<FrameRecord> Records(const std::vector<std::string>& frames,
+                                 const std::vector<Fix>& fixes,
+                                 const std::vector<FrameResult>& tracked,
+                                 const std::map<std::string, LatLon>& truth,
+                                 const Method& method) {
   std::vector<FrameRecord> records;
   for (std::size_t i = 0; i < frames.size(); ++i) {
     FrameRecord record;
@@ -194,8 +201,17 @@ void RunPart(const SuiteOptions& options, const Scene& part, const Method& metho
     }
     records.push_back(record);
   }
-  // Every fit scored, the ones integrity rejected too (what the confidence threshold traded);
-  // the summary then counts the reported fixes only.
+  return records;
+}
+
+// The records' errors against the part's truth (and second truth), every fit scored, the ones
+// integrity rejected too (what the confidence threshold traded); the summary then counts the
+// reported fixes only. Appends the scored results to *results and *alt.
+void ScoreRecords(const std::vector<Fix>& fixes, const std::map<std::string, LatLon>& truth,
+                  const std::map<std::string, LatLon>& truth_alt,
+                  std::vector<FrameRecord>* records_out, RowResult* row,
+                  std::vector<FrameResult>* results, std::vector<FrameResult>* alt) {
+  std::vector<FrameRecord>& records = *records_out;
   std::vector<FrameResult> scored = ToFrameResults(records, fixes);
   for (FrameResult& result : scored) result.fix.success = result.fix.success || result.fix.rejected;
   ScoreResults(truth, &scored);
@@ -214,29 +230,60 @@ void RunPart(const SuiteOptions& options, const Scene& part, const Method& metho
     alt->insert(alt->end(), scored_alt.begin(), scored_alt.end());
   }
   results->insert(results->end(), scored.begin(), scored.end());
+}
 
-  // Retrieval alone: the rank of the first patch whose window holds the frame-centre truth.
-  if (localizer && method.retrieval && method.altitude && !method.tracking) {
-    const int k = RecallK().back();
-    ProgressBar recall_bar(std::cerr, label + " recall", interactive);
-    for (std::size_t i = 0; i < frames.size(); ++i) {
-      recall_bar.Update(i, frames.size());
-      std::string reason;
-      const cv::Mat image = ReadFrameImage(flight.frames[i], &reason);
-      const std::vector<Candidate> candidates =
-          localizer->Retrieve(image, FlightFrame(flight, i), k);
-      const cv::Point2d truth_pixel = map.Wgs84ToPixel(truth.at(frames[i]));
-      int rank = 0;
-      for (std::size_t c = 0; c < candidates.size(); ++c) {
-        if (localizer->index().entries()[candidates[c].patch].patch.Contains(truth_pixel)) {
-          rank = static_cast<int>(c) + 1;
-          break;
-        }
+// Retrieval alone: each record's rank of the first patch whose window holds the frame-centre
+// truth, among the RecallK().back() best.
+void MeasureRecall(const Localizer& localizer, const Flight& flight,
+                   const std::vector<std::string>& frames, const GeoMap& map,
+                   const std::map<std::string, LatLon>& truth, const std::string& label,
+                   std::vector<FrameRecord>* records) {
+  const int k = RecallK().back();
+  ProgressBar recall_bar(std::cerr, label + " recall", ProgressBar::IsTerminal(2));
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    recall_bar.Update(i, frames.size());
+    std::string reason;
+    const cv::Mat image = ReadFrameImage(flight.frames[i], &reason);
+    const std::vector<Candidate> candidates = localizer.Retrieve(image, FlightFrame(flight, i), k);
+    const cv::Point2d truth_pixel = map.Wgs84ToPixel(truth.at(frames[i]));
+    int rank = 0;
+    for (std::size_t c = 0; c < candidates.size(); ++c) {
+      if (localizer.index().entries()[candidates[c].patch].patch.Contains(truth_pixel)) {
+        rank = static_cast<int>(c) + 1;
+        break;
       }
-      records[i].correct_rank = rank;
     }
-    recall_bar.Update(frames.size(), frames.size());
-    recall_bar.Finish();
+    (*records)[i].correct_rank = rank;
+  }
+  recall_bar.Update(frames.size(), frames.size());
+  recall_bar.Finish();
+}
+
+// Localizes `frames` (all of part `part`) with `method` and appends them to `row`, `results` and
+// `alt` (scored against the part's truth and second truth), and the part's map and index figures
+// to the row's. `prefix` goes before each frame's name in the records ("tile/").
+void RunPart(const SuiteOptions& options, const Scene& part, const Method& method,
+             const std::vector<std::string>& frames, const std::string& label,
+             const std::string& prefix, RowResult* row, std::vector<FrameResult>* results,
+             std::vector<FrameResult>* alt) {
+  const GeoMap map = GeoMap::Open(part.map);
+  if (row->map_width == 0) {
+    row->map_width = map.width();
+    row->map_height = map.height();
+  }
+  row->map_area_km2 += map.width() * map.height() * std::pow(map.meters_per_pixel(), 2) / 1e6;
+  const std::map<std::string, LatLon> truth = ReadTruthCsv(part.truth);
+  std::map<std::string, LatLon> truth_alt;
+  if (!part.truth_alt.empty()) truth_alt = ReadTruthCsv(part.truth_alt);
+  const PartLocalizer with =
+      MakePartLocalizer(options, part, method, map, label, results->empty(), row);
+  const Flight flight = PartFlight(part, method, frames);
+  std::vector<FrameResult> tracked;  // LocalizeFlight's results (sources and map fixes)
+  const std::vector<Fix> fixes = LocalizeFrames(with, flight, frames, label, &tracked);
+  std::vector<FrameRecord> records = Records(frames, fixes, tracked, truth, method);
+  ScoreRecords(fixes, truth, truth_alt, &records, row, results, alt);
+  if (with.localizer && method.retrieval && method.altitude && !method.tracking) {
+    MeasureRecall(*with.localizer, flight, frames, map, truth, label, &records);
   }
   for (FrameRecord& record : records) {
     record.frame = prefix + record.frame;
