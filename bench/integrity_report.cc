@@ -110,15 +110,20 @@ IntegrityStats Integrity(const RowResult& row) {
   return s;
 }
 
-std::string IntegritySection(const std::vector<Scene>& scenes,
-                             const std::vector<RowResult>& rows) {
+namespace {
+
+// Per class, over the default preset's rows: fixes, within sigma, false fixes, frames.
+struct ClassTotals {
+  int frames = 0, reported = 0, within_sigma = 0, false_fixes = 0, beyond_pl = 0;
+  double rejected_pct_max = 0;
+};
+
+// One table line per row whose integrity was measured; the default preset's rows summed per
+// scene class into *classes.
+std::string IntegrityRows(const std::vector<Scene>& scenes, const std::vector<RowResult>& rows,
+                          std::map<std::string, ClassTotals>* classes_out) {
   std::ostringstream table;
-  // Per class, over the default preset's rows: fixes, within sigma, false fixes, frames.
-  struct ClassTotals {
-    int frames = 0, reported = 0, within_sigma = 0, false_fixes = 0, beyond_pl = 0;
-    double rejected_pct_max = 0;
-  };
-  std::map<std::string, ClassTotals> classes;
+  std::map<std::string, ClassTotals>& classes = *classes_out;
   for (const RowResult& row : rows) {
     const IntegrityStats s = Integrity(row);
     if (!s.measured) continue;
@@ -138,26 +143,12 @@ std::string IntegritySection(const std::vector<Scene>& scenes,
       c.rejected_pct_max = std::max(c.rejected_pct_max, s.rejected_pct);
     }
   }
-  if (table.str().empty()) return "";
-  const IntegrityOptions defaults;
+  return table.str();
+}
+
+// The default preset per scene class, and the targets over them.
+std::string ClassSection(const std::map<std::string, ClassTotals>& classes) {
   std::ostringstream md;
-  md << "\n## Integrity\n\n"
-     << "Each fit gets a `confidence` (the probability that it is within 5 m, a logistic model of "
-        "its evidence fitted by `bench/fit_confidence.py`); below "
-     << Fmt(defaults.min_confidence, 2)
-     << " it is not reported. `sigma_m` adds the map's accuracy (`map.accuracy_m`: 0 for the "
-        "same-source scenes, whose frames are rendered from the map searched; 1 m for brighton's "
-        "orthophoto of the same flight; otherwise the default, "
-     << Fmt(IntegrityOptions::kDefaultMapAccuracyPx, 0)
-     << " map pixels) to the fit's covariance; `pl_m` is the protection level at risk "
-     << defaults.risk
-     << ". A false fix is a reported one off by more than max(5 m, 3 sigma_m). Brighton is "
-        "judged against `truth_centre.csv`. Fits: frames with a homography that passed the "
-        "plausibility checks, reported or rejected; rejected: the share of frames the confidence "
-        "check turned into a \"no fix\".\n\n"
-     << "| scene | method | frames | fits | reported (availability) | rejected | false fixes | "
-        "within sigma | within pl | max error / pl |\n|---|---|--:|--:|--:|--:|--:|--:|--:|--:|\n"
-     << table.str();
   md << "\nThe default preset (`" << DefaultPresetName()
      << "`, with and without a heading) per scene class:\n\n"
         "| class | frames | fixes | false fixes | within sigma (55-80%) | rows with an error "
@@ -185,7 +176,12 @@ std::string IntegritySection(const std::vector<Scene>& scenes,
      << " points, " << status(lost <= 5) << "; within sigma 55-80% per class: " << bands << ", "
      << status(in_band) << "; no error beyond pl_m: " << beyond_pl << " rows, "
      << status(beyond_pl == 0) << ".\n";
-  // The threshold curve: availability and false-fix rate over every default-preset fit.
+  return md.str();
+}
+
+// Availability and false fixes as integrity.min_confidence moves, over every default-preset fit.
+std::string ThresholdCurve(const std::vector<Scene>& scenes, const std::vector<RowResult>& rows) {
+  std::ostringstream md;
   md << "\nAs the threshold moves (default preset, every scene; availability: reported / "
         "frames; `"
      << "integrity.min_confidence` sets it):\n\n| min_confidence | availability | false fixes | "
@@ -202,6 +198,35 @@ std::string IntegritySection(const std::vector<Scene>& scenes,
        << Pct(k.kept > 0 ? 100.0 * k.false_fixes / k.kept : 0) << " |\n";
   }
   return md.str();
+}
+
+}  // namespace
+
+std::string IntegritySection(const std::vector<Scene>& scenes,
+                             const std::vector<RowResult>& rows) {
+  std::map<std::string, ClassTotals> classes;
+  const std::string table = IntegrityRows(scenes, rows, &classes);
+  if (table.empty()) return "";
+  std::ostringstream md;
+  const IntegrityOptions defaults;
+  md << "\n## Integrity\n\n"
+     << "Each fit gets a `confidence` (the probability that it is within 5 m, a logistic model of "
+        "its evidence fitted by `bench/fit_confidence.py`); below "
+     << Fmt(defaults.min_confidence, 2)
+     << " it is not reported. `sigma_m` adds the map's accuracy (`map.accuracy_m`: 0 for the "
+        "same-source scenes, whose frames are rendered from the map searched; 1 m for brighton's "
+        "orthophoto of the same flight; otherwise the default, "
+     << Fmt(IntegrityOptions::kDefaultMapAccuracyPx, 0)
+     << " map pixels) to the fit's covariance; `pl_m` is the protection level at risk "
+     << defaults.risk
+     << ". A false fix is a reported one off by more than max(5 m, 3 sigma_m). Brighton is "
+        "judged against `truth_centre.csv`. Fits: frames with a homography that passed the "
+        "plausibility checks, reported or rejected; rejected: the share of frames the confidence "
+        "check turned into a \"no fix\".\n\n"
+     << "| scene | method | frames | fits | reported (availability) | rejected | false fixes | "
+        "within sigma | within pl | max error / pl |\n|---|---|--:|--:|--:|--:|--:|--:|--:|--:|\n"
+     << table;
+  return md.str() + ClassSection(classes) + ThresholdCurve(scenes, rows);
 }
 
 void WriteIntegrityPlot(const std::string& path, const std::vector<Scene>& scenes,
