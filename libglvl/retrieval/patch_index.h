@@ -56,7 +56,7 @@ struct IndexOptions {
   // a patch (32 KB: 6 GB at 1000 km2, all of it read per frame); 1024 is 1 KB. A smaller index
   // keeps its descriptors whole. 0: never reduced. Chosen on the 1,000 km2 benchmark row (1,936
   // mirrored copies of one map, PatchDescriptors): 1024 whitened components learned from 4096
-  // patches put the right patch in the top 5 for every frame; 256, learned from 1024, for 75%.
+  // patches put the right patch in the top 5 for every frame; 256 learned from 1024, for 60%.
   // Learning takes about a minute and a half on 2 cores, so maps below 4096 patches (about
   // 25 km2 at 1 m/px) are not reduced.
   int descriptor_dims = 1024;  // >= 0, below reduction_samples
