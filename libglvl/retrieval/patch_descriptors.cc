@@ -187,6 +187,7 @@ void PatchDescriptors::Load(BinaryReader* in, const std::string& path) {
     file_ = std::make_shared<const PositionalFile>(path);
     spans_.assign(patches_, {0, 0});
   }
+  std::size_t described = 0;
   for (std::size_t i = 0; i < patches_; ++i) {
     const std::string where = where_ + ": patch " + std::to_string(i) + "'s global descriptor";
     const std::uintmax_t start = in->Position();
@@ -194,12 +195,18 @@ void PatchDescriptors::Load(BinaryReader* in, const std::string& path) {
     GLVL_CHECK_IO(row.rows() == 0 || (row.rows() == 1 && row.cols() == dims_),
                   where << " is corrupt (" << row.rows() << " x " << row.cols() << ", "
                         << dims_ << " values expected)");
+    described += row.rows() > 0;
     if (!reduced) {
       whole_[i] = std::move(row);
     } else if (row.rows() > 0) {
       spans_[i] = {start, in->Position() - start};  // read again when ranked
     }
   }
+  // Save() writes a length only with a descriptor to measure it by: a length without one would
+  // size the ranking matrix by nothing the file holds.
+  GLVL_CHECK_IO((dims_ > 0) == (described > 0),
+                where_ << ": global descriptors of " << dims_ << " values, but " << described
+                       << " of its " << patches_ << " patches have one; it is corrupt");
   if (!reduced) {
     if (dims_ > 0) Decode();
     return;
