@@ -58,10 +58,8 @@ std::string LocalizationTable(const std::vector<Scene>& scenes,
 std::string Header(const SuiteOptions& options, const RunInfo& info,
                    const std::vector<RowResult>& rows, const std::string& stem_name) {
   std::ostringstream md;
-  double rows_wall_s = 0;
   std::string first_started = "?", last_started = "?";
   for (const RowResult& row : rows) {
-    rows_wall_s += row.wall_s;
     if (row.started.empty()) continue;
     if (first_started == "?" || row.started < first_started) first_started = row.started;
     if (last_started == "?" || row.started > last_started) last_started = row.started;
@@ -70,7 +68,7 @@ std::string Header(const SuiteOptions& options, const RunInfo& info,
      << "Code: commit " << info.commit << ". Machine: " << info.cpu << ", " << info.cores
      << " cores, OpenCV " << info.opencv << ". " << rows.size() << " rows, started between "
      << first_started << " and " << last_started << "; their wall times add up to "
-     << Fmt(rows_wall_s / 60, 1)
+     << Fmt(RowsWallSeconds(rows) / 60, 1)
      << " min (index builds included). Other work on the machine slows the timings: a time "
         "marked + was measured while the load average exceeded "
      << Fmt(kBusyLoad, 1)
@@ -321,14 +319,10 @@ std::string WriteReport(const SuiteOptions& options, const RunInfo& info,
   const std::string stem_name = fs::path(stem).filename().string();
   const std::vector<Target> targets = Targets(scenes, rows);
   const Calibration calibration = Calibrate(scenes, rows);
-  double rows_wall_s = 0;
-  for (const RowResult& row : rows) rows_wall_s += row.wall_s;
   {
     const std::string path = stem + ".json";
     std::ofstream json(path);
-    json << ReportJson(options, info, scenes, rows, targets, matcher_rows, calibration,
-                       rows_wall_s)
-                .dump(2)
+    json << ReportJson(options, info, scenes, rows, targets, matcher_rows, calibration).dump(2)
          << "\n";
     GLVL_CHECK_IO(json.good(), "cannot write '" << path << "'");
   }

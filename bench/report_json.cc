@@ -145,8 +145,7 @@ Json RowJson(const RowResult& row) {
 
 Json ReportJson(const SuiteOptions& options, const RunInfo& info, const std::vector<Scene>& scenes,
                 const std::vector<RowResult>& rows, const std::vector<Target>& targets,
-                const std::vector<MatcherRow>& matcher_rows, const Calibration& calibration,
-                double rows_wall_s) {
+                const std::vector<MatcherRow>& matcher_rows, const Calibration& calibration) {
   Json root = {{"date", options.date},
                {"commit", info.commit},
                {"machine",
@@ -162,7 +161,7 @@ Json ReportJson(const SuiteOptions& options, const RunInfo& info, const std::vec
                  {"scaling_frames", options.scaling_frames},
                  {"scaling_exhaustive_frames", options.scaling_exhaustive_frames}}},
                {"suite_wall_s", Number(info.wall_s)},
-               {"rows_wall_s", Number(rows_wall_s)},
+               {"rows_wall_s", Number(RowsWallSeconds(rows))},
                {"best_preset", BestPreset(rows)}};
   // Each array built whole, then added: ordered_json keeps its keys in a vector, so a reference
   // into it would not survive the next key.

@@ -19,10 +19,9 @@ using Json = nlohmann::ordered_json;
 // One row: its summary, index, machine load, recall, integrity and per-frame records.
 Json RowJson(const RowResult& row);
 
-// The whole run. `rows_wall_s` is the rows' wall times added up.
+// The whole run.
 Json ReportJson(const SuiteOptions& options, const RunInfo& info, const std::vector<Scene>& scenes,
                 const std::vector<RowResult>& rows, const std::vector<Target>& targets,
-                const std::vector<MatcherRow>& matcher_rows, const Calibration& calibration,
-                double rows_wall_s);
+                const std::vector<MatcherRow>& matcher_rows, const Calibration& calibration);
 
 }  // namespace glvl::bench

@@ -46,6 +46,12 @@ double LocalizedPct(const RowResult& row) {
   return row.summary.frames ? 100.0 * row.summary.localized / row.summary.frames : 0;
 }
 
+double RowsWallSeconds(const std::vector<RowResult>& rows) {
+  double seconds = 0;
+  for (const RowResult& row : rows) seconds += row.wall_s;
+  return seconds;
+}
+
 std::string DefaultPreset() { return DefaultPresetName(); }
 
 }  // namespace glvl::bench

@@ -24,6 +24,8 @@ bool IsScaling(const Scene& scene);
 std::string Busy(const RowResult& row);
 // Frames with a fix, percent.
 double LocalizedPct(const RowResult& row);
+// The rows' wall times (RowResult::wall_s, index builds included) added up.
+double RowsWallSeconds(const std::vector<RowResult>& rows);
 // The library's default preset (DefaultPresetName()).
 std::string DefaultPreset();
 
