@@ -17,7 +17,8 @@ namespace glvl {
 namespace {
 
 constexpr char kMagic[] = "GLVLINDX";
-// 5: global descriptors in PatchDescriptors (compact, and reduced for a region); 4: local
+// 6: a region's reduced global descriptors kept compact too (a byte per value); 5: global
+// descriptors in PatchDescriptors (compact, and reduced for a region); 4: local
 // features in FeatureCells (grid or per patch); 3: per patch, compact descriptors; 2: per patch,
 // descriptors as detected.
 constexpr std::uint32_t kFormatVersion = 6;
