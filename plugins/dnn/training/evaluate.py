@@ -32,7 +32,7 @@ import data  # noqa: E402
 from contract import GEM_EPS  # noqa: E402
 from model import build_model  # noqa: E402
 
-ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", "..", ".."))
+ROOT = data.ROOT
 ALL_TILES = [f"{i:02d}" for i in range(15)]
 INDEX_MPP = 0.5
 PATCH, STRIDE = 304, 150

@@ -11,10 +11,10 @@ import torch
 
 from contract import (DETECTION_THRESHOLD, MAX_FEATURES, NMS_RADIUS, TOLERANCE, INPUT_SCALE,
                       sidecar_fields, write_sidecar)
+from data import ROOT
 from model import export_onnx
 from postprocess import gem, postprocess
 
-ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", "..", ".."))
 # The reference input: a brighton crop of the export size.
 TEST_IMAGE = os.path.join(ROOT, "tests", "dnn", "data", "brighton_256x320.png")
 EXPORT_HEIGHT, EXPORT_WIDTH = 256, 320

@@ -30,7 +30,7 @@ import losses  # noqa: E402
 from export import export  # noqa: E402
 from model import build_model, count_parameters  # noqa: E402
 
-ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", "..", ".."))
+ROOT = data.ROOT
 MODELS_DIR = os.path.join(ROOT, "plugins", "dnn", "models")
 TEST_DATA = os.path.join(ROOT, "tests", "dnn", "data")
 
