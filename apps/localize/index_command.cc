@@ -21,7 +21,7 @@
 namespace glvl::apps {
 
 void AnnounceIndexBuild(const GeoMap& map, const Config& config, const std::string& index_path) {
-  Config copy = Config::Parse(config.ToYaml(), "the run's config");
+  Config copy = config.Clone();
   const IndexOptions index = LocalizerOptions::FromConfig(copy).index;
   Config detector_block = copy.Block("detector");
   const std::unique_ptr<Detector> detector = DetectorRegistry().Create(detector_block);
@@ -43,7 +43,7 @@ void AnnounceIndexBuild(const GeoMap& map, const Config& config, const std::stri
   const double km2 = map.width() * map.height() * std::pow(map.meters_per_pixel(), 2) / 1e6;
   std::cerr << "glvl-localize: building the patch index: " << total.patches
             << (total.patches == 1 ? " patch" : " patches") << " of " << index.tiling.size << " "
-            << index.tiling.unit << (levels.size() > 1 ? " in 2 levels" : "") << " over "
+            << index.tiling.UnitName() << (levels.size() > 1 ? " in 2 levels" : "") << " over "
             << std::round(km2 * 100) / 100 << " km2 (" << map.width() << " x " << map.height()
             << " px at " << std::round(map.meters_per_pixel() * 1000) / 1000 << " m/px)";
   std::cerr << ", features detected in " << total.cells << (total.cells == 1 ? " cell" : " cells");
@@ -101,7 +101,7 @@ int Index(const IndexArgs& args) {
               << " in " << args.index << "\n";
     return 0;
   }
-  Config resolved = Config::Parse(config.ToYaml(), "the run's config");
+  Config resolved = config.Clone();
   const LocalizerComponents components = LocalizerComponents::FromConfig(resolved);
   const std::vector<IndexLevelFile> files =
       IndexLevelFiles(map, resolved, components.options.index, *components.detector,

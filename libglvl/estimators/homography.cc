@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <functional>
 #include <limits>
 #include <stdexcept>
 #include <opencv2/calib3d.hpp>
@@ -17,36 +16,16 @@ namespace {
 constexpr double kMinJacobianAnisotropy = 1e-2;
 
 // The name of a method in messages.
-std::string DisplayName(const std::string& method) {
-  if (method == "magsac") return "MAGSAC++";
-  if (method == "usac") return "USAC";
-  return "RANSAC";
-}
-
-// Checks `options`; `name(field)` is how a field is named in the message.
-bool Validate(const RansacOptions& options, const std::function<std::string(const char*)>& name,
-              std::string* error) {
-  std::string message;
-  if (options.method != "magsac" && options.method != "usac" && options.method != "ransac") {
-    message = GLVL_MESSAGE(name("method")
-                           << " = '" << options.method << "', must be one of magsac, usac, ransac");
-  } else if (!(options.threshold_px > 0) || !std::isfinite(options.threshold_px)) {
-    message = GLVL_MESSAGE(name("threshold_px")
-                           << " = " << options.threshold_px << ", must be a finite number > 0");
-  } else if (!(options.confidence > 0 && options.confidence < 1)) {
-    message = GLVL_MESSAGE(name("confidence")
-                           << " = " << options.confidence << ", must be in (0, 1), such as 0.9999");
-  } else if (options.max_iterations <= 0) {
-    message =
-        GLVL_MESSAGE(name("max_iterations") << " = " << options.max_iterations << ", must be > 0");
-  } else if (options.min_inliers < 4) {
-    message = GLVL_MESSAGE(name("min_inliers")
-                           << " = " << options.min_inliers
-                           << ", must be >= 4 (a homography needs 4 correspondences)");
+std::string DisplayName(RansacMethod method) {
+  switch (method) {
+    case RansacMethod::kMagsac:
+      return "MAGSAC++";
+    case RansacMethod::kUsac:
+      return "USAC";
+    case RansacMethod::kRansac:
+      return "RANSAC";
   }
-  if (message.empty()) return true;
-  if (error != nullptr) *error = message;
-  return false;
+  return "RANSAC";
 }
 
 cv::UsacParams MakeUsacParams(const RansacOptions& options) {
@@ -60,7 +39,7 @@ cv::UsacParams MakeUsacParams(const RansacOptions& options) {
   params.isParallel = false;
   params.sampler = cv::SAMPLING_UNIFORM;
   params.neighborsSearch = cv::NEIGH_GRID;
-  if (options.method == "magsac") {
+  if (options.method == RansacMethod::kMagsac) {
     params.score = cv::SCORE_METHOD_MAGSAC;
     params.loMethod = cv::LOCAL_OPTIM_SIGMA;
     params.loSampleSize = 75;
@@ -123,26 +102,28 @@ bool IsFiniteHomography(const cv::Matx33d& h) {
 }
 
 bool RansacOptions::IsValid(std::string* error) const {
-  return Validate(
-      *this, [](const char* field) { return std::string("RansacOptions.") + field; }, error);
+  GLVL_REQUIRE(threshold_px > 0 && std::isfinite(threshold_px), "RansacOptions.threshold_px",
+               threshold_px, "a finite number > 0");
+  GLVL_REQUIRE(confidence > 0 && confidence < 1, "RansacOptions.confidence", confidence,
+               "in (0, 1), such as 0.9999");
+  GLVL_REQUIRE(max_iterations > 0, "RansacOptions.max_iterations", max_iterations, "> 0");
+  GLVL_REQUIRE(min_inliers >= 4, "RansacOptions.min_inliers", min_inliers,
+               ">= 4 (a homography needs 4 correspondences)");
+  return true;
 }
 
-RansacOptions RansacOptions::FromConfig(Config& block) {
-  RansacOptions options;
-  block.Read("method", &options.method);
-  block.Read("threshold_px", &options.threshold_px);
-  block.Read("confidence", &options.confidence);
-  block.Read("max_iterations", &options.max_iterations);
-  block.Read("min_inliers", &options.min_inliers);
-  block.Read("seed", &options.seed);
-  block.CheckNoUnknownKeys();
-  std::string error;
-  if (!Validate(
-          options, [&block](const char* field) { return block.Where(field); }, &error)) {
-    throw std::invalid_argument(error);
-  }
-  return options;
+void Bind(Config& block, RansacOptions* o) {
+  ReadEnum(block, "method", &o->method, kRansacMethodNames);
+  block.Read("threshold_px", &o->threshold_px);
+  block.Read("confidence", &o->confidence);
+  block.Read("max_iterations", &o->max_iterations);
+  block.Read("min_inliers", &o->min_inliers);
+  block.Read("seed", &o->seed);
 }
+
+RansacOptions RansacOptions::FromConfig(Config& block) { return ReadOptions<RansacOptions>(block); }
+
+Config RansacOptions::ToConfig() const { return WriteOptions(*this); }
 
 cv::Point2d ApplyHomography(const cv::Matx33d& h, const cv::Point2d& p) {
   const double w = h(2, 0) * p.x + h(2, 1) * p.y + h(2, 2);
@@ -186,7 +167,7 @@ HomographyReport EstimateHomography(const std::vector<cv::Point2d>& source,
   cv::Mat h;
   cv::Mat mask;
   try {
-    if (options.method == "ransac") {
+    if (options.method == RansacMethod::kRansac) {
       h = cv::findHomography(source, target, cv::RANSAC, options.threshold_px, mask,
                              options.max_iterations, options.confidence);
     } else {

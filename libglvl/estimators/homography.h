@@ -15,18 +15,24 @@
 #include <vector>
 
 #include "libglvl/util/config.h"
+#include "libglvl/util/options.h"
 
 namespace glvl {
 
+// The robust estimator:
+//  kMagsac ("magsac"): MAGSAC++ (cv::USAC_MAGSAC settings): marginalises over the noise scale, so
+//            the result depends little on threshold_px; the recommended default.
+//  kUsac ("usac"): OpenCV's USAC with MSAC scoring and local optimisation (cv::USAC_DEFAULT).
+//  kRansac ("ransac"): classic RANSAC (cv::RANSAC) followed by OpenCV's Levenberg-Marquardt polish.
+enum class RansacMethod { kMagsac, kUsac, kRansac };
+inline constexpr EnumName<RansacMethod> kRansacMethodNames[] = {{RansacMethod::kMagsac, "magsac"},
+                                                                {RansacMethod::kUsac, "usac"},
+                                                                {RansacMethod::kRansac, "ransac"}};
+
 struct RansacOptions {
-  // The robust estimator:
-  //  "magsac": MAGSAC++ (cv::USAC_MAGSAC settings): marginalises over the noise scale, so the
-  //            result depends little on threshold_px; the recommended default.
-  //  "usac":   OpenCV's USAC with MSAC scoring and local optimisation (cv::USAC_DEFAULT settings).
-  //  "ransac": classic RANSAC (cv::RANSAC) followed by OpenCV's Levenberg-Marquardt polish.
-  std::string method = "magsac";
+  RansacMethod method = RansacMethod::kMagsac;
   // Inlier threshold on the reprojection error ||target - H * source||, in target pixels. For
-  // "magsac" it is the largest noise scale considered and also defines the returned inlier mask.
+  // kMagsac it is the largest noise scale considered and also defines the returned inlier mask.
   double threshold_px = 3.0;
   // Probability that the sampling finds an all-inlier sample; in (0, 1).
   double confidence = 0.9999;
@@ -36,20 +42,23 @@ struct RansacOptions {
   // 10: what the benchmark's presets settled on for RootSIFT and learned features (ORB's asks
   // for 12).
   int min_inliers = 10;
-  // Seed of the sampler of "magsac" and "usac" (cv::UsacParams::randomGeneratorState): the same
+  // Seed of the sampler of kMagsac and kUsac (cv::UsacParams::randomGeneratorState): the same
   // inputs and seed give the same result. OpenCV's classic RANSAC always seeds its own generator
-  // with a fixed constant, so "ransac" is deterministic and ignores the seed.
+  // with a fixed constant, so kRansac is deterministic and ignores the seed.
   int seed = 0;
 
   // True when every field is in range; otherwise false with a message naming the field,
   // "RansacOptions.threshold_px = -1, must be > 0", in *error (when error is not null).
   bool IsValid(std::string* error) const;
 
-  // Reads the fields of the same names from `block`, writing the defaults of absent ones back
-  // into it. Throws std::invalid_argument, naming the key, for a value of the wrong type, an
-  // unknown key (listing the known ones) or a value that IsValid() rejects.
+  // Reads the fields of the same names from `block` (ReadOptions(), libglvl/util/options.h),
+  // writing the defaults of absent ones back into it. Throws std::invalid_argument, naming the
+  // key, for a value of the wrong type, an unknown key (listing the known ones) or a value that
+  // IsValid() rejects. ToConfig() is the block that reads back to these options.
   static RansacOptions FromConfig(Config& block);
+  Config ToConfig() const;
 };
+void Bind(Config& block, RansacOptions* o);
 
 // The result of EstimateHomography(). An expected failure (too few points or inliers, a degenerate
 // model) is success = false with a reason, not an exception.

@@ -4,7 +4,6 @@
 
 #include <Eigen/Eigenvalues>
 #include <cmath>
-#include <functional>
 #include <memory>
 
 #include "libglvl/estimators/homography.h"
@@ -19,25 +18,6 @@ namespace {
 constexpr double kMinReciprocalCondition = 1e-12;
 
 using Matrix8d = Eigen::Matrix<double, 8, 8>;
-
-bool Validate(const RefinementOptions& options, const std::function<std::string(const char*)>& name,
-              std::string* error) {
-  std::string message;
-  if (options.loss != "cauchy" && options.loss != "huber" && options.loss != "soft_l1" &&
-      options.loss != "none") {
-    message = GLVL_MESSAGE(name("loss") << " = '" << options.loss
-                                        << "', must be one of cauchy, huber, soft_l1, none");
-  } else if (!(options.loss_scale_px > 0) || !std::isfinite(options.loss_scale_px)) {
-    message = GLVL_MESSAGE(name("loss_scale_px")
-                           << " = " << options.loss_scale_px << ", must be a finite number > 0");
-  } else if (options.max_iterations <= 0) {
-    message =
-        GLVL_MESSAGE(name("max_iterations") << " = " << options.max_iterations << ", must be > 0");
-  }
-  if (message.empty()) return true;
-  if (error != nullptr) *error = message;
-  return false;
-}
 
 // Hartley's normalisation: the similarity that moves the centroid of `points` to the origin and
 // makes their mean distance from it sqrt(2). False when the points coincide.
@@ -90,9 +70,16 @@ struct ReprojectionError {
 };
 
 ceres::LossFunction* MakeLoss(const RefinementOptions& options) {
-  if (options.loss == "cauchy") return new ceres::CauchyLoss(options.loss_scale_px);
-  if (options.loss == "huber") return new ceres::HuberLoss(options.loss_scale_px);
-  if (options.loss == "soft_l1") return new ceres::SoftLOneLoss(options.loss_scale_px);
+  switch (options.loss) {
+    case RobustLoss::kCauchy:
+      return new ceres::CauchyLoss(options.loss_scale_px);
+    case RobustLoss::kHuber:
+      return new ceres::HuberLoss(options.loss_scale_px);
+    case RobustLoss::kSoftL1:
+      return new ceres::SoftLOneLoss(options.loss_scale_px);
+    case RobustLoss::kNone:
+      return nullptr;
+  }
   return nullptr;
 }
 
@@ -133,23 +120,23 @@ Matrix8d ParameterJacobian(const cv::Matx33d& t_inverse, const cv::Matx33d& s,
 }  // namespace
 
 bool RefinementOptions::IsValid(std::string* error) const {
-  return Validate(
-      *this, [](const char* field) { return std::string("RefinementOptions.") + field; }, error);
+  GLVL_REQUIRE(loss_scale_px > 0 && std::isfinite(loss_scale_px), "RefinementOptions.loss_scale_px",
+               loss_scale_px, "a finite number > 0");
+  GLVL_REQUIRE(max_iterations > 0, "RefinementOptions.max_iterations", max_iterations, "> 0");
+  return true;
+}
+
+void Bind(Config& block, RefinementOptions* o) {
+  ReadEnum(block, "loss", &o->loss, kRobustLossNames);
+  block.Read("loss_scale_px", &o->loss_scale_px);
+  block.Read("max_iterations", &o->max_iterations);
 }
 
 RefinementOptions RefinementOptions::FromConfig(Config& block) {
-  RefinementOptions options;
-  block.Read("loss", &options.loss);
-  block.Read("loss_scale_px", &options.loss_scale_px);
-  block.Read("max_iterations", &options.max_iterations);
-  block.CheckNoUnknownKeys();
-  std::string error;
-  if (!Validate(
-          options, [&block](const char* field) { return block.Where(field); }, &error)) {
-    throw std::invalid_argument(error);
-  }
-  return options;
+  return ReadOptions<RefinementOptions>(block);
 }
+
+Config RefinementOptions::ToConfig() const { return WriteOptions(*this); }
 
 std::string RefinementReport::BriefReport() const {
   if (!success) return "failure: " + reason;
@@ -168,7 +155,8 @@ RefinementReport RefineHomography(const std::vector<cv::Point2d>& source,
   GLVL_CHECK_ARG(inlier_mask.empty() || inlier_mask.size() == source.size(),
                  "RefineHomography: inlier_mask has " << inlier_mask.size() << " entries for "
                                                       << source.size() << " correspondences");
-  GLVL_CHECK_ARG(IsFiniteHomography(initial), "RefineHomography: the initial homography is not finite");
+  GLVL_CHECK_ARG(IsFiniteHomography(initial),
+                 "RefineHomography: the initial homography is not finite");
   ThrowIfInvalid(options);
 
   std::vector<cv::Point2d> inlier_source;

@@ -24,17 +24,24 @@
 #include <vector>
 
 #include "libglvl/util/config.h"
+#include "libglvl/util/options.h"
 
 namespace glvl {
 
+// The robust loss applied to each squared point distance s = ||target - H * source||^2:
+//  kCauchy ("cauchy"):  rho(s) = a^2 log(1 + s / a^2)  (the default: tolerant of leftover outliers)
+//  kHuber ("huber"):    rho(s) = s for s <= a^2, else 2 a sqrt(s) - a^2
+//  kSoftL1 ("soft_l1"): rho(s) = 2 a^2 (sqrt(1 + s / a^2) - 1)
+//  kNone ("none"):      rho(s) = s, plain least squares.
+// a is loss_scale_px (Ceres' CauchyLoss(a), HuberLoss(a), SoftLOneLoss(a)).
+enum class RobustLoss { kCauchy, kHuber, kSoftL1, kNone };
+inline constexpr EnumName<RobustLoss> kRobustLossNames[] = {{RobustLoss::kCauchy, "cauchy"},
+                                                            {RobustLoss::kHuber, "huber"},
+                                                            {RobustLoss::kSoftL1, "soft_l1"},
+                                                            {RobustLoss::kNone, "none"}};
+
 struct RefinementOptions {
-  // The robust loss applied to each squared point distance s = ||target - H * source||^2:
-  //  "cauchy":  rho(s) = a^2 log(1 + s / a^2)         (the default: tolerant of leftover outliers)
-  //  "huber":   rho(s) = s for s <= a^2, else 2 a sqrt(s) - a^2
-  //  "soft_l1": rho(s) = 2 a^2 (sqrt(1 + s / a^2) - 1)
-  //  "none":    rho(s) = s, plain least squares.
-  // a is loss_scale_px (Ceres' CauchyLoss(a), HuberLoss(a), SoftLOneLoss(a)).
-  std::string loss = "cauchy";
+  RobustLoss loss = RobustLoss::kCauchy;
   // The scale a of the loss, in target pixels: residuals well below it count fully, larger ones
   // are down-weighted. About 2 to 3 times the keypoint noise; > 0.
   double loss_scale_px = 2.0;
@@ -42,15 +49,18 @@ struct RefinementOptions {
   int max_iterations = 50;
 
   // True when every field is in range; otherwise false with a message naming the field,
-  // "RefinementOptions.loss = 'l2', must be one of cauchy, huber, soft_l1, none", in *error
-  // (when error is not null).
+  // "RefinementOptions.loss_scale_px = 0, must be a finite number > 0", in *error (when error is
+  // not null).
   bool IsValid(std::string* error) const;
 
-  // Reads the fields of the same names from `block`, writing the defaults of absent ones back
-  // into it. Throws std::invalid_argument, naming the key, for a value of the wrong type, an
-  // unknown key (listing the known ones) or a value that IsValid() rejects.
+  // Reads the fields of the same names from `block` (ReadOptions(), libglvl/util/options.h),
+  // writing the defaults of absent ones back into it. Throws std::invalid_argument, naming the
+  // key, for a value of the wrong type, an unknown key or loss name (listing the known ones) or a
+  // value that IsValid() rejects. ToConfig() is the block that reads back to these options.
   static RefinementOptions FromConfig(Config& block);
+  Config ToConfig() const;
 };
+void Bind(Config& block, RefinementOptions* o);
 
 // The result of RefineHomography(). An expected failure is success = false with a reason.
 struct RefinementReport {

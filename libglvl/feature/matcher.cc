@@ -27,16 +27,18 @@ bool MatcherOptions::IsValid(std::string* error) const {
   return true;
 }
 
-MatcherOptions MatcherOptions::FromConfig(Config& block) {
-  MatcherOptions options;
-  block.Read("ratio", &options.ratio);
-  block.Read("mutual", &options.mutual);
-  block.Read("max_matches", &options.max_matches);
-  block.Accept("name");
-  block.CheckNoUnknownKeys();
-  ThrowIfInvalid(options, block.Where());
-  return options;
+void Bind(Config& block, MatcherOptions* o) {
+  block.Read("ratio", &o->ratio);
+  block.Read("mutual", &o->mutual);
+  block.Read("max_matches", &o->max_matches);
+  block.Accept("name");  // the plugin's name, read by the registry
 }
+
+MatcherOptions MatcherOptions::FromConfig(Config& block) {
+  return ReadOptions<MatcherOptions>(block);
+}
+
+Config MatcherOptions::ToConfig() const { return WriteOptions(*this); }
 
 namespace {
 

@@ -24,6 +24,7 @@
 
 #include "libglvl/feature/features.h"
 #include "libglvl/util/config.h"
+#include "libglvl/util/options.h"
 #include "libglvl/util/registry.h"
 
 namespace glvl {
@@ -48,7 +49,9 @@ struct MatcherOptions {
   // written back), accepts `name` (which picks the matcher), and throws std::invalid_argument on
   // any other key (listing the known ones) or an invalid value (with the IsValid() message).
   static MatcherOptions FromConfig(Config& block);
+  Config ToConfig() const;
 };
+void Bind(Config& block, MatcherOptions* o);
 
 class Matcher {
  public:

@@ -8,27 +8,21 @@
 namespace glvl {
 
 bool TilingOptions::IsValid(std::string* error) const {
-  if (!(size > 0)) {
-    *error = GLVL_MESSAGE("TilingOptions.size = " << size << ", must be > 0");
-  } else if (!(stride > 0 && stride <= size)) {
-    *error = GLVL_MESSAGE("TilingOptions.stride = " << stride << ", must be > 0 and <= size ("
-                                                    << size << ") so that patches cover the map");
-  } else if (unit != "m" && unit != "px") {
-    *error = GLVL_MESSAGE("TilingOptions.unit = '" << unit << "', must be 'm' or 'px'");
-  } else {
-    return true;
-  }
-  return false;
+  GLVL_REQUIRE(size > 0, "TilingOptions.size", size, "> 0");
+  GLVL_REQUIRE(stride > 0 && stride <= size, "TilingOptions.stride", stride,
+               "> 0 and <= size (" << size << ") so that patches cover the map");
+  return true;
 }
 
-TilingOptions TilingOptions::FromConfig(Config& block) {
-  TilingOptions options;
-  block.Read("size", &options.size);
-  block.Read("stride", &options.stride);
-  block.Read("unit", &options.unit);
-  ThrowIfInvalid(options, block.Where());
-  return options;
+void Bind(Config& block, TilingOptions* o) {
+  block.Read("size", &o->size);
+  block.Read("stride", &o->stride);
+  ReadEnum(block, "unit", &o->unit, kTileUnitNames);
 }
+
+TilingOptions TilingOptions::FromConfig(Config& block) { return ReadOptions<TilingOptions>(block); }
+
+Config TilingOptions::ToConfig() const { return WriteOptions(*this); }
 
 bool Patch::Contains(const cv::Point2d& pixel) const {
   return pixel.x >= window.x - 0.5 && pixel.x < window.x + window.width - 0.5 &&
@@ -48,7 +42,8 @@ std::vector<int> Origins(int length, int size, int stride) {
 
 std::vector<Patch> TileMap(const GeoMap& map, const TilingOptions& options) {
   ThrowIfInvalid(options);
-  const double pixels_per_unit = options.unit == "m" ? 1.0 / map.meters_per_pixel() : 1.0;
+  const double pixels_per_unit =
+      options.unit == TileUnit::kMeters ? 1.0 / map.meters_per_pixel() : 1.0;
   const int size = std::max(1, static_cast<int>(std::lround(options.size * pixels_per_unit)));
   const int stride = std::max(1, static_cast<int>(std::lround(options.stride * pixels_per_unit)));
   const std::vector<int> xs = Origins(map.width(), size, stride);

@@ -8,8 +8,15 @@
 
 #include "libglvl/georef/geo_map.h"
 #include "libglvl/util/config.h"
+#include "libglvl/util/options.h"
 
 namespace glvl {
+
+// The unit of a tiling's size and stride: kMeters ("m", metres on the ground, converted with the
+// map's metres per pixel) or kPixels ("px", map pixels).
+enum class TileUnit { kMeters, kPixels };
+inline constexpr EnumName<TileUnit> kTileUnitNames[] = {{TileUnit::kMeters, "m"},
+                                                        {TileUnit::kPixels, "px"}};
 
 struct TilingOptions {
   // Side of a square patch, in `unit`s. 150 m is about the footprint of a frame from 100-150 m.
@@ -17,12 +24,16 @@ struct TilingOptions {
   // Distance between neighbouring patch origins, in `unit`s; at most `size`, so that patches
   // cover the map (size / 2 gives the 50% overlap retrieval usually wants).
   double stride = 75;
-  // "m": metres on the ground (converted with the map's metres per pixel); "px": map pixels.
-  std::string unit = "m";
+  TileUnit unit = TileUnit::kMeters;
 
   bool IsValid(std::string* error) const;
+  // ReadOptions() and WriteOptions() (libglvl/util/options.h) of Bind() below.
   static TilingOptions FromConfig(Config& block);
+  Config ToConfig() const;
+  // The unit as config files write it: "m" or "px".
+  std::string UnitName() const { return NameOf(unit, kTileUnitNames); }
 };
+void Bind(Config& block, TilingOptions* o);
 
 struct Patch {
   int id = 0;                     // index in the tiling, row-major

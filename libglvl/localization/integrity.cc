@@ -9,41 +9,37 @@
 namespace glvl {
 
 bool IntegrityOptions::IsValid(std::string* error) const {
-  if (!(min_confidence >= 0 && min_confidence < 1)) {
-    *error = GLVL_MESSAGE("IntegrityOptions.min_confidence = "
-                          << min_confidence << ", must be in [0, 1) (0: report every fix)");
-  } else if (!(risk > 0 && risk < 0.5)) {
-    *error = GLVL_MESSAGE("IntegrityOptions.risk = " << risk << ", must be in (0, 0.5)");
-  } else if (!std::isfinite(model.intercept) ||
-             !std::all_of(model.weights.begin(), model.weights.end(),
-                          [](double w) { return std::isfinite(w); })) {
-    *error = "IntegrityOptions.model: every coefficient must be finite";
-  } else if (!std::isfinite(map_accuracy_m)) {
-    *error = GLVL_MESSAGE("IntegrityOptions.map_accuracy_m = "
-                          << map_accuracy_m
-                          << ", must be finite (>= 0, or negative for the default)");
-  } else {
-    return true;
-  }
-  return false;
+  GLVL_REQUIRE(min_confidence >= 0 && min_confidence < 1, "IntegrityOptions.min_confidence",
+               min_confidence, "in [0, 1) (0: report every fix)");
+  GLVL_REQUIRE(risk > 0 && risk < 0.5, "IntegrityOptions.risk", risk, "in (0, 0.5)");
+  GLVL_REQUIRE(std::isfinite(model.intercept) &&
+                   std::all_of(model.weights.begin(), model.weights.end(),
+                               [](double w) { return std::isfinite(w); }),
+               "IntegrityOptions.model", "[" << model.intercept << ", ...]",
+               "finite in every coefficient");
+  GLVL_REQUIRE(std::isfinite(map_accuracy_m), "IntegrityOptions.map_accuracy_m", map_accuracy_m,
+               "finite (>= 0, or negative for the default)");
+  return true;
+}
+
+void Bind(Config& block, IntegrityOptions* o) {
+  block.Read("min_confidence", &o->min_confidence);
+  block.Read("risk", &o->risk);
+  std::vector<double> model = {o->model.intercept};
+  model.insert(model.end(), o->model.weights.begin(), o->model.weights.end());
+  block.Read("model", &model);
+  GLVL_CHECK_ARG(model.size() == kConfidenceFeatures + 1,
+                 block.Where("model") << ": " << model.size() << " numbers, need "
+                                      << kConfidenceFeatures + 1
+                                      << " (intercept and one weight per feature)");
+  o->model.intercept = model[0];
+  std::copy(model.begin() + 1, model.end(), o->model.weights.begin());
 }
 
 IntegrityOptions IntegrityOptions::FromConfig(Config& config) {
   IntegrityOptions options;
-  Config integrity = config.Block("integrity");
-  integrity.Read("min_confidence", &options.min_confidence);
-  integrity.Read("risk", &options.risk);
-  std::vector<double> model = {options.model.intercept};
-  model.insert(model.end(), options.model.weights.begin(), options.model.weights.end());
-  integrity.Read("model", &model);
-  GLVL_CHECK_ARG(model.size() == kConfidenceFeatures + 1,
-                 integrity.Where("model") << ": " << model.size() << " numbers, need "
-                                          << kConfidenceFeatures + 1
-                                          << " (intercept and one weight per feature)");
-  options.model.intercept = model[0];
-  std::copy(model.begin() + 1, model.end(), options.model.weights.begin());
-  integrity.CheckNoUnknownKeys();
-  ThrowIfInvalid(options, integrity.Where());
+  BindBlock(config, "integrity", &options);
+  // The map's accuracy belongs with the map, in a block of its own.
   Config map = config.Block("map");
   map.Read("accuracy_m", &options.map_accuracy_m);
   map.CheckNoUnknownKeys();

@@ -19,6 +19,7 @@
 
 #include "libglvl/localization/fix.h"
 #include "libglvl/util/config.h"
+#include "libglvl/util/options.h"
 
 namespace glvl {
 
@@ -68,6 +69,8 @@ struct IntegrityOptions {
   // map_accuracy_m, or its default for a map of `map_resolution_m` metres per pixel.
   double MapAccuracy(double map_resolution_m) const;
 };
+// The `integrity` block's fields (libglvl/util/options.h); FromConfig() adds `map.accuracy_m`.
+void Bind(Config& block, IntegrityOptions* o);
 
 // The probability of "1 sigma": sigma_m is the radius the error stays within this often.
 constexpr double kOneSigmaProbability = 0.6827;

@@ -53,7 +53,7 @@ LocalizerComponents LocalizerComponents::FromConfig(Config& config) {
   return components;
 }
 
-std::vector<IndexLevelFile> IndexLevelFiles(const GeoMap& map, Config config,
+std::vector<IndexLevelFile> IndexLevelFiles(const GeoMap& map, const Config& config,
                                             const IndexOptions& index, const Detector& detector,
                                             const GlobalDescriptor& retriever,
                                             const std::string& index_path) {
@@ -80,10 +80,11 @@ std::vector<IndexLevelFile> IndexLevelFiles(const GeoMap& map, Config config,
   return files;
 }
 
-Localizer::Localizer(const GeoMap& map, Config config, const std::string& index_path,
+Localizer::Localizer(const GeoMap& map, const Config& given, const std::string& index_path,
                      const ProgressCallback& progress)
     : impl_(std::make_unique<Impl>(map)) {
   Impl& impl = *impl_;
+  Config config = given.Clone();  // resolved here, leaving the caller's as it was
   LocalizerComponents components = LocalizerComponents::FromConfig(config);
   impl.detector = std::move(components.detector);
   impl.matcher = std::move(components.matcher);

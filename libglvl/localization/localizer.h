@@ -120,6 +120,8 @@ struct LocalizerOptions {
   // `keep`; the Localizer reads its `matcher`) blocks of a full config.
   static LocalizerOptions FromConfig(Config& config);
 };
+// The `localizer` block's fields (libglvl/util/options.h).
+void Bind(Config& block, LocalizerOptions* o);
 
 // What is known about one frame besides its pixels.
 struct FrameInput {
@@ -187,8 +189,9 @@ struct IndexLevelFile {
   std::string signature;
   std::string path;
 };
-// `config` names the detector and retriever blocks the signature holds; `index` the options.
-std::vector<IndexLevelFile> IndexLevelFiles(const GeoMap& map, Config config,
+// `config` (resolved: LocalizerComponents::FromConfig() has read it) names the detector and
+// retriever blocks the signature holds; `index` the options.
+std::vector<IndexLevelFile> IndexLevelFiles(const GeoMap& map, const Config& config,
                                             const IndexOptions& index, const Detector& detector,
                                             const GlobalDescriptor& retriever,
                                             const std::string& index_path);
@@ -201,8 +204,9 @@ class Localizer {
   // When `index_path` is given, the patch index is loaded from it if it exists and matches the
   // map and config, and otherwise (another map or config, another format version, a damaged
   // file) built and saved there, replacing the file, and then read from it as a loaded one is.
-  // Needs the plugins registered (RegisterBuiltinPlugins()).
-  Localizer(const GeoMap& map, Config config, const std::string& index_path = "",
+  // Reads a copy of `config`: the resolved one is config(). Needs the plugins registered
+  // (RegisterBuiltinPlugins()).
+  Localizer(const GeoMap& map, const Config& config, const std::string& index_path = "",
             const ProgressCallback& progress = {});
   ~Localizer();
 

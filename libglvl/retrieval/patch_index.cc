@@ -182,24 +182,23 @@ bool IndexOptions::IsValid(std::string* error) const {
   return true;
 }
 
-IndexOptions IndexOptions::FromConfig(Config& block) {
-  IndexOptions options;
-  Config tiling = block.Block("tiling");
-  options.tiling = TilingOptions::FromConfig(tiling);
-  block.Read("min_resolution_m", &options.min_resolution_m);
-  block.Read("upsample", &options.upsample);
-  block.Read("fine_upsample", &options.fine_upsample);
-  block.Read("fine_frame_px", &options.fine_frame_px);
-  block.Read("seed", &options.seed);
-  block.Read("max_patches", &options.max_patches);
-  block.Read("descriptor_dims", &options.descriptor_dims);
-  block.Read("reduction_samples", &options.reduction_samples);
-  block.Read("whiten", &options.whiten);
-  block.Read("build_memory_mb", &options.build_memory_mb);
-  block.CheckNoUnknownKeys();
-  ThrowIfInvalid(options, block.Where());
-  return options;
+void Bind(Config& block, IndexOptions* o) {
+  BindBlock(block, "tiling", &o->tiling);
+  block.Read("min_resolution_m", &o->min_resolution_m);
+  block.Read("upsample", &o->upsample);
+  block.Read("fine_upsample", &o->fine_upsample);
+  block.Read("fine_frame_px", &o->fine_frame_px);
+  block.Read("seed", &o->seed);
+  block.Read("max_patches", &o->max_patches);
+  block.Read("descriptor_dims", &o->descriptor_dims);
+  block.Read("reduction_samples", &o->reduction_samples);
+  block.Read("whiten", &o->whiten);
+  block.Read("build_memory_mb", &o->build_memory_mb);
 }
+
+IndexOptions IndexOptions::FromConfig(Config& block) { return ReadOptions<IndexOptions>(block); }
+
+Config IndexOptions::ToConfig() const { return WriteOptions(*this); }
 
 double IndexOptions::Resolution(const GeoMap& map) const {
   return std::max(map.meters_per_pixel() / upsample, min_resolution_m);
@@ -261,7 +260,7 @@ std::string PatchIndex::Signature(const GeoMap& map, const IndexOptions& options
   out << "geotransform: " << Join(map.geo_transform().gdal(), " ") << "\n";
   out << "crs: " << map.crs().Name() << " " << map.crs().Authority() << "\n";
   out << "tiling: " << options.tiling.size << " " << options.tiling.stride << " "
-      << options.tiling.unit << "\n";
+      << options.tiling.UnitName() << "\n";
   out << "min_resolution_m: " << options.min_resolution_m << "\n";
   out << "upsample: " << options.upsample << "\n";
   out << "seed: " << options.seed << "\n";
@@ -286,8 +285,8 @@ PatchIndex PatchIndex::Start(const GeoMap& map, const IndexOptions& options,
                          << std::round(map.meters_per_pixel() * 1000) / 1000
                          << " m/px) would be cut into "
                          << patches.size() << " patches of " << options.tiling.size << " "
-                         << options.tiling.unit << " every " << options.tiling.stride << " "
-                         << options.tiling.unit << ", more than index.max_patches = "
+                         << options.tiling.UnitName() << " every " << options.tiling.stride << " "
+                         << options.tiling.UnitName() << ", more than index.max_patches = "
                          << options.max_patches
                          << ": raise it (0: no limit), use a coarser index.tiling, or crop the "
                             "map");

@@ -20,6 +20,7 @@
 #include "libglvl/retrieval/index_geometry.h"
 #include "libglvl/retrieval/patch_descriptors.h"
 #include "libglvl/util/config.h"
+#include "libglvl/util/options.h"
 #include "libglvl/util/progress.h"
 
 namespace glvl {
@@ -71,6 +72,7 @@ struct IndexOptions {
   bool IsValid(std::string* error) const;
   // Reads the fields and a `tiling` block.
   static IndexOptions FromConfig(Config& block);
+  Config ToConfig() const;
   // The index resolution on `map`, metres per index pixel: max(map m/px / upsample,
   // min_resolution_m).
   double Resolution(const GeoMap& map) const;
@@ -79,6 +81,7 @@ struct IndexOptions {
   // as coarse as the main one (a map finer than min_resolution_m: both would be the same index).
   std::vector<IndexOptions> Levels(const GeoMap& map) const;
 };
+void Bind(Config& block, IndexOptions* o);
 
 // What building an index will take, extrapolated from a few of its patches (PatchIndex::Estimate).
 struct IndexEstimate {

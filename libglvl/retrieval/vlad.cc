@@ -26,15 +26,16 @@ bool VladOptions::IsValid(std::string* error) const {
   return false;
 }
 
-VladOptions VladOptions::FromConfig(Config& block) {
-  VladOptions options;
-  block.Read("words", &options.words);
-  block.Read("training_samples", &options.training_samples);
-  block.Read("iterations", &options.iterations);
-  block.Read("power", &options.power);
-  ThrowIfInvalid(options, block.Where());
-  return options;
+void Bind(Config& block, VladOptions* o) {
+  block.Read("words", &o->words);
+  block.Read("training_samples", &o->training_samples);
+  block.Read("iterations", &o->iterations);
+  block.Read("power", &o->power);
 }
+
+VladOptions VladOptions::FromConfig(Config& block) { return ReadOptions<VladOptions>(block); }
+
+Config VladOptions::ToConfig() const { return WriteOptions(*this); }
 
 namespace {
 

@@ -13,6 +13,7 @@
 
 #include "libglvl/retrieval/global_descriptor.h"
 #include "libglvl/util/config.h"
+#include "libglvl/util/options.h"
 
 namespace glvl {
 
@@ -30,6 +31,8 @@ struct VladOptions {
 
   bool IsValid(std::string* error) const;
   static VladOptions FromConfig(Config& block);
+  Config ToConfig() const;
 };
+void Bind(Config& block, VladOptions* o);
 
 }  // namespace glvl

@@ -7,10 +7,8 @@
 #include "libglvl/util/strings.h"
 
 namespace glvl {
-namespace {
 
-// Each Bind() lists the fields of one struct once: reading from a block fills the options, and
-// reading into a copy from an empty block writes the copy's values (ToConfig()).
+// Each Bind() lists the fields of one struct once (libglvl/util/options.h).
 void Bind(Config& block, CameraOptions* o) {
   block.Read("width", &o->width);
   block.Read("height", &o->height);
@@ -29,7 +27,7 @@ void Bind(Config& block, FlightOptions* o) {
   block.Read("altitude_max_m", &o->altitude_max_m);
   block.Read("altitude_step_m", &o->altitude_step_m);
   block.Read("ground_altitude_m", &o->ground_altitude_m);
-  block.Read("path", &o->path);
+  ReadEnum(block, "path", &o->path, kPathKindNames);
   block.Read("waypoints", &o->waypoints);
   block.Read("area", &o->area);
   block.Read("speed_mps", &o->speed_mps);
@@ -37,7 +35,7 @@ void Bind(Config& block, FlightOptions* o) {
   block.Read("line_spacing_m", &o->line_spacing_m);
   block.Read("side_overlap", &o->side_overlap);
   block.Read("turn_sigma_deg", &o->turn_sigma_deg);
-  block.Read("heading", &o->heading);
+  ReadEnum(block, "heading", &o->heading, kHeadingModeNames);
   block.Read("heading_deg", &o->heading_deg);
   block.Read("heading_jitter_deg", &o->heading_jitter_deg);
   block.Read("max_tilt_deg", &o->max_tilt_deg);
@@ -92,28 +90,17 @@ void Bind(Config& block, MetaOptions* o) {
   block.Read("heading_noise_deg", &o->heading_noise_deg);
 }
 
-template <typename Options>
-Options ReadBlock(Config& block) {
-  Options options;
-  Bind(block, &options);
-  block.CheckNoUnknownKeys();
-  ThrowIfInvalid(options, block.Where());
-  return options;
+void Bind(Config& config, SimulationOptions* o) {
+  config.Read("seed", &o->seed);
+  BindBlock(config, "camera", &o->camera);
+  BindBlock(config, "flight", &o->flight);
+  BindBlock(config, "imaging", &o->imaging);
+  BindBlock(config, "change", &o->change);
+  BindBlock(config, "map_degradation", &o->map_degradation);
+  BindBlock(config, "meta", &o->meta);
 }
 
-template <typename Options>
-void WriteBlock(Config block, Options options) {
-  Bind(block, &options);  // the block is empty: every Read() writes the value it holds
-}
-
-// Messages: "FlightOptions.altitude_min_m = -5, must be > 0".
-#define GLVL_REQUIRE(cond, name, value, requirement)                                \
-  do {                                                                              \
-    if (!(cond)) {                                                                  \
-      *error = GLVL_MESSAGE(name << " = " << value << ", must be " << requirement); \
-      return false;                                                                 \
-    }                                                                               \
-  } while (false)
+namespace {
 
 bool InRange(double value, double low, double high) { return value >= low && value <= high; }
 
@@ -146,7 +133,7 @@ bool CameraOptions::IsValid(std::string* error) const {
   return true;
 }
 
-CameraOptions CameraOptions::FromConfig(Config& block) { return ReadBlock<CameraOptions>(block); }
+CameraOptions CameraOptions::FromConfig(Config& block) { return ReadOptions<CameraOptions>(block); }
 
 Camera CameraOptions::ToCamera() const {
   Camera camera;
@@ -170,9 +157,7 @@ bool FlightOptions::IsValid(std::string* error) const {
   GLVL_REQUIRE(altitude_step_m >= 0, "FlightOptions.altitude_step_m", altitude_step_m, ">= 0");
   GLVL_REQUIRE(std::isfinite(ground_altitude_m), "FlightOptions.ground_altitude_m",
                ground_altitude_m, "finite");
-  GLVL_REQUIRE(path == "lawnmower" || path == "random_walk" || path == "waypoints",
-               "FlightOptions.path", "'" + path + "'", "one of lawnmower, random_walk, waypoints");
-  GLVL_REQUIRE(path != "waypoints" || !waypoints.empty(), "FlightOptions.waypoints", "''",
+  GLVL_REQUIRE(path != PathKind::kWaypoints || !waypoints.empty(), "FlightOptions.waypoints", "''",
                "a CSV file (columns lat, lon, optional alt_m) when path = waypoints");
   if (!area.empty()) {
     GLVL_REQUIRE(area.size() == 4, "FlightOptions.area", "a list of " << area.size() << " numbers",
@@ -197,8 +182,6 @@ bool FlightOptions::IsValid(std::string* error) const {
                "in [0, 1)");
   GLVL_REQUIRE(InRange(turn_sigma_deg, 0, 180), "FlightOptions.turn_sigma_deg", turn_sigma_deg,
                "in [0, 180]");
-  GLVL_REQUIRE(heading == "track" || heading == "fixed" || heading == "random",
-               "FlightOptions.heading", "'" + heading + "'", "one of track, fixed, random");
   GLVL_REQUIRE(std::isfinite(heading_deg), "FlightOptions.heading_deg", heading_deg, "finite");
   GLVL_REQUIRE(InRange(heading_jitter_deg, 0, 180), "FlightOptions.heading_jitter_deg",
                heading_jitter_deg, "in [0, 180]");
@@ -210,7 +193,7 @@ bool FlightOptions::IsValid(std::string* error) const {
   return true;
 }
 
-FlightOptions FlightOptions::FromConfig(Config& block) { return ReadBlock<FlightOptions>(block); }
+FlightOptions FlightOptions::FromConfig(Config& block) { return ReadOptions<FlightOptions>(block); }
 
 bool ImagingOptions::IsValid(std::string* error) const {
   GLVL_REQUIRE(shadows >= 0 && shadows <= 20, "ImagingOptions.shadows", shadows, "in [0, 20]");
@@ -243,7 +226,7 @@ bool ImagingOptions::IsValid(std::string* error) const {
 }
 
 ImagingOptions ImagingOptions::FromConfig(Config& block) {
-  return ReadBlock<ImagingOptions>(block);
+  return ReadOptions<ImagingOptions>(block);
 }
 
 bool ChangeOptions::IsValid(std::string* error) const {
@@ -259,7 +242,7 @@ bool ChangeOptions::IsValid(std::string* error) const {
   return true;
 }
 
-ChangeOptions ChangeOptions::FromConfig(Config& block) { return ReadBlock<ChangeOptions>(block); }
+ChangeOptions ChangeOptions::FromConfig(Config& block) { return ReadOptions<ChangeOptions>(block); }
 
 bool MapDegradationOptions::IsValid(std::string* error) const {
   GLVL_REQUIRE(resolution_m >= 0 && std::isfinite(resolution_m),
@@ -281,7 +264,7 @@ bool MapDegradationOptions::IsValid(std::string* error) const {
 }
 
 MapDegradationOptions MapDegradationOptions::FromConfig(Config& block) {
-  return ReadBlock<MapDegradationOptions>(block);
+  return ReadOptions<MapDegradationOptions>(block);
 }
 
 bool MapDegradationOptions::IsActive() const {
@@ -297,7 +280,7 @@ bool MetaOptions::IsValid(std::string* error) const {
   return true;
 }
 
-MetaOptions MetaOptions::FromConfig(Config& block) { return ReadBlock<MetaOptions>(block); }
+MetaOptions MetaOptions::FromConfig(Config& block) { return ReadOptions<MetaOptions>(block); }
 
 bool SimulationOptions::IsValid(std::string* error) const {
   return camera.IsValid(error) && flight.IsValid(error) && imaging.IsValid(error) &&
@@ -305,36 +288,10 @@ bool SimulationOptions::IsValid(std::string* error) const {
 }
 
 SimulationOptions SimulationOptions::FromConfig(Config& config) {
-  SimulationOptions options;
-  config.Read("seed", &options.seed);
-  // Blocks first, so that an unknown key inside a block is reported before one at the top.
-  Config camera = config.Block("camera");
-  options.camera = CameraOptions::FromConfig(camera);
-  Config flight = config.Block("flight");
-  options.flight = FlightOptions::FromConfig(flight);
-  Config imaging = config.Block("imaging");
-  options.imaging = ImagingOptions::FromConfig(imaging);
-  Config change = config.Block("change");
-  options.change = ChangeOptions::FromConfig(change);
-  Config degradation = config.Block("map_degradation");
-  options.map_degradation = MapDegradationOptions::FromConfig(degradation);
-  Config meta = config.Block("meta");
-  options.meta = MetaOptions::FromConfig(meta);
-  config.CheckNoUnknownKeys();
-  return options;
+  return ReadOptions<SimulationOptions>(config);
 }
 
-Config SimulationOptions::ToConfig() const {
-  Config config;
-  config.Set("seed", seed);
-  WriteBlock(config.Block("camera"), camera);
-  WriteBlock(config.Block("flight"), flight);
-  WriteBlock(config.Block("imaging"), imaging);
-  WriteBlock(config.Block("change"), change);
-  WriteBlock(config.Block("map_degradation"), map_degradation);
-  WriteBlock(config.Block("meta"), meta);
-  return config;
-}
+Config SimulationOptions::ToConfig() const { return WriteOptions(*this); }
 
 std::vector<std::string> SimulationPresetNames() { return {"clean", "realistic", "hard"}; }
 

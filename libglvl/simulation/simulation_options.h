@@ -16,6 +16,7 @@
 
 #include "libglvl/camera/camera.h"
 #include "libglvl/util/config.h"
+#include "libglvl/util/options.h"
 
 namespace glvl {
 
@@ -42,6 +43,20 @@ struct CameraOptions {
   Camera ToCamera() const;
 };
 
+// The path flown: kLawnmower ("lawnmower"): parallel lines over the area, flown back and forth;
+// kRandomWalk ("random_walk"): a smooth random walk that stays over the area and steers around
+// holes; kWaypoints ("waypoints"): the polyline through the points of FlightOptions::waypoints.
+enum class PathKind { kLawnmower, kRandomWalk, kWaypoints };
+inline constexpr EnumName<PathKind> kPathKindNames[] = {{PathKind::kLawnmower, "lawnmower"},
+                                                        {PathKind::kRandomWalk, "random_walk"},
+                                                        {PathKind::kWaypoints, "waypoints"}};
+// The camera's heading: kTrack ("track"): the direction of flight; kFixed ("fixed"):
+// FlightOptions::heading_deg; kRandom ("random"): uniform in [0, 360) for each frame.
+enum class HeadingMode { kTrack, kFixed, kRandom };
+inline constexpr EnumName<HeadingMode> kHeadingModeNames[] = {{HeadingMode::kTrack, "track"},
+                                                              {HeadingMode::kFixed, "fixed"},
+                                                              {HeadingMode::kRandom, "random"}};
+
 struct FlightOptions {
   // Frames to render. A waypoints flight may end earlier, at its last waypoint.
   int frames = 50;
@@ -53,11 +68,9 @@ struct FlightOptions {
   // Height of the (flat) ground above the WGS 84 ellipsoid, metres: cam_alt_m in truth.csv is
   // ground_altitude_m + rel_alt_m.
   double ground_altitude_m = 0;
-  // "lawnmower": parallel lines over the area, flown back and forth; "random_walk": a smooth
-  // random walk that stays over the area and steers around holes; "waypoints": the polyline
-  // through the points of `waypoints`.
-  std::string path = "lawnmower";
-  // Waypoints CSV for path = waypoints: columns lat, lon (WGS 84 degrees) and optionally alt_m
+  // The path (PathKind, above).
+  PathKind path = PathKind::kLawnmower;
+  // Waypoints CSV for path = kWaypoints: columns lat, lon (WGS 84 degrees) and optionally alt_m
   // (height above ground, metres, replacing the random altitude).
   std::string waypoints;
   // Area to fly over, [min_lat, min_lon, max_lat, max_lon] in WGS 84 degrees; empty: the map.
@@ -71,10 +84,9 @@ struct FlightOptions {
   double side_overlap = 0.3;
   // Random walk: standard deviation of the change of turn rate from frame to frame, degrees.
   double turn_sigma_deg = 10;
-  // Heading: "track" (the direction of flight), "fixed" (heading_deg) or "random" (uniform in
-  // [0, 360) for each frame).
-  std::string heading = "track";
-  // Heading for heading = fixed, degrees clockwise from north.
+  // Heading (HeadingMode, above).
+  HeadingMode heading = HeadingMode::kTrack;
+  // Heading for heading = kFixed, degrees clockwise from north.
   double heading_deg = 0;
   // Standard deviation of the noise added to track and fixed headings (crab angle in wind, yaw
   // control), degrees.
@@ -212,6 +224,16 @@ struct SimulationOptions {
   // The options as a config (the same keys FromConfig reads), for config.yaml.
   Config ToConfig() const;
 };
+
+// The field lists (libglvl/util/options.h): each struct's block, and the whole config for
+// SimulationOptions (`seed` and the blocks).
+void Bind(Config& block, CameraOptions* o);
+void Bind(Config& block, FlightOptions* o);
+void Bind(Config& block, ImagingOptions* o);
+void Bind(Config& block, ChangeOptions* o);
+void Bind(Config& block, MapDegradationOptions* o);
+void Bind(Config& block, MetaOptions* o);
+void Bind(Config& config, SimulationOptions* o);
 
 // Names of the presets, for --help: "clean", "realistic", "hard".
 std::vector<std::string> SimulationPresetNames();

@@ -168,7 +168,7 @@ void FlightSimulator::Impl::Plan() {
 
   std::vector<Waypoint> waypoints;
   double highest = flight.altitude_max_m;
-  if (flight.path == "waypoints") {
+  if (flight.path == PathKind::kWaypoints) {
     waypoints = ReadWaypoints(flight.waypoints);
     const bool all_have_altitude = std::all_of(waypoints.begin(), waypoints.end(),
                                                [](const Waypoint& w) { return w.altitude_m; });
@@ -197,14 +197,14 @@ void FlightSimulator::Impl::Plan() {
   }
 
   const double spacing = flight.FrameSpacing();
-  if (flight.path == "lawnmower") {
+  if (flight.path == PathKind::kLawnmower) {
     double line_spacing = flight.line_spacing_m;
     if (line_spacing == 0) {
       const double mean_altitude = (flight.altitude_min_m + flight.altitude_max_m) / 2;
       line_spacing = mean_altitude * camera.width / camera.fx * (1 - flight.side_overlap);
     }
     path = MakeLawnmowerPath(box, spacing, line_spacing);
-  } else if (flight.path == "random_walk") {
+  } else if (flight.path == PathKind::kRandomWalk) {
     path = MakeRandomWalkPath(box, spacing, flight.turn_sigma_deg);
   } else {
     std::vector<cv::Point2d> points;
@@ -236,9 +236,9 @@ CameraPose FlightSimulator::Impl::SamplePose(const PathPoint& point, int attempt
                                                            std::cos(point.track_deg * kDegree));
   const double track = GeodesicAzimuth(pose.position, area.Reverse(ahead));
   const double jitter = rng.gaussian(1.0) * flight.heading_jitter_deg;
-  if (flight.heading == "track") {
+  if (flight.heading == HeadingMode::kTrack) {
     pose.yaw_deg = Wrap360(track + jitter);
-  } else if (flight.heading == "fixed") {
+  } else if (flight.heading == HeadingMode::kFixed) {
     pose.yaw_deg = Wrap360(flight.heading_deg + jitter);
   } else {
     pose.yaw_deg = rng.uniform(0.0, 360.0);

@@ -8,46 +8,33 @@
 namespace glvl {
 
 bool OdometryOptions::IsValid(std::string* error) const {
-  std::string ransac_error;
-  if (max_size < 64) {
-    *error = GLVL_MESSAGE("OdometryOptions.max_size = " << max_size << ", must be >= 64");
-  } else if (!(max_anisotropy >= 1)) {
-    *error = GLVL_MESSAGE("OdometryOptions.max_anisotropy = " << max_anisotropy
-                                                              << ", must be >= 1");
-  } else if (!(max_scale_change >= 1)) {
-    *error = GLVL_MESSAGE("OdometryOptions.max_scale_change = " << max_scale_change
-                                                                << ", must be >= 1");
-  } else if (!ransac.IsValid(&ransac_error)) {
-    *error = ransac_error;
-  } else {
-    return true;
-  }
-  return false;
+  GLVL_REQUIRE(max_size >= 64, "OdometryOptions.max_size", max_size, ">= 64");
+  GLVL_REQUIRE(max_anisotropy >= 1, "OdometryOptions.max_anisotropy", max_anisotropy, ">= 1");
+  GLVL_REQUIRE(max_scale_change >= 1, "OdometryOptions.max_scale_change", max_scale_change,
+               ">= 1");
+  return ransac.IsValid(error);
 }
 
-OdometryOptions OdometryOptions::FromConfig(Config& block) {
-  OdometryOptions options;
-  block.Read("max_size", &options.max_size);
-  block.Read("max_anisotropy", &options.max_anisotropy);
-  block.Read("max_scale_change", &options.max_scale_change);
+void Bind(Config& block, OdometryOptions* o) {
+  block.Read("max_size", &o->max_size);
+  block.Read("max_anisotropy", &o->max_anisotropy);
+  block.Read("max_scale_change", &o->max_scale_change);
   // A plugin block without a name is the default plugin with the block's keys over its defaults.
-  for (auto [key, plugin] : {std::pair{"detector", &options.detector},
-                             std::pair{"matcher", &options.matcher}}) {
+  for (auto [key, plugin] :
+       {std::pair{"detector", &o->detector}, std::pair{"matcher", &o->matcher}}) {
     Config given = block.Block(key);
     if (!given.Has("name")) {
-      Config merged = Config::Parse(plugin->ToYaml(), "odometry defaults");
+      Config merged = plugin->Clone();
       merged.Merge(given);
       given.Merge(merged);
     }
     *plugin = given;
   }
-  Config ransac = block.Block("ransac");
-  if (!ransac.Has("min_inliers")) ransac.Set("min_inliers", options.ransac.min_inliers);
-  options.ransac = RansacOptions::FromConfig(ransac);
-  block.CheckNoUnknownKeys();
-  std::string error;
-  GLVL_CHECK_ARG(options.IsValid(&error), block.Where() << ": " << error);
-  return options;
+  BindBlock(block, "ransac", &o->ransac);  // over DefaultRansac(): absent keys keep its values
+}
+
+OdometryOptions OdometryOptions::FromConfig(Config& block) {
+  return ReadOptions<OdometryOptions>(block);
 }
 
 RansacOptions OdometryOptions::DefaultRansac() {
@@ -70,10 +57,10 @@ FrameOdometry::FrameOdometry(const OdometryOptions& options) : impl_(std::make_u
   std::string error;
   GLVL_CHECK_ARG(options.IsValid(&error), error);
   impl_->options = options;
-  // Copies: creating a plugin writes its defaults into its block, which other copies share.
-  Config detector = Config::Parse(options.detector.ToYaml(), "tracking.odometry.detector");
+  // Clones: creating a plugin writes its defaults into its block, which other copies share.
+  Config detector = options.detector.Clone();
   impl_->detector = DetectorRegistry().Create(detector);
-  Config matcher = Config::Parse(options.matcher.ToYaml(), "tracking.odometry.matcher");
+  Config matcher = options.matcher.Clone();
   impl_->matcher = MatcherRegistry().Create(matcher);
 }
 

@@ -23,6 +23,7 @@
 #include "libglvl/feature/detector.h"
 #include "libglvl/feature/matcher.h"
 #include "libglvl/util/config.h"
+#include "libglvl/util/options.h"
 
 namespace glvl {
 
@@ -54,6 +55,7 @@ struct OdometryOptions {
   // absent ones written back; throws std::invalid_argument naming a bad key or value.
   static OdometryOptions FromConfig(Config& block);
 };
+void Bind(Config& block, OdometryOptions* o);
 
 // The motion from the previous frame given to FrameOdometry::Next() to the current one.
 struct FrameMotion {

@@ -12,62 +12,53 @@
 namespace glvl {
 
 bool TrackingOptions::IsValid(std::string* error) const {
-  std::string odometry_error;
-  if (map_interval < 1) {
-    *error = GLVL_MESSAGE("TrackingOptions.map_interval = " << map_interval << ", must be >= 1");
-  } else if (!(search_sigma_m > 0)) {
-    *error = GLVL_MESSAGE("TrackingOptions.search_sigma_m = " << search_sigma_m << ", must be > 0");
-  } else if (!(gate_risk > 0 && gate_risk < 0.5)) {
-    *error = GLVL_MESSAGE("TrackingOptions.gate_risk = " << gate_risk << ", must be in (0, 0.5)");
-  } else if (max_gated < 1) {
-    *error = GLVL_MESSAGE("TrackingOptions.max_gated = " << max_gated << ", must be >= 1");
-  } else if (!(odometry_noise >= 0 && dead_reckoning_noise >= 0 && odometry_floor_m > 0 &&
-               coast_noise >= 0 && coast_floor_m > 0)) {
-    *error = "TrackingOptions: odometry_noise, dead_reckoning_noise and coast_noise must be >= 0, "
-             "odometry_floor_m and coast_floor_m > 0";
-  } else if (!(lost_sigma_m > search_sigma_m)) {
-    *error = GLVL_MESSAGE("TrackingOptions.lost_sigma_m = " << lost_sigma_m
-                                                            << ", must exceed search_sigma_m");
-  } else if (!(compass_sigma_deg >= 0 && compass_gate_deg > 0 && map_heading_sigma_deg > 0)) {
-    *error = "TrackingOptions: compass_sigma_deg must be >= 0 (0: the compass is not used), "
-             "compass_gate_deg and map_heading_sigma_deg > 0";
-  } else if (!(min_search_radius_m > 0)) {
-    *error = GLVL_MESSAGE("TrackingOptions.min_search_radius_m = " << min_search_radius_m
-                                                                   << ", must be > 0");
-  } else if (!odometry.IsValid(&odometry_error)) {
-    *error = odometry_error;
-  } else {
-    return true;
-  }
-  return false;
+  GLVL_REQUIRE(map_interval >= 1, "TrackingOptions.map_interval", map_interval, ">= 1");
+  GLVL_REQUIRE(search_sigma_m > 0, "TrackingOptions.search_sigma_m", search_sigma_m, "> 0");
+  GLVL_REQUIRE(gate_risk > 0 && gate_risk < 0.5, "TrackingOptions.gate_risk", gate_risk,
+               "in (0, 0.5)");
+  GLVL_REQUIRE(max_gated >= 1, "TrackingOptions.max_gated", max_gated, ">= 1");
+  GLVL_REQUIRE(odometry_noise >= 0, "TrackingOptions.odometry_noise", odometry_noise, ">= 0");
+  GLVL_REQUIRE(dead_reckoning_noise >= 0, "TrackingOptions.dead_reckoning_noise",
+               dead_reckoning_noise, ">= 0");
+  GLVL_REQUIRE(coast_noise >= 0, "TrackingOptions.coast_noise", coast_noise, ">= 0");
+  GLVL_REQUIRE(odometry_floor_m > 0, "TrackingOptions.odometry_floor_m", odometry_floor_m, "> 0");
+  GLVL_REQUIRE(coast_floor_m > 0, "TrackingOptions.coast_floor_m", coast_floor_m, "> 0");
+  GLVL_REQUIRE(lost_sigma_m > search_sigma_m, "TrackingOptions.lost_sigma_m", lost_sigma_m,
+               "> search_sigma_m (" << search_sigma_m << ")");
+  GLVL_REQUIRE(compass_sigma_deg >= 0, "TrackingOptions.compass_sigma_deg", compass_sigma_deg,
+               ">= 0 (0: the compass is not used)");
+  GLVL_REQUIRE(compass_gate_deg > 0, "TrackingOptions.compass_gate_deg", compass_gate_deg, "> 0");
+  GLVL_REQUIRE(map_heading_sigma_deg > 0, "TrackingOptions.map_heading_sigma_deg",
+               map_heading_sigma_deg, "> 0");
+  GLVL_REQUIRE(min_search_radius_m > 0, "TrackingOptions.min_search_radius_m",
+               min_search_radius_m, "> 0");
+  return odometry.IsValid(error);
+}
+
+void Bind(Config& block, TrackingOptions* o) {
+  block.Read("enabled", &o->enabled);
+  block.Read("map_interval", &o->map_interval);
+  block.Read("search_sigma_m", &o->search_sigma_m);
+  block.Read("gate_risk", &o->gate_risk);
+  block.Read("max_gated", &o->max_gated);
+  block.Read("odometry_noise", &o->odometry_noise);
+  block.Read("odometry_floor_m", &o->odometry_floor_m);
+  block.Read("coast_noise", &o->coast_noise);
+  block.Read("coast_floor_m", &o->coast_floor_m);
+  block.Read("lost_sigma_m", &o->lost_sigma_m);
+  block.Read("min_search_radius_m", &o->min_search_radius_m);
+  block.Read("local_search", &o->local_search);
+  block.Read("start_from_prior", &o->start_from_prior);
+  block.Read("dead_reckoning_noise", &o->dead_reckoning_noise);
+  block.Read("compass_sigma_deg", &o->compass_sigma_deg);
+  block.Read("compass_gate_deg", &o->compass_gate_deg);
+  block.Read("map_heading_sigma_deg", &o->map_heading_sigma_deg);
+  BindBlock(block, "odometry", &o->odometry);
 }
 
 TrackingOptions TrackingOptions::FromConfig(Config& config) {
   Config block = config.Block("tracking");
-  TrackingOptions options;
-  block.Read("enabled", &options.enabled);
-  block.Read("map_interval", &options.map_interval);
-  block.Read("search_sigma_m", &options.search_sigma_m);
-  block.Read("gate_risk", &options.gate_risk);
-  block.Read("max_gated", &options.max_gated);
-  block.Read("odometry_noise", &options.odometry_noise);
-  block.Read("odometry_floor_m", &options.odometry_floor_m);
-  block.Read("coast_noise", &options.coast_noise);
-  block.Read("coast_floor_m", &options.coast_floor_m);
-  block.Read("lost_sigma_m", &options.lost_sigma_m);
-  block.Read("min_search_radius_m", &options.min_search_radius_m);
-  block.Read("local_search", &options.local_search);
-  block.Read("start_from_prior", &options.start_from_prior);
-  block.Read("dead_reckoning_noise", &options.dead_reckoning_noise);
-  block.Read("compass_sigma_deg", &options.compass_sigma_deg);
-  block.Read("compass_gate_deg", &options.compass_gate_deg);
-  block.Read("map_heading_sigma_deg", &options.map_heading_sigma_deg);
-  Config odometry = block.Block("odometry");
-  options.odometry = OdometryOptions::FromConfig(odometry);
-  block.CheckNoUnknownKeys();
-  std::string error;
-  GLVL_CHECK_ARG(options.IsValid(&error), block.Where() << ": " << error);
-  return options;
+  return ReadOptions<TrackingOptions>(block);
 }
 
 namespace {

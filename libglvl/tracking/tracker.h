@@ -100,6 +100,8 @@ struct TrackingOptions {
   // Throws std::invalid_argument naming a bad key or value.
   static TrackingOptions FromConfig(Config& config);
 };
+// The `tracking` block's fields (libglvl/util/options.h).
+void Bind(Config& block, TrackingOptions* o);
 
 class Tracker {
  public:

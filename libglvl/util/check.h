@@ -49,6 +49,19 @@ namespace glvl {
           GLVL_MESSAGE(__FILE__ << ":" << __LINE__ << ": internal check failed: " #cond)); \
   } while (false)
 
+// The one form of a check in an options struct's IsValid(std::string* error): when `cond` is false,
+// sets *error (when not null) to "<name> = <value>, must be <requirement>" and returns false.
+//   GLVL_REQUIRE(max_features > 0, "SiftOptions.max_features", max_features, "> 0");
+#define GLVL_REQUIRE(cond, name, value, requirement)                                  \
+  do {                                                                                \
+    if (!(cond)) {                                                                    \
+      if (error != nullptr) {                                                         \
+        *error = GLVL_MESSAGE(name << " = " << value << ", must be " << requirement); \
+      }                                                                               \
+      return false;                                                                   \
+    }                                                                                 \
+  } while (false)
+
 // Validates an options struct: throws std::invalid_argument with its IsValid() message, prefixed
 // by `where` (a Config::Where(), naming the file and block) when it is given.
 template <typename Options>

@@ -242,6 +242,16 @@ Config Config::Block(const std::string& key) {
   return Config(found->second);
 }
 
+Config Config::Block(const std::string& key) const { return Clone().Block(key); }
+
+Config Config::Clone() const {
+  auto state = std::make_shared<State>();
+  state->node = YAML::Clone(state_->node);
+  state->source = state_->source;
+  state->path = state_->path;
+  return Config(std::move(state));
+}
+
 void Config::Accept(const std::string& key) { state_->known.insert(key); }
 
 void Config::CheckNoUnknownKeys() const {
@@ -281,8 +291,9 @@ void MergeNodes(YAML::Node target, const YAML::Node& overrides) {
 }  // namespace
 
 void Config::Merge(const Config& overrides) {
-  GLVL_CHECK(state_->children.empty());  // merge before reading, so cached blocks stay valid
   if (overrides.state_->node.size() == 0) return;
+  // In place: a cached child block's node is the same yaml-cpp node (a replaced block is assigned
+  // through it), so blocks taken before see the merged values.
   MergeNodes(state_->node, overrides.state_->node);
   // Messages name both: "run.yaml (over preset 'sift'): detector.max_features = ...".
   state_->source = overrides.state_->source + " (over " + state_->source + ")";

@@ -1,5 +1,11 @@
 // Config: nested blocks of options read from a YAML or JSON file.
 //
+// A Config is a value: copying one gives a handle on the same tree (as a YAML::Node does), and
+// Clone() gives an independent tree. Functions that only look at a config take `const Config&`
+// and read a Clone(); a const block's Block() is a copy too, so reading it changes nothing.
+// The one shared view on purpose is Block() on a non-const block: what an options struct reads
+// through it (and the defaults it writes back) shows in the whole tree.
+//
 // A config is a tree of blocks (maps). Options structs read their fields from a block with
 // Read(), which type-checks the value and, when the key is absent, writes the default back, so
 // that after reading, the tree is the fully resolved configuration that a run saves beside its
@@ -70,6 +76,13 @@ class Config {
   // The nested block at `key`, created empty when absent. Both share storage: what is read or
   // written through the returned block shows in this one. Throws when `key` holds a non-map.
   Config Block(const std::string& key);
+  // The nested block at `key` as an independent copy (empty when absent): this block is const,
+  // so reading the copy writes nothing into it.
+  Config Block(const std::string& key) const;
+
+  // An independent deep copy of this block: the same values, source and path (for messages), and
+  // no record of which keys were read.
+  Config Clone() const;
 
   // Marks `key` as accepted without reading it (for a key that another component reads).
   void Accept(const std::string& key);
@@ -83,6 +96,7 @@ class Config {
   // is merged, unless the two blocks have different `name`s (another plugin: its block replaces
   // this one whole); any other key of `overrides` replaces or adds. Used to apply a user's file
   // on top of a preset. Messages then name both sources: "run.yaml (over preset 'sift')".
+  // Blocks taken before the merge see the merged values.
   void Merge(const Config& overrides);
 
   // The block as YAML text; Save() writes it to a file.

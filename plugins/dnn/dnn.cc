@@ -24,17 +24,19 @@ bool DnnDetectorOptions::IsValid(std::string* error) const {
   return false;
 }
 
-DnnDetectorOptions DnnDetectorOptions::FromConfig(Config& block) {
-  DnnDetectorOptions options;
-  block.Read("model", &options.model);
-  block.Read("max_features", &options.max_features);
-  block.Read("detection_threshold", &options.detection_threshold);
-  block.Read("nms_radius", &options.nms_radius);
-  block.Accept("name");
-  block.CheckNoUnknownKeys();
-  ThrowIfInvalid(options, block.Where());
-  return options;
+void Bind(Config& block, DnnDetectorOptions* o) {
+  block.Read("model", &o->model);
+  block.Read("max_features", &o->max_features);
+  block.Read("detection_threshold", &o->detection_threshold);
+  block.Read("nms_radius", &o->nms_radius);
+  block.Accept("name");  // the plugin's name, read by the registry
 }
+
+DnnDetectorOptions DnnDetectorOptions::FromConfig(Config& block) {
+  return ReadOptions<DnnDetectorOptions>(block);
+}
+
+Config DnnDetectorOptions::ToConfig() const { return WriteOptions(*this); }
 
 bool DnnRetrieverOptions::IsValid(std::string* error) const {
   if (model.empty()) {
@@ -48,15 +50,17 @@ bool DnnRetrieverOptions::IsValid(std::string* error) const {
   return false;
 }
 
-DnnRetrieverOptions DnnRetrieverOptions::FromConfig(Config& block) {
-  DnnRetrieverOptions options;
-  block.Read("model", &options.model);
-  block.Read("gem_p", &options.gem_p);
-  block.Accept("name");
-  block.CheckNoUnknownKeys();
-  ThrowIfInvalid(options, block.Where());
-  return options;
+void Bind(Config& block, DnnRetrieverOptions* o) {
+  block.Read("model", &o->model);
+  block.Read("gem_p", &o->gem_p);
+  block.Accept("name");  // the plugin's name, read by the registry
 }
+
+DnnRetrieverOptions DnnRetrieverOptions::FromConfig(Config& block) {
+  return ReadOptions<DnnRetrieverOptions>(block);
+}
+
+Config DnnRetrieverOptions::ToConfig() const { return WriteOptions(*this); }
 
 namespace {
 

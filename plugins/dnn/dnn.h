@@ -22,6 +22,7 @@
 #include "libglvl/feature/matcher.h"
 #include "libglvl/retrieval/global_descriptor.h"
 #include "libglvl/util/config.h"
+#include "libglvl/util/options.h"
 #include "libglvl/util/registry.h"
 
 namespace glvl {
@@ -45,7 +46,9 @@ struct DnnDetectorOptions {
   // accepts `name`, and throws std::invalid_argument on any other key (listing the known ones)
   // or an invalid value. Does not load the model.
   static DnnDetectorOptions FromConfig(Config& block);
+  Config ToConfig() const;
 };
+void Bind(Config& block, DnnDetectorOptions* o);
 
 struct DnnRetrieverOptions {
   // A bundled model name or the path of a sidecar .yaml file, as for the detector.
@@ -55,7 +58,9 @@ struct DnnRetrieverOptions {
 
   bool IsValid(std::string* error) const;
   static DnnRetrieverOptions FromConfig(Config& block);
+  Config ToConfig() const;
 };
+void Bind(Config& block, DnnRetrieverOptions* o);
 
 // Registers the "dnn" detector (DnnDetectorOptions) in `detectors`, the "dnn" retriever
 // (DnnRetrieverOptions) in `retrievers` and the "lightglue" matcher (LightGlueOptions) in

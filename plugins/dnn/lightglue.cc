@@ -29,16 +29,18 @@ bool LightGlueOptions::IsValid(std::string* error) const {
   return false;
 }
 
-LightGlueOptions LightGlueOptions::FromConfig(Config& block) {
-  LightGlueOptions options;
-  block.Read("model", &options.model);
-  block.Read("max_keypoints", &options.max_keypoints);
-  block.Read("min_confidence", &options.min_confidence);
-  block.Accept("name");
-  block.CheckNoUnknownKeys();
-  ThrowIfInvalid(options, block.Where());
-  return options;
+void Bind(Config& block, LightGlueOptions* o) {
+  block.Read("model", &o->model);
+  block.Read("max_keypoints", &o->max_keypoints);
+  block.Read("min_confidence", &o->min_confidence);
+  block.Accept("name");  // the plugin's name, read by the registry
 }
+
+LightGlueOptions LightGlueOptions::FromConfig(Config& block) {
+  return ReadOptions<LightGlueOptions>(block);
+}
+
+Config LightGlueOptions::ToConfig() const { return WriteOptions(*this); }
 
 bool LightGlueModelSpec::IsValid(std::string* error) const {
   const std::string where = path.empty() ? "LightGlueModelSpec" : path;

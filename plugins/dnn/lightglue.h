@@ -23,6 +23,7 @@
 #include "libglvl/feature/features.h"
 #include "libglvl/feature/matcher.h"
 #include "libglvl/util/config.h"
+#include "libglvl/util/options.h"
 
 namespace glvl {
 
@@ -42,7 +43,9 @@ struct LightGlueOptions {
   // accepts `name`, and throws std::invalid_argument on any other key or an invalid value. Does
   // not load the model.
   static LightGlueOptions FromConfig(Config& block);
+  Config ToConfig() const;
 };
+void Bind(Config& block, LightGlueOptions* o);
 
 // A matcher model's sidecar file (`kind: matcher`; plugins/dnn/README.md, "Matchers").
 struct LightGlueModelSpec {

@@ -30,19 +30,19 @@ bool OrbOptions::IsValid(std::string* error) const {
   return false;
 }
 
-OrbOptions OrbOptions::FromConfig(Config& block) {
-  OrbOptions options;
-  block.Read("max_features", &options.max_features);
-  block.Read("scale_factor", &options.scale_factor);
-  block.Read("levels", &options.levels);
-  block.Read("fast_threshold", &options.fast_threshold);
-  block.Read("edge_threshold", &options.edge_threshold);
-  block.Read("patch_size", &options.patch_size);
-  block.Accept("name");
-  block.CheckNoUnknownKeys();
-  ThrowIfInvalid(options, block.Where());
-  return options;
+void Bind(Config& block, OrbOptions* o) {
+  block.Read("max_features", &o->max_features);
+  block.Read("scale_factor", &o->scale_factor);
+  block.Read("levels", &o->levels);
+  block.Read("fast_threshold", &o->fast_threshold);
+  block.Read("edge_threshold", &o->edge_threshold);
+  block.Read("patch_size", &o->patch_size);
+  block.Accept("name");  // the plugin's name, read by the registry
 }
+
+OrbOptions OrbOptions::FromConfig(Config& block) { return ReadOptions<OrbOptions>(block); }
+
+Config OrbOptions::ToConfig() const { return WriteOptions(*this); }
 
 namespace {
 

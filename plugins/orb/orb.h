@@ -11,6 +11,7 @@
 
 #include "libglvl/feature/detector.h"
 #include "libglvl/util/config.h"
+#include "libglvl/util/options.h"
 #include "libglvl/util/registry.h"
 
 namespace glvl {
@@ -40,7 +41,9 @@ struct OrbOptions {
   // written back), accepts `name`, and throws std::invalid_argument on any other key (listing the
   // known ones) or an invalid value (with the IsValid() message).
   static OrbOptions FromConfig(Config& block);
+  Config ToConfig() const;
 };
+void Bind(Config& block, OrbOptions* o);
 
 // Registers the "orb" detector, configured by OrbOptions. Idempotent.
 void RegisterOrbPlugin(Registry<Detector>* registry);

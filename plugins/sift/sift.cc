@@ -26,19 +26,19 @@ bool SiftOptions::IsValid(std::string* error) const {
   return false;
 }
 
-SiftOptions SiftOptions::FromConfig(Config& block) {
-  SiftOptions options;
-  block.Read("max_features", &options.max_features);
-  block.Read("octave_layers", &options.octave_layers);
-  block.Read("contrast_threshold", &options.contrast_threshold);
-  block.Read("edge_threshold", &options.edge_threshold);
-  block.Read("sigma", &options.sigma);
-  block.Read("root_sift", &options.root_sift);
-  block.Accept("name");
-  block.CheckNoUnknownKeys();
-  ThrowIfInvalid(options, block.Where());
-  return options;
+void Bind(Config& block, SiftOptions* o) {
+  block.Read("max_features", &o->max_features);
+  block.Read("octave_layers", &o->octave_layers);
+  block.Read("contrast_threshold", &o->contrast_threshold);
+  block.Read("edge_threshold", &o->edge_threshold);
+  block.Read("sigma", &o->sigma);
+  block.Read("root_sift", &o->root_sift);
+  block.Accept("name");  // the plugin's name, read by the registry
 }
+
+SiftOptions SiftOptions::FromConfig(Config& block) { return ReadOptions<SiftOptions>(block); }
+
+Config SiftOptions::ToConfig() const { return WriteOptions(*this); }
 
 namespace {
 

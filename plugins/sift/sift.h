@@ -11,6 +11,7 @@
 
 #include "libglvl/feature/detector.h"
 #include "libglvl/util/config.h"
+#include "libglvl/util/options.h"
 #include "libglvl/util/registry.h"
 
 namespace glvl {
@@ -41,7 +42,9 @@ struct SiftOptions {
   // written back), accepts `name`, and throws std::invalid_argument on any other key (listing the
   // known ones) or an invalid value (with the IsValid() message).
   static SiftOptions FromConfig(Config& block);
+  Config ToConfig() const;
 };
+void Bind(Config& block, SiftOptions* o);
 
 // Registers the "sift" detector, configured by SiftOptions. Idempotent.
 void RegisterSiftPlugin(Registry<Detector>* registry);

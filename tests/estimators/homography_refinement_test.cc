@@ -37,8 +37,9 @@ double CentreSigma(const RefinementReport& report) {
 }
 
 TEST_CASE("RefineHomography: improves the RANSAC estimate over its inliers", "[estimators]") {
-  const std::string method = GENERATE("magsac", "usac", "ransac");
-  CAPTURE(method);
+  const RansacMethod method =
+      GENERATE(RansacMethod::kMagsac, RansacMethod::kUsac, RansacMethod::kRansac);
+  CAPTURE(NameOf(method, kRansacMethodNames));
   const test::Correspondences data = MakeCorrespondences(300, 0.4, 1.0, 11);
   RansacOptions ransac;
   ransac.method = method;
@@ -64,8 +65,9 @@ TEST_CASE("RefineHomography: improves the RANSAC estimate over its inliers", "[e
 }
 
 TEST_CASE("RefineHomography: converges from a perturbed start, with every loss", "[estimators]") {
-  const std::string loss = GENERATE("cauchy", "huber", "soft_l1", "none");
-  CAPTURE(loss);
+  const RobustLoss loss =
+      GENERATE(RobustLoss::kCauchy, RobustLoss::kHuber, RobustLoss::kSoftL1, RobustLoss::kNone);
+  CAPTURE(NameOf(loss, kRobustLossNames));
   const test::Correspondences data = MakeCorrespondences(200, 0.0, 1.0, 12);
   // About 10 px off across the frame.
   const cv::Matx33d start = test::ClockwiseSimilarity(1, 1.01, 5, -3) * TrueMapFromFrame();
@@ -89,7 +91,7 @@ TEST_CASE("RefineHomography: a robust loss resists outliers left in the mask", "
   // Push 10% of the points 6 to 10 px off in one direction, as a biased match cluster would.
   for (std::size_t i = 0; i < data.target.size(); i += 10) data.target[i].x += 6 + (i % 5);
   RefinementOptions plain;
-  plain.loss = "none";
+  plain.loss = RobustLoss::kNone;
   const RefinementReport robust =
       RefineHomography(data.source, data.target, {}, TrueMapFromFrame(), {});
   const RefinementReport least_squares =
@@ -129,8 +131,8 @@ TEST_CASE("RefineHomography: the covariance is statistically honest", "[estimato
   // Over seeded trials with known Gaussian noise, the true centre lies inside the 1-sigma ellipse
   // of the estimate (Mahalanobis distance^2 <= 2.30 holds for 68% of a 2D Gaussian) about as often
   // as the covariance claims.
-  const std::string loss = GENERATE("cauchy", "none");
-  CAPTURE(loss);
+  const RobustLoss loss = GENERATE(RobustLoss::kCauchy, RobustLoss::kNone);
+  CAPTURE(NameOf(loss, kRobustLossNames));
   RefinementOptions options;
   options.loss = loss;
   const int trials = 200;
@@ -181,19 +183,15 @@ TEST_CASE("RefineHomography: too few inliers fail, bad inputs throw", "[estimato
   GLVL_CHECK_THROWS(RefineHomography(data.source, data.target, {}, bad, {}), std::invalid_argument,
                     "initial homography is not finite");
   RefinementOptions options;
-  options.loss = "l2";
+  options.loss_scale_px = -1;
   GLVL_CHECK_THROWS(RefineHomography(data.source, data.target, {}, TrueMapFromFrame(), options),
-                    std::invalid_argument, "RefinementOptions.loss = 'l2'");
+                    std::invalid_argument, "RefinementOptions.loss_scale_px = -1");
 }
 
 TEST_CASE("RefinementOptions: IsValid and FromConfig name the field at fault", "[estimators]") {
   std::string error;
   CHECK(RefinementOptions().IsValid(&error));
   RefinementOptions options;
-  options.loss = "tukey";
-  CHECK_FALSE(options.IsValid(&error));
-  CHECK(error == "RefinementOptions.loss = 'tukey', must be one of cauchy, huber, soft_l1, none");
-  options = {};
   options.loss_scale_px = 0;
   CHECK_FALSE(options.IsValid(&error));
   CHECK(error == "RefinementOptions.loss_scale_px = 0, must be a finite number > 0");
@@ -205,7 +203,7 @@ TEST_CASE("RefinementOptions: IsValid and FromConfig name the field at fault", "
   Config config = Config::Parse("refine:\n  loss: huber\n  loss_scale_px: 1.5\n", "run.yaml");
   Config block = config.Block("refine");
   options = RefinementOptions::FromConfig(block);
-  CHECK(options.loss == "huber");
+  CHECK(options.loss == RobustLoss::kHuber);
   CHECK(options.loss_scale_px == 1.5);
   CHECK(options.max_iterations == 50);
   CHECK(block.Require<int>("max_iterations") == 50);  // the default, written back
@@ -215,7 +213,10 @@ TEST_CASE("RefinementOptions: IsValid and FromConfig name the field at fault", "
                     "max_iterations");
   Config bad = Config::Parse("refine:\n  max_iterations: 0\n", "run.yaml").Block("refine");
   GLVL_CHECK_THROWS(RefinementOptions::FromConfig(bad), std::invalid_argument,
-                    "run.yaml: refine.max_iterations = 0, must be > 0");
+                    "run.yaml: refine: RefinementOptions.max_iterations = 0, must be > 0");
+  Config tukey = Config::Parse("refine:\n  loss: tukey\n", "run.yaml").Block("refine");
+  GLVL_CHECK_THROWS(RefinementOptions::FromConfig(tukey), std::invalid_argument,
+                    "run.yaml: refine.loss = 'tukey', must be one of cauchy, huber, soft_l1, none");
 }
 
 TEST_CASE("MapPointCovariance: matches a numerical propagation of the parameter covariance",

@@ -17,8 +17,9 @@ using test::TrueMapFromFrame;
 
 TEST_CASE("EstimateHomography: recovers a tilted, rotated, scaled view from 40% outliers",
           "[estimators]") {
-  const std::string method = GENERATE("magsac", "usac", "ransac");
-  CAPTURE(method);
+  const RansacMethod method =
+      GENERATE(RansacMethod::kMagsac, RansacMethod::kUsac, RansacMethod::kRansac);
+  CAPTURE(NameOf(method, kRansacMethodNames));
   const test::Correspondences data = MakeCorrespondences(300, 0.4, 1.0, 7);
   RansacOptions options;
   options.method = method;
@@ -66,8 +67,9 @@ TEST_CASE("EstimateHomography: too few correspondences or inliers fail with a re
 
 TEST_CASE("EstimateHomography: pure outliers fail with a reason, not an exception",
           "[estimators]") {
-  const std::string method = GENERATE("magsac", "usac", "ransac");
-  CAPTURE(method);
+  const RansacMethod method =
+      GENERATE(RansacMethod::kMagsac, RansacMethod::kUsac, RansacMethod::kRansac);
+  CAPTURE(NameOf(method, kRansacMethodNames));
   const test::Correspondences data = MakeCorrespondences(300, 1.0, 1.0, 3);
   RansacOptions options;
   options.method = method;
@@ -80,8 +82,9 @@ TEST_CASE("EstimateHomography: pure outliers fail with a reason, not an exceptio
 }
 
 TEST_CASE("EstimateHomography: the same inputs and seed give the same result", "[estimators]") {
-  const std::string method = GENERATE("magsac", "usac", "ransac");
-  CAPTURE(method);
+  const RansacMethod method =
+      GENERATE(RansacMethod::kMagsac, RansacMethod::kUsac, RansacMethod::kRansac);
+  CAPTURE(NameOf(method, kRansacMethodNames));
   const test::Correspondences data = MakeCorrespondences(300, 0.5, 1.0, 4);
   RansacOptions options;
   options.method = method;
@@ -97,8 +100,9 @@ TEST_CASE("EstimateHomography: the same inputs and seed give the same result", "
 
 TEST_CASE("EstimateHomography: a mirrored view is rejected", "[estimators]") {
   // The frame flipped left to right before the true mapping: clean, but never a camera view.
-  const std::string method = GENERATE("magsac", "usac", "ransac");
-  CAPTURE(method);
+  const RansacMethod method =
+      GENERATE(RansacMethod::kMagsac, RansacMethod::kUsac, RansacMethod::kRansac);
+  CAPTURE(NameOf(method, kRansacMethodNames));
   const cv::Matx33d mirror(-1, 0, test::kFrameWidth, 0, 1, 0, 0, 0, 1);
   const test::Correspondences data =
       MakeCorrespondences(200, 0.0, 0.5, 5, TrueMapFromFrame() * mirror);
@@ -107,7 +111,7 @@ TEST_CASE("EstimateHomography: a mirrored view is rejected", "[estimators]") {
   const HomographyReport report = EstimateHomography(data.source, data.target, options);
   CHECK_FALSE(report.success);
   CAPTURE(report.reason);
-  if (method == "ransac") {
+  if (method == RansacMethod::kRansac) {
     // Classic RANSAC fits the mirrored model; glvl rejects it and keeps it for diagnostics.
     CHECK_THAT(report.reason, Catch::Contains("mirrors the image"));
     CHECK(report.num_inliers > 150);
@@ -128,8 +132,9 @@ TEST_CASE("EstimateHomography: a tilted view far from the map origin is accepted
   REQUIRE(truth(0, 0) * truth(1, 1) - truth(0, 1) * truth(1, 0) < 0);
   REQUIRE(cv::determinant(HomographyJacobian(truth, {0, 0})) > 0);
   REQUIRE(cv::determinant(HomographyJacobian(truth, {test::kFrameWidth, test::kFrameHeight})) > 0);
-  const std::string method = GENERATE("magsac", "usac", "ransac");
-  CAPTURE(method);
+  const RansacMethod method =
+      GENERATE(RansacMethod::kMagsac, RansacMethod::kUsac, RansacMethod::kRansac);
+  CAPTURE(NameOf(method, kRansacMethodNames));
   const test::Correspondences data = MakeCorrespondences(200, 0.3, 0.5, 8, truth);
   RansacOptions options;
   options.method = method;
@@ -145,8 +150,9 @@ TEST_CASE("EstimateHomography: a view collapsed onto a line is rejected", "[esti
   // Targets on a line: any model that fits them is singular.
   const cv::Matx33d collapse(0.3, 0.1, 2000, 0.15, 0.05, 1500, 0, 0, 1);
   const test::Correspondences data = MakeCorrespondences(200, 0.0, 0.0, 6, collapse);
-  const std::string method = GENERATE("magsac", "usac", "ransac");
-  CAPTURE(method);
+  const RansacMethod method =
+      GENERATE(RansacMethod::kMagsac, RansacMethod::kUsac, RansacMethod::kRansac);
+  CAPTURE(NameOf(method, kRansacMethodNames));
   RansacOptions options;
   options.method = method;
   HomographyReport report;
@@ -176,10 +182,6 @@ TEST_CASE("RansacOptions: IsValid names the field at fault", "[estimators]") {
   CHECK(RansacOptions().IsValid(&error));
   CHECK(RansacOptions().IsValid(nullptr));
   RansacOptions options;
-  options.method = "lmeds";
-  CHECK_FALSE(options.IsValid(&error));
-  CHECK(error == "RansacOptions.method = 'lmeds', must be one of magsac, usac, ransac");
-  options = {};
   options.threshold_px = -1;
   CHECK_FALSE(options.IsValid(&error));
   CHECK(error == "RansacOptions.threshold_px = -1, must be a finite number > 0");
@@ -204,7 +206,8 @@ TEST_CASE("RansacOptions: FromConfig reads fields, writes defaults back, names t
       Config::Parse("ransac:\n  method: usac\n  threshold_px: 2.5\n  seed: 9\n", "run.yaml");
   Config block = config.Block("ransac");
   const RansacOptions options = RansacOptions::FromConfig(block);
-  CHECK(options.method == "usac");
+  CHECK(options.method == RansacMethod::kUsac);
+  CHECK(block.Require<std::string>("method") == "usac");
   CHECK(options.threshold_px == 2.5);
   CHECK(options.seed == 9);
   CHECK(options.confidence == RansacOptions().confidence);
@@ -220,7 +223,7 @@ TEST_CASE("RansacOptions: FromConfig reads fields, writes defaults back, names t
                     "run.yaml: ransac.min_inliers = 'many' (line 2), expected an integer");
   Config out_of_range = Config::Parse("ransac:\n  confidence: 1.5\n", "run.yaml").Block("ransac");
   GLVL_CHECK_THROWS(RansacOptions::FromConfig(out_of_range), std::invalid_argument,
-                    "run.yaml: ransac.confidence = 1.5, must be in (0, 1)");
+                    "run.yaml: ransac: RansacOptions.confidence = 1.5, must be in (0, 1)");
   Config unknown_method = Config::Parse("ransac:\n  method: prosac\n", "run.yaml").Block("ransac");
   GLVL_CHECK_THROWS(RansacOptions::FromConfig(unknown_method), std::invalid_argument,
                     "run.yaml: ransac.method = 'prosac', must be one of magsac, usac, ransac");

@@ -50,7 +50,7 @@ TEST_CASE("Tiling: pixel units and maps smaller than a patch", "[georef]") {
   test::TempDir dir;
   const GeoMap map = TestMap(dir);
   TilingOptions options;
-  options.unit = "px";
+  options.unit = TileUnit::kPixels;
   options.size = 2000;
   options.stride = 1000;
   const std::vector<Patch> one = TileMap(map, options);
@@ -69,12 +69,18 @@ TEST_CASE("Tiling: invalid options and config keys are errors", "[georef]") {
   Config config = Config::Parse("tiling:\n  size: 80\n  stride: 40\n  unit: ft\n", "run.yaml");
   Config block = config.Block("tiling");
   GLVL_CHECK_THROWS(TilingOptions::FromConfig(block), std::invalid_argument,
-                    "run.yaml: tiling: TilingOptions.unit = 'ft', must be 'm' or 'px'");
+                    "run.yaml: tiling.unit = 'ft', must be one of m, px");
+  // A key the tiling does not have is an error too, naming the ones it has.
+  Config typo = Config::Parse("tiling:\n  sise: 80\n", "run.yaml");
+  Config typo_block = typo.Block("tiling");
+  GLVL_CHECK_THROWS(TilingOptions::FromConfig(typo_block), std::invalid_argument,
+                    "run.yaml: tiling: unknown key 'sise'; known keys: size, stride, unit");
   Config good = Config::Parse("size: 80\nstride: 40\n");
   const TilingOptions read = TilingOptions::FromConfig(good);
   CHECK(read.size == 80);
   CHECK(read.stride == 40);
-  CHECK(read.unit == "m");
+  CHECK(read.unit == TileUnit::kMeters);
+  CHECK(read.ToConfig().ToYaml() == "size: 80.0\nstride: 40.0\nunit: m\n");
 }
 
 }  // namespace

@@ -453,8 +453,15 @@ TEST_CASE("Localizer: the resolved config has every default and rebuilds the sam
                           "upsample:", "preset: sift"}) {
     CHECK(yaml.find(key) != std::string::npos);
   }
-  Localizer again(scene.map, Config::Parse(yaml, "config.yaml"));
+  const Config given = Config::Parse(yaml, "config.yaml");
+  Localizer again(scene.map, given);
   CHECK(again.config().ToYaml() == yaml);
+  // The localizer resolves a copy: the caller's tree is as it was given.
+  const Config preset = Preset("sift");
+  const std::string before = preset.ToYaml();
+  Localizer from_preset(scene.map, preset);
+  CHECK(preset.ToYaml() == before);
+  CHECK(from_preset.config().ToYaml() != before);
 }
 
 TEST_CASE("Localizer: a frame with few pixels at the main index level is matched at the fine one",
@@ -502,10 +509,10 @@ TEST_CASE("Localizer: an index file is built once, then loaded", "[localization]
   const std::string index = dir.File("map.glvlindex");
   const Config config =
       ResolveConfig(Config::Parse("index: {upsample: 1, min_resolution_m: 0.5}\n"));
-  Localizer first(map, Config::Parse(config.ToYaml()), index);
+  Localizer first(map, config, index);
   CHECK_FALSE(first.index_loaded());
   CHECK(first.index_rebuild_reason().empty());  // there was no file: nothing to explain
-  Localizer second(map, Config::Parse(config.ToYaml()), index);
+  Localizer second(map, config, index);
   CHECK(second.index_loaded());
   CHECK(second.index_rebuild_reason().empty());
   // Another configuration rebuilds it, and says why.
@@ -517,7 +524,7 @@ TEST_CASE("Localizer: an index file is built once, then loaded", "[localization]
   CHECK(third.index_rebuild_reason().find("--rebuild-index") == std::string::npos);
   // A damaged file too.
   std::ofstream(index, std::ios::trunc) << "not an index";
-  Localizer fourth(map, Config::Parse(config.ToYaml()), index);
+  Localizer fourth(map, config, index);
   CHECK_FALSE(fourth.index_loaded());
   CHECK(fourth.index_rebuild_reason().find("map.glvlindex' is truncated or corrupt") !=
         std::string::npos);

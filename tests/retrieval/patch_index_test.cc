@@ -128,7 +128,7 @@ TEST_CASE("PatchIndex: a region's global descriptors are reduced and ranked as r
           "[retrieval]") {
   Fixture f;
   // 20 m patches every 10 m: 39 x 29 = 1131 of them, more than the 1024 learned from.
-  f.options.tiling = {20, 10, "m"};
+  f.options.tiling = {20, 10, TileUnit::kMeters};
   f.options.descriptor_dims = 16;
   f.options.reduction_samples = 1024;
   const ThumbnailRetriever retriever;
@@ -224,9 +224,9 @@ TEST_CASE("PatchIndex: a region's global descriptors are reduced and ranked as r
                     "IndexOptions.descriptor_dims = 1024, must be >= 0 (0: never reduced) and "
                     "below reduction_samples (1024, the descriptors it is learned from)");
   // Not reduced: when off, when the descriptors are not longer, when the patches are too few.
-  for (const auto& [dims, tiling] : {std::pair{0, TilingOptions{20, 10, "m"}},
-                                     {64, TilingOptions{20, 10, "m"}},
-                                     {16, TilingOptions{40, 10, "m"}}}) {
+  for (const auto& [dims, tiling] : {std::pair{0, TilingOptions{20, 10, TileUnit::kMeters}},
+                                     {64, TilingOptions{20, 10, TileUnit::kMeters}},
+                                     {16, TilingOptions{40, 10, TileUnit::kMeters}}}) {
     f.options.descriptor_dims = dims;
     f.options.tiling = tiling;
     ThumbnailRetriever own;
@@ -635,7 +635,7 @@ TEST_CASE("PatchIndex: holes in a tile set are never candidates", "[retrieval]")
   Config exhaustive = Config::Parse("{name: exhaustive}");
   auto retriever = GlobalDescriptorRegistry().Create(exhaustive);
   IndexOptions options;
-  options.tiling = {100, 100, "m"};
+  options.tiling = {100, 100, TileUnit::kMeters};
   options.min_resolution_m = 0.5;
   options.upsample = 1;
   const PatchIndex index = PatchIndex::Build(map, options, *detector, retriever.get(), "sig");

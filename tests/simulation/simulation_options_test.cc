@@ -32,15 +32,8 @@ TEST_CASE("Simulation options: defaults are valid and bad values name the field"
   bad.camera.hfov_deg = 180;
   CHECK(Error(bad) == "CameraOptions.hfov_deg = 180, must be in (0, 180) degrees");
   bad = options;
-  bad.flight.path = "spiral";
-  CHECK(Error(bad) ==
-        "FlightOptions.path = 'spiral', must be one of lawnmower, random_walk, waypoints");
-  bad = options;
-  bad.flight.path = "waypoints";
+  bad.flight.path = PathKind::kWaypoints;
   CHECK_THAT(Error(bad), Catch::Contains("FlightOptions.waypoints = '', must be a CSV file"));
-  bad = options;
-  bad.flight.heading = "north";
-  CHECK(Error(bad) == "FlightOptions.heading = 'north', must be one of track, fixed, random");
   bad = options;
   bad.imaging.jpeg_quality = 0;
   CHECK(Error(bad) == "ImagingOptions.jpeg_quality = 0, must be in [1, 100]");
@@ -64,7 +57,7 @@ TEST_CASE("Simulation options: config blocks, unknown keys and round trip", "[si
   const SimulationOptions options = SimulationOptions::FromConfig(config);
   CHECK(options.seed == 7);
   CHECK(options.flight.frames == 12);
-  CHECK(options.flight.path == "random_walk");
+  CHECK(options.flight.path == PathKind::kRandomWalk);
   CHECK(options.camera.width == 640);
   CHECK(options.imaging.jpeg_quality == 90);  // a default, written back
   CHECK(config.Block("imaging").Has("jpeg_quality"));
@@ -84,6 +77,14 @@ TEST_CASE("Simulation options: config blocks, unknown keys and round trip", "[si
   Config negative = Config::Parse("flight: {altitude_min_m: -5}\n", "run.yaml");
   GLVL_CHECK_THROWS(SimulationOptions::FromConfig(negative), std::invalid_argument,
                     "run.yaml: flight: FlightOptions.altitude_min_m = -5, must be > 0");
+  // Enums are read by name, and a name they do not have lists the ones they do.
+  Config spiral = Config::Parse("flight: {path: spiral}\n", "run.yaml");
+  GLVL_CHECK_THROWS(SimulationOptions::FromConfig(spiral), std::invalid_argument,
+                    "run.yaml: flight.path = 'spiral', must be one of lawnmower, random_walk, "
+                    "waypoints");
+  Config north = Config::Parse("flight: {heading: north}\n", "run.yaml");
+  GLVL_CHECK_THROWS(SimulationOptions::FromConfig(north), std::invalid_argument,
+                    "run.yaml: flight.heading = 'north', must be one of track, fixed, random");
 }
 
 TEST_CASE("Simulation options: presets", "[simulation]") {
@@ -134,7 +135,7 @@ TEST_CASE("Simulation options: waypoints CSV", "[simulation]") {
   // The simulator reports a bad waypoints file before rendering anything.
   const std::string map_path = test::WriteSyntheticMap(dir, test::MapCrs::kUtm);
   SimulationOptions options = test::SmallCleanOptions();
-  options.flight.path = "waypoints";
+  options.flight.path = PathKind::kWaypoints;
   options.flight.waypoints = dir.File("columns.csv");
   GLVL_CHECK_THROWS(FlightSimulator(GeoMap::Open(map_path), options), std::invalid_argument,
                     "columns.csv");

@@ -94,8 +94,8 @@ TEST_CASE("Simulator: truth re-projects to the stored lat/lon to 1e-6 deg", "[si
   const GeoMap map = GeoMap::Open(test::WriteSyntheticMap(dir, crs));
   SimulationOptions options = test::SmallCleanOptions();
   options.flight.frames = 10;
-  options.flight.path = "random_walk";
-  options.flight.heading = "random";
+  options.flight.path = PathKind::kRandomWalk;
+  options.flight.heading = HeadingMode::kRandom;
   options.flight.max_tilt_deg = 12;
   options.camera.k1 = -0.05;
   options.flight.ground_altitude_m = 25;
@@ -113,7 +113,7 @@ TEST_CASE("Simulator: the frame centre shows the map at the truth position", "[s
   const GeoMap map = GeoMap::Open(test::WriteSyntheticMap(dir, test::MapCrs::kUtm));
   const cv::Mat map_image = map.Read({0, 0, map.width(), map.height()}).image;
   SimulationOptions options = test::SmallCleanOptions();
-  options.flight.heading = "random";
+  options.flight.heading = HeadingMode::kRandom;
   options.flight.max_tilt_deg = 8;
   options.camera.k1 = -0.05;
   options.flight.frames = 6;
@@ -251,7 +251,7 @@ TEST_CASE("Simulator: frames never show area outside the map or in its holes", "
   SimulationOptions options = test::SmallCleanOptions();
   options.flight.frames = 20;
   options.flight.speed_mps = 6;
-  options.flight.heading = "random";
+  options.flight.heading = HeadingMode::kRandom;
   options.flight.max_tilt_deg = 10;
   options.flight.max_pose_tries = 6;
   FlightSimulator simulator(map, options);

@@ -3,6 +3,7 @@
 #include <stdexcept>
 
 #include "libglvl/testing/synthetic_map.h"
+#include "libglvl/tracking/tracker.h"
 #include "plugins/builtin_plugins.h"
 #include "tests/test_util.h"
 
@@ -61,6 +62,15 @@ TEST_CASE("OdometryOptions: config errors name the key", "[tracking]") {
   CHECK(options.detector.Get<std::string>("name", "") == "orb");
   CHECK(options.detector.Get<int>("max_features", 0) == 500);
   CHECK(options.ransac.min_inliers == 20);
+}
+
+TEST_CASE("TrackingOptions: odometry's RANSAC block is read over its own defaults", "[tracking]") {
+  Config config = Config::Parse("tracking:\n  odometry:\n    ransac: {threshold_px: 2}\n");
+  const TrackingOptions tracking = TrackingOptions::FromConfig(config);
+  CHECK(tracking.odometry.ransac.threshold_px == 2);
+  CHECK(tracking.odometry.ransac.min_inliers == OdometryOptions::DefaultRansac().min_inliers);
+  CHECK(config.Block("tracking").Block("odometry").Block("ransac").Require<int>("min_inliers") ==
+        20);
 }
 
 }  // namespace

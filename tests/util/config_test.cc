@@ -128,6 +128,38 @@ TEST_CASE("Config: Merge replaces a block that names another plugin", "[util]") 
   CHECK(detector.Require<std::string>("name") == "orb");
 }
 
+TEST_CASE("Config: blocks taken before a Merge see the merged values", "[util]") {
+  Config preset = Config::Parse("detector:\n  name: sift\n  max_features: 4000\n");
+  Config detector = preset.Block("detector");
+  CHECK(detector.Get("max_features", 0) == 4000);
+  preset.Merge(Config::Parse("detector:\n  max_features: 800\n", "user.yaml"));
+  CHECK(detector.Require<int>("max_features") == 800);
+  // A block that names another plugin replaces the old one whole, under the same handle.
+  preset.Merge(Config::Parse("detector:\n  name: orb\n", "user.yaml"));
+  CHECK(detector.Keys() == std::vector<std::string>{"name"});
+  CHECK(preset.Block("detector").Require<std::string>("name") == "orb");
+}
+
+TEST_CASE("Config: Clone is an independent tree; a const block reads a copy", "[util]") {
+  Config config = Config::Parse("detector:\n  name: sift\n", "run.yaml");
+  Config clone = config.Clone();
+  clone.Block("detector").Set("max_features", 800);
+  clone.Set("top_k", 3);
+  CHECK(config.ToYaml() == "detector:\n  name: sift\n");
+  CHECK(clone.Block("detector").Require<int>("max_features") == 800);
+  // The clone's messages still name where its values came from.
+  GLVL_CHECK_THROWS(clone.Block("detector").Require<int>("name"), std::invalid_argument,
+                    "run.yaml: detector.name = 'sift'");
+  // Reading a const block's sub-block writes no default into it and marks no key.
+  const Config& view = config;
+  Config detector = view.Block("detector");
+  CHECK(detector.Get("max_features", 4000) == 4000);
+  CHECK(detector.Has("max_features"));
+  CHECK_FALSE(config.Block("detector").Has("max_features"));
+  CHECK(view.Block("absent").Keys().empty());
+  CHECK_FALSE(config.Has("absent"));
+}
+
 TEST_CASE("Config: a required key that is absent is an error", "[util]") {
   Config config = Config::Parse("a: 1\n", "r.yaml");
   GLVL_CHECK_THROWS(config.Require<std::string>("name"), std::invalid_argument,

@@ -51,9 +51,7 @@ py::array MapRows(const py::object& object, const char* what, Function function)
 
 TilingOptions TilingOptionsFromDict(const py::dict& dict) {
   Config block = ConfigFromPython(dict, "<TilingOptions>");
-  TilingOptions options = TilingOptions::FromConfig(block);
-  block.CheckNoUnknownKeys();
-  return options;
+  return TilingOptions::FromConfig(block);
 }
 
 py::tuple RectTuple(const cv::Rect& rect) {
@@ -275,14 +273,11 @@ void BindTiling(py::module_& m) {
                             "arguments or a dict ({'size': 150, 'stride': 75, 'unit': 'm'}); a "
                             "dict is accepted wherever TilingOptions is.")
       .def(py::init([](double size, double stride, const std::string& unit) {
-             TilingOptions options;
-             options.size = size;
-             options.stride = stride;
-             options.unit = unit;
-             return options;
+             return TilingOptionsFromDict(py::dict("size"_a = size, "stride"_a = stride,
+                                                   "unit"_a = unit));
            }),
            "size"_a = TilingOptions().size, "stride"_a = TilingOptions().stride,
-           "unit"_a = TilingOptions().unit)
+           "unit"_a = TilingOptions().UnitName())
       .def(py::init(&TilingOptionsFromDict), "options"_a)
       .def_static("from_dict", &TilingOptionsFromDict, "options"_a,
                   "Reads size, stride and unit (absent keys keep their defaults); ValueError on "
@@ -290,7 +285,14 @@ void BindTiling(py::module_& m) {
       .def_readwrite("size", &TilingOptions::size, "Side of a square patch, in `unit`s.")
       .def_readwrite("stride", &TilingOptions::stride,
                      "Distance between neighbouring patch origins, in `unit`s; at most size.")
-      .def_readwrite("unit", &TilingOptions::unit, "'m' (metres on the ground) or 'px'.")
+      .def_property(
+          "unit", &TilingOptions::UnitName,
+          [](TilingOptions& o, const std::string& unit) {
+            Config block;
+            block.Set("unit", unit);
+            ReadEnum(block, "unit", &o.unit, kTileUnitNames);  // ValueError for another name
+          },
+          "'m' (metres on the ground) or 'px'.")
       .def("is_valid",
            [](const TilingOptions& options) {
              std::string error;
@@ -298,11 +300,11 @@ void BindTiling(py::module_& m) {
            })
       .def("to_dict",
            [](const TilingOptions& o) {
-             return py::dict("size"_a = o.size, "stride"_a = o.stride, "unit"_a = o.unit);
+             return DictFromConfig(o.ToConfig());
            })
       .def("__repr__", [](const TilingOptions& o) {
         return "TilingOptions(size=" + Repr(o.size) + ", stride=" + Repr(o.stride) + ", unit='" +
-               o.unit + "')";
+               o.UnitName() + "')";
       });
 
   py::class_<Patch>(m, "Patch", "One square patch of a map tiling.")

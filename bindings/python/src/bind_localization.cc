@@ -114,7 +114,7 @@ std::vector<FrameResult> LocalizeMany(const Localizer& localizer, const py::obje
   // Everything that touches Python first; then the frames with the GIL released.
   Flight flight;
   // The tracking block of a copy (reading marks keys, and several threads may call this).
-  Config config = Config::Parse(localizer.config().ToYaml(), "the localizer's config");
+  Config config = localizer.config().Clone();
   flight.tracking = TrackingOptions::FromConfig(config);
   if (tracking) flight.tracking.enabled = *tracking;
   std::optional<std::string> folder;
