@@ -155,6 +155,9 @@ struct RowResult {
 
 // The localizer configuration of a glvl method: its preset with its overrides.
 Config MethodConfig(const Method& method);
+// The method's config with every default filled in (the plugins' too), as YAML: what a row was
+// made with, so that a preset written another way but resolving the same keeps its cached rows.
+std::string ResolvedMethodYaml(const Method& method);
 
 // Recall@K is measured at these K.
 const std::vector<int>& RecallK();

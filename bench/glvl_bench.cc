@@ -122,7 +122,7 @@ RunInfo LoadRunInfo(const std::string& path) {
 // What a cached row must have been made with to be reused.
 std::string RowSignature(const SuiteOptions& options, const Method& method) {
   return options.Signature() + "\n" +
-         (method.preset.empty() ? "naive" : MethodConfig(method).ToYaml()) +
+         (method.preset.empty() ? "naive" : ResolvedMethodYaml(method)) +
          (method.tracking ? "tracking: on\n" : "");
 }
 

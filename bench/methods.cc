@@ -3,9 +3,12 @@
 #include <vector>
 
 #include "bench/bench.h"
+#include "libglvl/localization/localizer.h"
 #include "libglvl/localization/presets.h"
+#include "libglvl/tracking/tracker.h"
 #include "libglvl/util/check.h"
 #include "libglvl/util/config.h"
+#include "plugins/builtin_plugins.h"
 
 namespace glvl::bench {
 
@@ -44,6 +47,14 @@ Config MethodConfig(const Method& method) {
     config.Merge(Config::Parse(method.overrides, "glvl-bench method " + method.name));
   }
   return config;
+}
+
+std::string ResolvedMethodYaml(const Method& method) {
+  RegisterBuiltinPlugins();
+  Config resolved = MethodConfig(method);
+  LocalizerComponents::FromConfig(resolved);  // every default of every block written in
+  TrackingOptions::FromConfig(resolved);
+  return resolved.ToYaml();
 }
 
 std::vector<Method> MethodsFor(const Scene& scene) {
