@@ -92,7 +92,12 @@ struct Method {
   // The frames are tracked as a flight (LocalizeFlight with tracking); otherwise each is
   // localized cold.
   bool tracking = false;
+
+  // A method names a preset, or is the naive baseline.
+  bool IsValid(std::string* error) const;
 };
+// One method's block of bench/methods.yaml (libglvl/util/options.h); `name` is its key.
+void Bind(Config& block, Method* method);
 
 struct FrameRecord {
   std::string frame;

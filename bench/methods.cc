@@ -8,9 +8,29 @@
 #include "libglvl/tracking/tracker.h"
 #include "libglvl/util/check.h"
 #include "libglvl/util/config.h"
+#include "libglvl/util/options.h"
 #include "plugins/builtin_plugins.h"
 
 namespace glvl::bench {
+
+bool Method::IsValid(std::string* error) const {
+  GLVL_REQUIRE(naive == preset.empty(), "Method.naive", naive,
+               (naive ? "false with a preset" : "true without one") << " (" << name << ")");
+  return true;
+}
+
+void Bind(Config& block, Method* method) {
+  block.Read("preset", &method->preset);
+  if (block.Has("overrides")) method->overrides = block.Block("overrides").ToYaml();
+  block.Read("learned", &method->learned);
+  block.Read("naive", &method->naive);
+  block.Read("flann", &method->flann);
+  block.Read("altitude", &method->altitude);
+  block.Read("heading", &method->heading);
+  block.Read("retrieval", &method->retrieval);
+  block.Read("exhaustive", &method->exhaustive);
+  block.Read("tracking", &method->tracking);
+}
 
 std::vector<Method> Methods() {
   // Read once: every part of the report asks for them.
@@ -21,19 +41,7 @@ std::vector<Method> Methods() {
       Config block = file.Block(name);
       Method method;
       method.name = name;
-      block.Read("preset", &method.preset);
-      if (block.Has("overrides")) method.overrides = block.Block("overrides").ToYaml();
-      block.Read("learned", &method.learned);
-      block.Read("naive", &method.naive);
-      block.Read("flann", &method.flann);
-      block.Read("altitude", &method.altitude);
-      block.Read("heading", &method.heading);
-      block.Read("retrieval", &method.retrieval);
-      block.Read("exhaustive", &method.exhaustive);
-      block.Read("tracking", &method.tracking);
-      block.CheckNoUnknownKeys();
-      GLVL_CHECK_ARG(method.naive == method.preset.empty(),
-                     block.Where() << ": a method names a preset, or is the naive baseline");
+      ReadInto(block, &method);
       all.push_back(method);
     }
     return all;

@@ -8,19 +8,14 @@
 namespace glvl {
 
 bool Camera::IsValid(std::string* error) const {
-  if (width <= 0 || height <= 0) {
-    *error = GLVL_MESSAGE("Camera size " << width << " x " << height << ", must be positive");
-  } else if (!(fx > 0 && fy > 0)) {
-    *error = GLVL_MESSAGE("Camera.fx = " << fx << ", fy = " << fy << ", must be > 0 (pixels)");
-  } else if (!(cx >= -0.5 && cx <= width - 0.5 && cy >= -0.5 && cy <= height - 0.5)) {
-    *error = GLVL_MESSAGE("Camera principal point (" << cx << ", " << cy << ") lies outside the "
-                                                     << width << " x " << height << " image");
-  } else if (!std::isfinite(k1) || !std::isfinite(k2)) {
-    *error = "Camera.k1, k2 must be finite";
-  } else {
-    return true;
-  }
-  return false;
+  GLVL_REQUIRE(width > 0 && height > 0, "Camera size", width << " x " << height, "positive");
+  GLVL_REQUIRE(fx > 0 && fy > 0, "Camera.fx", fx << ", fy = " << fy, "> 0 (pixels)");
+  GLVL_REQUIRE(cx >= -0.5 && cx <= width - 0.5 && cy >= -0.5 && cy <= height - 0.5,
+               "Camera principal point", "(" << cx << ", " << cy << ")",
+               "inside the " << width << " x " << height << " image");
+  GLVL_REQUIRE(std::isfinite(k1) && std::isfinite(k2), "Camera.k1, k2", k1 << ", " << k2,
+               "finite");
+  return true;
 }
 
 Camera Camera::FromConfig(Config& block) {

@@ -117,6 +117,116 @@ Matrix8d ParameterJacobian(const cv::Matx33d& t_inverse, const cv::Matx33d& s,
   return normalise * linear;
 }
 
+// Checks RefineHomography()'s arguments and returns the inlier correspondences.
+void CollectInliers(const std::vector<cv::Point2d>& source, const std::vector<cv::Point2d>& target,
+                    const std::vector<char>& inlier_mask, const cv::Matx33d& initial,
+                    const RefinementOptions& options, std::vector<cv::Point2d>* inlier_source,
+                    std::vector<cv::Point2d>* inlier_target) {
+  GLVL_CHECK_ARG(source.size() == target.size(),
+                 "RefineHomography: " << source.size() << " source points but " << target.size()
+                                      << " target points");
+  GLVL_CHECK_ARG(inlier_mask.empty() || inlier_mask.size() == source.size(),
+                 "RefineHomography: inlier_mask has " << inlier_mask.size() << " entries for "
+                                                      << source.size() << " correspondences");
+  GLVL_CHECK_ARG(IsFiniteHomography(initial),
+                 "RefineHomography: the initial homography is not finite");
+  ThrowIfInvalid(options);
+  for (std::size_t i = 0; i < source.size(); ++i) {
+    if (!inlier_mask.empty() && !inlier_mask[i]) continue;
+    GLVL_CHECK_ARG(std::isfinite(source[i].x) && std::isfinite(source[i].y) &&
+                       std::isfinite(target[i].x) && std::isfinite(target[i].y),
+                   "RefineHomography: correspondence " << i << " is not finite: " << source[i]
+                                                       << " -> " << target[i]);
+    inlier_source->push_back(source[i]);
+    inlier_target->push_back(target[i]);
+  }
+}
+
+// One residual block per inlier, in the normalised coordinates (s and t: Hartley's similarities),
+// each scaled back to target pixels.
+void AddPointResiduals(const cv::Matx33d& s, const cv::Matx33d& t,
+                       const std::vector<cv::Point2d>& inlier_source,
+                       const std::vector<cv::Point2d>& inlier_target, double pixels_per_unit,
+                       const RefinementOptions& options, double* parameters,
+                       ceres::Problem* problem) {
+  for (std::size_t i = 0; i < inlier_source.size(); ++i) {
+    const cv::Point3d p = s * cv::Point3d(inlier_source[i].x, inlier_source[i].y, 1);
+    const cv::Point3d q = t * cv::Point3d(inlier_target[i].x, inlier_target[i].y, 1);
+    problem->AddResidualBlock(ReprojectionError::Create({p.x, p.y}, {q.x, q.y}, pixels_per_unit),
+                              MakeLoss(options), parameters);
+  }
+}
+
+ceres::Solver::Options SolverOptions(const RefinementOptions& options) {
+  ceres::Solver::Options solver_options;
+  solver_options.linear_solver_type = ceres::DENSE_QR;
+  solver_options.max_num_iterations = options.max_iterations;
+  solver_options.function_tolerance = 1e-10;
+  solver_options.parameter_tolerance = 1e-10;
+  solver_options.num_threads = 1;
+  solver_options.logging_type = ceres::SILENT;
+  solver_options.minimizer_progress_to_stdout = false;
+  return solver_options;
+}
+
+// The covariance of the 8 normalised parameters at the solution of `problem` (n points), or
+// false when there is none (too few points, a near-singular Jacobian, Ceres fails).
+bool SandwichCovariance(ceres::Problem* problem, double* parameters, int n,
+                        const RefinementOptions& options, Matrix8d* normalised_covariance) {
+  // At the solution, the robust loss is a least-squares problem with weights
+  // w_i = rho'(s_i) per point (Ceres corrects the Jacobian of a block by sqrt(w_i) for these
+  // losses, whose rho'' <= 0). With residual variance s^2, the weighted estimate has the sandwich
+  // covariance
+  //   s^2 (J^T W J)^-1 (J^T W^2 J) (J^T W J)^-1,
+  // which is s^2 (J^T J)^-1 for the plain loss. ceres::Covariance gives (J^T W J)^-1.
+  const int dof = 2 * n - 8;
+  if (dof <= 0) return false;
+  ceres::Problem::EvaluateOptions evaluate_options;
+  evaluate_options.apply_loss_function = false;
+  evaluate_options.num_threads = 1;
+  std::vector<double> residuals;
+  ceres::CRSMatrix jacobian;
+  problem->Evaluate(evaluate_options, nullptr, &residuals, nullptr, &jacobian);
+  GLVL_CHECK(jacobian.num_rows == 2 * n && jacobian.num_cols == 8);
+  const std::unique_ptr<ceres::LossFunction> loss(MakeLoss(options));
+  double ssr = 0;
+  Matrix8d bread = Matrix8d::Zero();  // J^T W J
+  Matrix8d meat = Matrix8d::Zero();   // J^T W^2 J
+  for (int i = 0; i < n; ++i) {
+    const double squared_norm =
+        residuals[2 * i] * residuals[2 * i] + residuals[2 * i + 1] * residuals[2 * i + 1];
+    ssr += squared_norm;
+    double rho[3] = {squared_norm, 1, 0};
+    if (loss != nullptr) loss->Evaluate(squared_norm, rho);
+    Eigen::Matrix<double, 2, 8> block = Eigen::Matrix<double, 2, 8>::Zero();
+    for (int r = 0; r < 2; ++r) {
+      const int row = 2 * i + r;
+      for (int k = jacobian.rows[row]; k < jacobian.rows[row + 1]; ++k) {
+        block(r, jacobian.cols[k]) = jacobian.values[k];
+      }
+    }
+    const Matrix8d outer = block.transpose() * block;
+    bread += rho[1] * outer;
+    meat += rho[1] * rho[1] * outer;
+  }
+  const Eigen::SelfAdjointEigenSolver<Matrix8d> eigen(bread, Eigen::EigenvaluesOnly);
+  if (!(eigen.eigenvalues()(0) > kMinReciprocalCondition * eigen.eigenvalues()(7))) return false;
+
+  ceres::Covariance::Options covariance_options;
+  covariance_options.algorithm_type = ceres::DENSE_SVD;
+  covariance_options.apply_loss_function = true;
+  covariance_options.num_threads = 1;
+  ceres::Covariance covariance(covariance_options);
+  const std::vector<std::pair<const double*, const double*>> blocks = {{parameters, parameters}};
+  if (!covariance.Compute(blocks, problem)) return false;
+  Eigen::Matrix<double, 8, 8, Eigen::RowMajor> bread_inverse;
+  if (!covariance.GetCovarianceBlock(parameters, parameters, bread_inverse.data())) {
+    return false;
+  }
+  *normalised_covariance = (ssr / dof) * Matrix8d(bread_inverse) * meat * Matrix8d(bread_inverse);
+  return true;
+}
+
 }  // namespace
 
 bool RefinementOptions::IsValid(std::string* error) const {
@@ -149,27 +259,9 @@ RefinementReport RefineHomography(const std::vector<cv::Point2d>& source,
                                   const std::vector<cv::Point2d>& target,
                                   const std::vector<char>& inlier_mask, const cv::Matx33d& initial,
                                   const RefinementOptions& options) {
-  GLVL_CHECK_ARG(source.size() == target.size(),
-                 "RefineHomography: " << source.size() << " source points but " << target.size()
-                                      << " target points");
-  GLVL_CHECK_ARG(inlier_mask.empty() || inlier_mask.size() == source.size(),
-                 "RefineHomography: inlier_mask has " << inlier_mask.size() << " entries for "
-                                                      << source.size() << " correspondences");
-  GLVL_CHECK_ARG(IsFiniteHomography(initial),
-                 "RefineHomography: the initial homography is not finite");
-  ThrowIfInvalid(options);
-
   std::vector<cv::Point2d> inlier_source;
   std::vector<cv::Point2d> inlier_target;
-  for (std::size_t i = 0; i < source.size(); ++i) {
-    if (!inlier_mask.empty() && !inlier_mask[i]) continue;
-    GLVL_CHECK_ARG(std::isfinite(source[i].x) && std::isfinite(source[i].y) &&
-                       std::isfinite(target[i].x) && std::isfinite(target[i].y),
-                   "RefineHomography: correspondence " << i << " is not finite: " << source[i]
-                                                       << " -> " << target[i]);
-    inlier_source.push_back(source[i]);
-    inlier_target.push_back(target[i]);
-  }
+  CollectInliers(source, target, inlier_mask, initial, options, &inlier_source, &inlier_target);
   const int n = static_cast<int>(inlier_source.size());
 
   RefinementReport report;
@@ -208,22 +300,10 @@ RefinementReport RefineHomography(const std::vector<cv::Point2d>& source,
   for (int k = 0; k < 8; ++k) parameters[k] = h_normalised.val[k];
 
   ceres::Problem problem;
-  const double pixels_per_unit = 1.0 / target_scale;
-  for (int i = 0; i < n; ++i) {
-    const cv::Point3d p = s * cv::Point3d(inlier_source[i].x, inlier_source[i].y, 1);
-    const cv::Point3d q = t * cv::Point3d(inlier_target[i].x, inlier_target[i].y, 1);
-    problem.AddResidualBlock(ReprojectionError::Create({p.x, p.y}, {q.x, q.y}, pixels_per_unit),
-                             MakeLoss(options), parameters);
-  }
+  AddPointResiduals(s, t, inlier_source, inlier_target, 1.0 / target_scale, options, parameters,
+                    &problem);
 
-  ceres::Solver::Options solver_options;
-  solver_options.linear_solver_type = ceres::DENSE_QR;
-  solver_options.max_num_iterations = options.max_iterations;
-  solver_options.function_tolerance = 1e-10;
-  solver_options.parameter_tolerance = 1e-10;
-  solver_options.num_threads = 1;
-  solver_options.logging_type = ceres::SILENT;
-  solver_options.minimizer_progress_to_stdout = false;
+  const ceres::Solver::Options solver_options = SolverOptions(options);
   ceres::Solver::Summary summary;
   ceres::Solve(solver_options, &problem, &summary);
   if (!summary.IsSolutionUsable()) {
@@ -244,58 +324,8 @@ RefinementReport RefineHomography(const std::vector<cv::Point2d>& source,
   report.final_rms_px = RmsError(report.target_from_source, inlier_source, inlier_target);
   report.success = true;
 
-  // Covariance. At the solution, the robust loss is a least-squares problem with weights
-  // w_i = rho'(s_i) per point (Ceres corrects the Jacobian of a block by sqrt(w_i) for these
-  // losses, whose rho'' <= 0). With residual variance s^2, the weighted estimate has the sandwich
-  // covariance
-  //   s^2 (J^T W J)^-1 (J^T W^2 J) (J^T W J)^-1,
-  // which is s^2 (J^T J)^-1 for the plain loss. ceres::Covariance gives (J^T W J)^-1.
-  const int dof = 2 * n - 8;
-  if (dof <= 0) return report;
-  ceres::Problem::EvaluateOptions evaluate_options;
-  evaluate_options.apply_loss_function = false;
-  evaluate_options.num_threads = 1;
-  std::vector<double> residuals;
-  ceres::CRSMatrix jacobian;
-  problem.Evaluate(evaluate_options, nullptr, &residuals, nullptr, &jacobian);
-  GLVL_CHECK(jacobian.num_rows == 2 * n && jacobian.num_cols == 8);
-  const std::unique_ptr<ceres::LossFunction> loss(MakeLoss(options));
-  double ssr = 0;
-  Matrix8d bread = Matrix8d::Zero();  // J^T W J
-  Matrix8d meat = Matrix8d::Zero();   // J^T W^2 J
-  for (int i = 0; i < n; ++i) {
-    const double squared_norm =
-        residuals[2 * i] * residuals[2 * i] + residuals[2 * i + 1] * residuals[2 * i + 1];
-    ssr += squared_norm;
-    double rho[3] = {squared_norm, 1, 0};
-    if (loss != nullptr) loss->Evaluate(squared_norm, rho);
-    Eigen::Matrix<double, 2, 8> block = Eigen::Matrix<double, 2, 8>::Zero();
-    for (int r = 0; r < 2; ++r) {
-      const int row = 2 * i + r;
-      for (int k = jacobian.rows[row]; k < jacobian.rows[row + 1]; ++k) {
-        block(r, jacobian.cols[k]) = jacobian.values[k];
-      }
-    }
-    const Matrix8d outer = block.transpose() * block;
-    bread += rho[1] * outer;
-    meat += rho[1] * rho[1] * outer;
-  }
-  const Eigen::SelfAdjointEigenSolver<Matrix8d> eigen(bread, Eigen::EigenvaluesOnly);
-  if (!(eigen.eigenvalues()(0) > kMinReciprocalCondition * eigen.eigenvalues()(7))) return report;
-
-  ceres::Covariance::Options covariance_options;
-  covariance_options.algorithm_type = ceres::DENSE_SVD;
-  covariance_options.apply_loss_function = true;
-  covariance_options.num_threads = 1;
-  ceres::Covariance covariance(covariance_options);
-  const std::vector<std::pair<const double*, const double*>> blocks = {{parameters, parameters}};
-  if (!covariance.Compute(blocks, &problem)) return report;
-  Eigen::Matrix<double, 8, 8, Eigen::RowMajor> bread_inverse;
-  if (!covariance.GetCovarianceBlock(parameters, parameters, bread_inverse.data())) {
-    return report;
-  }
-  const Matrix8d normalised_covariance =
-      (ssr / dof) * Matrix8d(bread_inverse) * meat * Matrix8d(bread_inverse);
+  Matrix8d normalised_covariance;
+  if (!SandwichCovariance(&problem, parameters, n, options, &normalised_covariance)) return report;
   const Matrix8d to_pixels = ParameterJacobian(t_inverse, s, full);
   report.covariance = to_pixels * normalised_covariance * to_pixels.transpose();
   report.covariance = (report.covariance + report.covariance.transpose()) / 2;  // exactly symmetric

@@ -16,14 +16,8 @@
 namespace glvl {
 
 bool MatcherOptions::IsValid(std::string* error) const {
-  if (!(ratio > 0 && ratio <= 1)) {
-    *error = GLVL_MESSAGE("MatcherOptions.ratio = " << ratio << ", must be in (0, 1]");
-    return false;
-  }
-  if (max_matches < 0) {
-    *error = GLVL_MESSAGE("MatcherOptions.max_matches = " << max_matches << ", must be >= 0");
-    return false;
-  }
+  GLVL_REQUIRE(ratio > 0 && ratio <= 1, "MatcherOptions.ratio", ratio, "in (0, 1]");
+  GLVL_REQUIRE(max_matches >= 0, "MatcherOptions.max_matches", max_matches, ">= 0");
   return true;
 }
 
@@ -155,6 +149,48 @@ class KnnMatcher : public Matcher {
 // way, 2.6-3.1x with the mutual check. Ties go to the lower index, as cv::BFMatcher's;
 // candidates closer than the expansion's rounding (about 1e-7 of the squared norms) may rank
 // either way.
+// The two nearest train rows of query row i (index, -1 for none), from its dot products with
+// every train row: squared distances by the expansion ||q||^2 + ||t||^2 - 2 q.t. With
+// best_of_column, also keeps i for each train row it is nearer to than the queries before it.
+void NearestTwo(const float* dot, float q_norm, const Eigen::RowVectorXf& t_norms, int i,
+                int index[2], float* best_of_column, int* index_of_column) {
+  const float infinity = std::numeric_limits<float>::infinity();
+  float best[2] = {infinity, infinity};
+  for (int j = 0; j < t_norms.size(); ++j) {
+    const float d2 = std::max(q_norm + t_norms[j] - 2 * dot[j], 0.f);
+    if (d2 < best[1]) {
+      if (d2 < best[0]) {
+        best[1] = best[0], index[1] = index[0];
+        best[0] = d2, index[0] = j;
+      } else {
+        best[1] = d2, index[1] = j;
+      }
+    }
+    if (best_of_column != nullptr && d2 < best_of_column[j]) {
+      best_of_column[j] = d2;
+      index_of_column[j] = i;
+    }
+  }
+}
+
+// The nearest query of each train row over the stripes' own (ties: the earlier stripe, which
+// holds the lower query index).
+void MergeStripes(const std::vector<std::vector<float>>& column_best,
+                  const std::vector<std::vector<int>>& column_index,
+                  std::vector<int>* nearest_query) {
+  const std::size_t train_rows = column_best.empty() ? 0 : column_best[0].size();
+  nearest_query->assign(train_rows, -1);
+  for (std::size_t j = 0; j < train_rows; ++j) {
+    float best = std::numeric_limits<float>::infinity();
+    for (std::size_t stripe = 0; stripe < column_best.size(); ++stripe) {
+      if (column_best[stripe][j] < best) {
+        best = column_best[stripe][j];
+        (*nearest_query)[j] = column_index[stripe][j];
+      }
+    }
+  }
+}
+
 void KnnL2ByProduct(const cv::Mat& query_rows, const cv::Mat& train_rows, int k,
                     Neighbours* forward, std::vector<int>* nearest_query) {
   using RowMajor = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
@@ -195,23 +231,8 @@ void KnnL2ByProduct(const cv::Mat& query_rows, const cv::Mat& train_rows, int k,
         for (int r = 0; r < rows; ++r) {
           const int i = first + r;
           const float* dot = dots.row(r).data();
-          float best[2] = {infinity, infinity};
           int index[2] = {-1, -1};
-          for (int j = 0; j < train.rows; ++j) {
-            const float d2 = std::max(q_norms[i] + t_norms[j] - 2 * dot[j], 0.f);
-            if (d2 < best[1]) {
-              if (d2 < best[0]) {
-                best[1] = best[0], index[1] = index[0];
-                best[0] = d2, index[0] = j;
-              } else {
-                best[1] = d2, index[1] = j;
-              }
-            }
-            if (best_of_column != nullptr && d2 < best_of_column[j]) {
-              best_of_column[j] = d2;
-              index_of_column[j] = i;
-            }
-          }
+          NearestTwo(dot, q_norms[i], t_norms, i, index, best_of_column, index_of_column);
           std::vector<cv::DMatch>& neighbours = (*forward)[i];
           for (int n = 0; n < k && index[n] >= 0; ++n) {
             // The expansion loses digits when the distance is small against the norms: the two
@@ -225,17 +246,7 @@ void KnnL2ByProduct(const cv::Mat& query_rows, const cv::Mat& train_rows, int k,
       }
     }
   });
-  if (nearest_query == nullptr) return;
-  nearest_query->assign(train.rows, -1);
-  for (int j = 0; j < train.rows; ++j) {
-    float best = infinity;
-    for (int stripe = 0; stripe < stripes; ++stripe) {
-      if (column_best[stripe][j] < best) {
-        best = column_best[stripe][j];
-        (*nearest_query)[j] = column_index[stripe][j];
-      }
-    }
-  }
+  if (nearest_query != nullptr) MergeStripes(column_best, column_index, nearest_query);
 }
 
 class BruteForceMatcher : public KnnMatcher {

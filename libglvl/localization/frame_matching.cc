@@ -236,6 +236,44 @@ PreparedFrame Localizer::Impl::Prepare(const FrameSetup& setup, double resize, d
   return prepared;
 }
 
+std::string Localizer::Impl::Implausibility(const FrameSetup& setup,
+                                            const PreparedFrame& prepared, const FrameMeta& meta,
+                                            const cv::Matx33d& h) const {
+  if (options.max_anisotropy > 0) {
+    const double anisotropy = HomographyAnisotropy(h, setup.centre);
+    if (anisotropy > options.max_anisotropy) {
+      return GLVL_MESSAGE("the homography stretches the frame "
+                          << anisotropy << " times more one way than the other (more than "
+                          << "max_anisotropy " << options.max_anisotropy
+                          << "): not a view of flat ground");
+    }
+  }
+  if (setup.expected_mpp && options.scale_tolerance > 0) {
+    const double mpp = HomographyScale(h, setup.centre) * setup.level->index.resolution_m();
+    const double ratio = mpp / *setup.expected_mpp;
+    if (ratio > options.scale_tolerance || ratio < 1 / options.scale_tolerance) {
+      return GLVL_MESSAGE("scale " << mpp << " m/px, expected " << *setup.expected_mpp
+                                   << " from altitude and focal length");
+    }
+  }
+  if (!detector->RotationInvariant() && options.turn_tolerance_deg < 180) {
+    const double turn = ImageRotationDeg(h, setup.centre);
+    if (std::abs(AngleDifference(turn, prepared.rotation_deg)) > options.turn_tolerance_deg) {
+      return GLVL_MESSAGE("the homography turns the frame "
+                          << turn << " deg, matched at a turn of " << prepared.rotation_deg
+                          << " deg (more than turn_tolerance_deg " << options.turn_tolerance_deg
+                          << ")");
+    }
+  }
+  if (meta.yaw_deg && options.heading_tolerance_deg > 0) {
+    const double heading = ImageRotationDeg(h, setup.centre);
+    if (std::abs(AngleDifference(heading, *meta.yaw_deg)) > options.heading_tolerance_deg) {
+      return GLVL_MESSAGE("heading " << heading << " deg, the prior is " << *meta.yaw_deg);
+    }
+  }
+  return "";
+}
+
 Attempt Localizer::Impl::TryCandidate(const Matcher& with, const FrameSetup& setup,
                                        const PreparedFrame& prepared, const Candidate& candidate,
                                        const FrameMeta& meta, PatchFeatureCache* patches,
@@ -271,48 +309,12 @@ Attempt Localizer::Impl::TryCandidate(const Matcher& with, const FrameSetup& set
     report = EstimateHomography(attempt.source, attempt.target, options.ransac);
   }
   if (report.success) {
-    // Plausibility: the ground scale and heading the homography implies.
-    const double mpp =
-        HomographyScale(report.target_from_source, setup.centre) * index.resolution_m();
-    if (options.max_anisotropy > 0) {
-      const double anisotropy = HomographyAnisotropy(report.target_from_source, setup.centre);
-      if (anisotropy > options.max_anisotropy) {
-        report.success = false;
-        attempt.implausible = true;
-        report.reason = GLVL_MESSAGE("the homography stretches the frame " << anisotropy
-                                     << " times more one way than the other (more than "
-                                     << "max_anisotropy " << options.max_anisotropy
-                                     << "): not a view of flat ground");
-      }
-    }
-    if (report.success && setup.expected_mpp && options.scale_tolerance > 0) {
-      const double ratio = mpp / *setup.expected_mpp;
-      if (ratio > options.scale_tolerance || ratio < 1 / options.scale_tolerance) {
-        report.success = false;
-        attempt.implausible = true;
-        report.reason = GLVL_MESSAGE("scale " << mpp << " m/px, expected " << *setup.expected_mpp
-                                              << " from altitude and focal length");
-      }
-    }
-    if (report.success && !detector->RotationInvariant() && options.turn_tolerance_deg < 180) {
-      const double turn = ImageRotationDeg(report.target_from_source, setup.centre);
-      if (std::abs(AngleDifference(turn, prepared.rotation_deg)) > options.turn_tolerance_deg) {
-        report.success = false;
-        attempt.implausible = true;
-        report.reason = GLVL_MESSAGE("the homography turns the frame " << turn
-                                     << " deg, matched at a turn of " << prepared.rotation_deg
-                                     << " deg (more than turn_tolerance_deg "
-                                     << options.turn_tolerance_deg << ")");
-      }
-    }
-    if (report.success && meta.yaw_deg && options.heading_tolerance_deg > 0) {
-      const double heading = ImageRotationDeg(report.target_from_source, setup.centre);
-      if (std::abs(AngleDifference(heading, *meta.yaw_deg)) > options.heading_tolerance_deg) {
-        report.success = false;
-        attempt.implausible = true;
-        report.reason =
-            GLVL_MESSAGE("heading " << heading << " deg, the prior is " << *meta.yaw_deg);
-      }
+    const std::string implausible =
+        Implausibility(setup, prepared, meta, report.target_from_source);
+    if (!implausible.empty()) {
+      report.success = false;
+      attempt.implausible = true;
+      report.reason = implausible;
     }
   }
   attempt.success = report.success;
@@ -374,41 +376,107 @@ Attempt Localizer::Impl::Match(const Matcher& with, const FrameSetup& setup,
   return best;
 }
 
+const PreparedFrame& Localizer::Impl::PrepareTurn(const FrameSetup& setup, double rotation,
+                                                   TurnFrames* turns) const {
+  GLVL_CHECK(turns->frames.size() < turns->frames.capacity());  // references stay valid
+  turns->frames.push_back(Prepare(setup, turns->resize, rotation,
+                                  turns->frames.empty() ? nullptr : &turns->frames.front()));
+  return turns->frames.back();
+}
+
+Attempt Localizer::Impl::MatchTurns(const FrameSetup& setup, const FrameMeta& meta,
+                                    TurnFrames* turns, PatchFeatureCache* patches,
+                                    int* candidates_tried) const {
+  // A local search matches with the screen's cheap matcher, over all the features (there is no
+  // far-off patch for it to confuse the frame with).
+  const Matcher& with = setup.local && screen_matcher ? *screen_matcher : *matcher;
+  Attempt first;
+  for (double rotation : setup.rotations) {
+    Attempt attempt = Match(with, setup, PrepareTurn(setup, rotation, turns), meta, patches);
+    *candidates_tried += attempt.candidates_tried;
+    if (attempt.success) return attempt;
+    if (turns->frames.size() == 1) first = std::move(attempt);
+  }
+  return first;
+}
+
+std::vector<ScreenedPair> Localizer::Impl::Screen(const FrameSetup& setup, const FrameMeta& meta,
+                                                  std::size_t begin, std::size_t end,
+                                                  TurnFrames* turns, PatchFeatureCache* patches,
+                                                  int* candidates_tried,
+                                                  std::vector<Sighting>* sightings,
+                                                  std::string* reason) const {
+  const int min_inliers = options.ransac.min_inliers;
+  std::vector<ScreenedPair> pairs;
+  for (std::size_t turn = begin; turn < end; ++turn) {
+    const PreparedFrame& prepared = PrepareTurn(setup, setup.rotations[turn], turns);
+    if (static_cast<int>(prepared.features.size()) < min_inliers) {
+      if (reason->empty()) {
+        *reason = GLVL_MESSAGE("only " << prepared.features.size()
+                                       << " features in the frame, need " << min_inliers);
+      }
+      continue;
+    }
+    for (const Candidate& candidate :
+         setup.level->index.TopK(prepared.descriptor, options.top_k, setup.allowed)) {
+      Attempt screened = TryCandidate(*screen_matcher, setup, prepared, candidate, meta, patches,
+                                      options.screen_max_features);
+      ++*candidates_tried;
+      sightings->insert(sightings->end(), screened.sightings.begin(), screened.sightings.end());
+      screened.sightings.clear();
+      const int score = screened.implausible ? -1 : screened.homography.num_inliers;
+      pairs.push_back({turn, candidate, score, std::move(screened)});
+    }
+  }
+  std::stable_sort(pairs.begin(), pairs.end(),
+                   [](const ScreenedPair& a, const ScreenedPair& b) { return a.score > b.score; });
+  return pairs;
+}
+
+Attempt Localizer::Impl::MatchScreened(const FrameSetup& setup, const FrameMeta& meta,
+                                       const std::vector<ScreenedPair>& kept,
+                                       const TurnFrames& turns,
+                                       PatchFeatureCache* patches) const {
+  Attempt group;
+  for (const ScreenedPair& pair : kept) {
+    // Upright by the screen's homography when it turns the frame away from the screened turn.
+    const PreparedFrame* prepared = &turns.frames[pair.turn];
+    std::optional<PreparedFrame> upright;
+    const Attempt& screened = pair.screened;
+    if (screened.success && options.screen_refine_turn_deg > 0 &&
+        !(detector->RotationInvariant() && retriever->RotationInvariant())) {
+      const double turn = std::fmod(
+          ImageRotationDeg(screened.homography.target_from_source, setup.centre) + 720, 360);
+      if (std::abs(AngleDifference(turn, setup.rotations[pair.turn])) >
+          options.screen_refine_turn_deg) {
+        upright = Prepare(setup, turns.resize, turn, &turns.frames.front());
+        prepared = &*upright;
+      }
+    }
+    KeepBetter(TryCandidate(*matcher, setup, *prepared, pair.candidate, meta, patches), &group);
+    if (group.success && options.early_exit_inliers > 0 &&
+        group.homography.num_inliers >= options.early_exit_inliers) {
+      break;
+    }
+  }
+  return group;
+}
+
 Attempt Localizer::Impl::MatchScale(const FrameSetup& setup, double resize, const FrameMeta& meta,
                                     int* candidates_tried) const {
-  std::vector<PreparedFrame> turns;  // the first turn's scaled image serves the others
-  turns.reserve(setup.rotations.size());
-  const auto prepare = [&](double rotation) -> const PreparedFrame& {
-    turns.push_back(Prepare(setup, resize, rotation, turns.empty() ? nullptr : &turns.front()));
-    return turns.back();
-  };
+  TurnFrames turns;
+  turns.resize = resize;
+  turns.frames.reserve(setup.rotations.size());
   PatchFeatureCache patches(setup.level->index);
   if (options.screen_keep == 0 || setup.local) {
-    // The turns in order: a further turn only when the ones before gave no fix. A local search
-    // matches with the screen's cheap matcher, over all the features (there is no far-off patch
-    // for it to confuse the frame with).
-    const Matcher& with = setup.local && screen_matcher ? *screen_matcher : *matcher;
-    Attempt first;
-    for (double rotation : setup.rotations) {
-      Attempt attempt = Match(with, setup, prepare(rotation), meta, &patches);
-      *candidates_tried += attempt.candidates_tried;
-      if (attempt.success) return attempt;
-      if (turns.size() == 1) first = std::move(attempt);
-    }
-    return first;
+    // The turns in order: a further turn only when the ones before gave no fix.
+    return MatchTurns(setup, meta, &turns, &patches, candidates_tried);
   }
   // Screening, a group of turns at a time (the searched turns, then each fallback): every
   // (turn, candidate) pair with the cheap matcher, ranked by its inliers (an implausible
   // homography last, ties in retrieval order). The best go to the matcher, unless the best
   // screen is strong already (early_exit_inliers): then it is the attempt.
-  struct Hypothesis {
-    std::size_t turn;
-    Candidate candidate;
-    int score;
-    Attempt screened;
-  };
   Attempt best;
-  const int min_inliers = options.ransac.min_inliers;
   std::vector<Sighting> screened_sightings;  // of every screened pair, joined to the result
   const auto with_screened = [&screened_sightings](Attempt attempt) {
     attempt.sightings.insert(attempt.sightings.end(), screened_sightings.begin(),
@@ -417,66 +485,22 @@ Attempt Localizer::Impl::MatchScale(const FrameSetup& setup, double resize, cons
   };
   for (std::size_t begin = 0; begin < setup.rotations.size() && !best.success;) {
     const std::size_t end = begin == 0 ? setup.searched : begin + 1;
-    std::vector<Hypothesis> hypotheses;
-    for (std::size_t turn = begin; turn < end; ++turn) {
-      const PreparedFrame& prepared = prepare(setup.rotations[turn]);
-      if (static_cast<int>(prepared.features.size()) < min_inliers) {
-        if (best.reason.empty()) {
-          best.reason = GLVL_MESSAGE("only " << prepared.features.size()
-                                             << " features in the frame, need " << min_inliers);
-        }
-        continue;
-      }
-      for (const Candidate& candidate :
-           setup.level->index.TopK(prepared.descriptor, options.top_k, setup.allowed)) {
-        Attempt screened = TryCandidate(*screen_matcher, setup, prepared, candidate, meta,
-                                        &patches, options.screen_max_features);
-        ++*candidates_tried;
-        screened_sightings.insert(screened_sightings.end(), screened.sightings.begin(),
-                                  screened.sightings.end());
-        screened.sightings.clear();
-        const int score = screened.implausible ? -1 : screened.homography.num_inliers;
-        hypotheses.push_back({turn, candidate, score, std::move(screened)});
-      }
-    }
+    std::vector<ScreenedPair> pairs = Screen(setup, meta, begin, end, &turns, &patches,
+                                             candidates_tried, &screened_sightings, &best.reason);
     begin = end;
-    if (hypotheses.empty()) {
+    if (pairs.empty()) {
       if (best.reason.empty()) best.reason = "the map has no patch with data";
       continue;
     }
-    std::stable_sort(hypotheses.begin(), hypotheses.end(),
-                     [](const Hypothesis& a, const Hypothesis& b) { return a.score > b.score; });
-    Attempt& strongest = hypotheses.front().screened;
+    Attempt& strongest = pairs.front().screened;
     if (strongest.success && options.early_exit_inliers > 0 &&
         strongest.homography.num_inliers >= options.early_exit_inliers) {
       strongest.candidates_tried = 0;  // counted above
       *candidates_tried += best.candidates_tried;
       return with_screened(std::move(strongest));
     }
-    hypotheses.resize(std::min(hypotheses.size(), static_cast<std::size_t>(options.screen_keep)));
-    Attempt group;
-    for (const Hypothesis& hypothesis : hypotheses) {
-      // Upright by the screen's homography when it turns the frame away from the screened turn.
-      const PreparedFrame* prepared = &turns[hypothesis.turn];
-      std::optional<PreparedFrame> upright;
-      const Attempt& screened = hypothesis.screened;
-      if (screened.success && options.screen_refine_turn_deg > 0 &&
-          !(detector->RotationInvariant() && retriever->RotationInvariant())) {
-        const double turn = std::fmod(
-            ImageRotationDeg(screened.homography.target_from_source, setup.centre) + 720, 360);
-        if (std::abs(AngleDifference(turn, setup.rotations[hypothesis.turn])) >
-            options.screen_refine_turn_deg) {
-          upright = Prepare(setup, resize, turn, &turns.front());
-          prepared = &*upright;
-        }
-      }
-      KeepBetter(TryCandidate(*matcher, setup, *prepared, hypothesis.candidate, meta, &patches),
-                 &group);
-      if (group.success && options.early_exit_inliers > 0 &&
-          group.homography.num_inliers >= options.early_exit_inliers) {
-        break;
-      }
-    }
+    pairs.resize(std::min(pairs.size(), static_cast<std::size_t>(options.screen_keep)));
+    Attempt group = MatchScreened(setup, meta, pairs, turns, &patches);
     // The first group's failure is the one reported.
     if (group.success || best.reason.empty()) {
       group.candidates_tried += best.candidates_tried;

@@ -121,6 +121,22 @@ struct Attempt {
   std::vector<Sighting> sightings;           // of this attempt and those it was chosen over
 };
 
+// The frame prepared at one scale (`resize`) for each turn asked, in order; the first turn's scaled
+// image serves the others. Reserved for every turn of the setup, so references stay valid.
+struct TurnFrames {
+  double resize = 1;
+  std::vector<PreparedFrame> frames;
+};
+
+// One (turn, candidate) pair matched with the screen's matcher, and its rank: its inliers, -1
+// for an implausible homography.
+struct ScreenedPair {
+  std::size_t turn = 0;  // index in FrameSetup::rotations (and TurnFrames::frames)
+  Candidate candidate;
+  int score = 0;
+  Attempt screened;
+};
+
 struct Localizer::Impl {
   GeoMap map;
   Config config;
@@ -152,6 +168,11 @@ struct Localizer::Impl {
   Attempt TryCandidate(const Matcher& with, const FrameSetup& setup, const PreparedFrame& prepared,
                        const Candidate& candidate, const FrameMeta& meta,
                        PatchFeatureCache* patches, int max_features = 0) const;
+  // Why homography `h` (frame -> index pixels) of the frame at `prepared` cannot be a view of the
+  // ground: it stretches the frame, or its scale, turn or heading disagrees with what is known;
+  // empty when it is plausible.
+  std::string Implausibility(const FrameSetup& setup, const PreparedFrame& prepared,
+                             const FrameMeta& meta, const cv::Matx33d& h) const;
   // The frame at one scale and turn against its top-K candidates with the matcher, the best by
   // inliers; stops early on a strong one.
   Attempt Match(const Matcher& with, const FrameSetup& setup, const PreparedFrame& prepared,
@@ -161,6 +182,25 @@ struct Localizer::Impl {
   // fallback of the one before. Counts the patches matched in *candidates_tried.
   Attempt MatchScale(const FrameSetup& setup, double resize, const FrameMeta& meta,
                      int* candidates_tried) const;
+  // The frame at the next turn, `rotation` degrees, kept in *turns.
+  const PreparedFrame& PrepareTurn(const FrameSetup& setup, double rotation,
+                                   TurnFrames* turns) const;
+  // Without screening: the turns in order, each a fallback of the ones before; the first turn's
+  // failure is the one reported.
+  Attempt MatchTurns(const FrameSetup& setup, const FrameMeta& meta, TurnFrames* turns,
+                     PatchFeatureCache* patches, int* candidates_tried) const;
+  // Screening: every candidate of each turn in [begin, end) with the screen's matcher, best
+  // first (ties in retrieval order). Their sightings go to *sightings; a turn with too few
+  // features sets *reason when it is empty.
+  std::vector<ScreenedPair> Screen(const FrameSetup& setup, const FrameMeta& meta,
+                                   std::size_t begin, std::size_t end, TurnFrames* turns,
+                                   PatchFeatureCache* patches, int* candidates_tried,
+                                   std::vector<Sighting>* sightings, std::string* reason) const;
+  // The kept screened pairs with the matcher proper, the best by inliers; stops early on a
+  // strong one. A pair whose screen turned the frame is matched upright.
+  Attempt MatchScreened(const FrameSetup& setup, const FrameMeta& meta,
+                        const std::vector<ScreenedPair>& kept, const TurnFrames& turns,
+                        PatchFeatureCache* patches) const;
   // The best attempt over the setup's scales (the most inliers; stops early on a strong one),
   // with every scale's sightings appended to *sightings and the patches matched counted in
   // *candidates_tried. Without a success, its reason is the scale's whose best failure had the

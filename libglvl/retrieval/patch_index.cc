@@ -144,41 +144,17 @@ DescriptorReduction LearnReduction(const IndexOptions& options,
 
 bool IndexOptions::IsValid(std::string* error) const {
   if (!tiling.IsValid(error)) return false;
-  if (!(upsample >= 1)) {
-    *error = GLVL_MESSAGE("IndexOptions.upsample = " << upsample << ", must be >= 1");
-    return false;
-  }
-  if (!(fine_upsample == 0 || fine_upsample > upsample)) {
-    *error = GLVL_MESSAGE("IndexOptions.fine_upsample = " << fine_upsample
-                                                          << ", must be 0 (none) or > upsample ("
-                                                          << upsample << ")");
-    return false;
-  }
-  if (max_patches < 0) {
-    *error = GLVL_MESSAGE("IndexOptions.max_patches = " << max_patches
-                                                        << ", must be >= 0 (0: no limit)");
-    return false;
-  }
-  if (fine_frame_px <= 0) {
-    *error = GLVL_MESSAGE("IndexOptions.fine_frame_px = " << fine_frame_px << ", must be > 0");
-    return false;
-  }
-  if (!(min_resolution_m > 0)) {
-    *error =
-        GLVL_MESSAGE("IndexOptions.min_resolution_m = " << min_resolution_m << ", must be > 0");
-    return false;
-  }
-  if (build_memory_mb < 0) {
-    *error = GLVL_MESSAGE("IndexOptions.build_memory_mb = " << build_memory_mb << ", must be >= 0");
-    return false;
-  }
-  if (descriptor_dims < 0 || descriptor_dims >= reduction_samples) {
-    *error = GLVL_MESSAGE("IndexOptions.descriptor_dims = "
-                          << descriptor_dims << ", must be >= 0 (0: never reduced) and below "
-                          << "reduction_samples (" << reduction_samples
-                          << ", the descriptors it is learned from)");
-    return false;
-  }
+  GLVL_REQUIRE(upsample >= 1, "IndexOptions.upsample", upsample, ">= 1");
+  GLVL_REQUIRE(fine_upsample == 0 || fine_upsample > upsample, "IndexOptions.fine_upsample",
+               fine_upsample, "0 (none) or > upsample (" << upsample << ")");
+  GLVL_REQUIRE(max_patches >= 0, "IndexOptions.max_patches", max_patches, ">= 0 (0: no limit)");
+  GLVL_REQUIRE(fine_frame_px > 0, "IndexOptions.fine_frame_px", fine_frame_px, "> 0");
+  GLVL_REQUIRE(min_resolution_m > 0, "IndexOptions.min_resolution_m", min_resolution_m, "> 0");
+  GLVL_REQUIRE(build_memory_mb >= 0, "IndexOptions.build_memory_mb", build_memory_mb, ">= 0");
+  GLVL_REQUIRE(descriptor_dims >= 0 && descriptor_dims < reduction_samples,
+               "IndexOptions.descriptor_dims", descriptor_dims,
+               ">= 0 (0: never reduced) and below reduction_samples ("
+                   << reduction_samples << ", the descriptors it is learned from)");
   return true;
 }
 

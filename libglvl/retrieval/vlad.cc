@@ -11,19 +11,12 @@
 namespace glvl {
 
 bool VladOptions::IsValid(std::string* error) const {
-  if (words < 2) {
-    *error = GLVL_MESSAGE("VladOptions.words = " << words << ", must be >= 2");
-  } else if (training_samples < words) {
-    *error = GLVL_MESSAGE("VladOptions.training_samples = "
-                          << training_samples << ", must be >= words (" << words << ")");
-  } else if (iterations < 1) {
-    *error = GLVL_MESSAGE("VladOptions.iterations = " << iterations << ", must be >= 1");
-  } else if (!(power > 0 && power <= 1)) {
-    *error = GLVL_MESSAGE("VladOptions.power = " << power << ", must be in (0, 1]");
-  } else {
-    return true;
-  }
-  return false;
+  GLVL_REQUIRE(words >= 2, "VladOptions.words", words, ">= 2");
+  GLVL_REQUIRE(training_samples >= words, "VladOptions.training_samples", training_samples,
+               ">= words (" << words << ")");
+  GLVL_REQUIRE(iterations >= 1, "VladOptions.iterations", iterations, ">= 1");
+  GLVL_REQUIRE(power > 0 && power <= 1, "VladOptions.power", power, "in (0, 1]");
+  return true;
 }
 
 void Bind(Config& block, VladOptions* o) {

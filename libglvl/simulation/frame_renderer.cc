@@ -43,6 +43,48 @@ double SmallestSingularValue(const cv::Point2d& a, const cv::Point2d& b) {
   return std::sqrt(std::max(0.0, mean - diff));
 }
 
+// The read resolution, map pixels per read pixel in x and y (at least 1): the finest ground sample
+// distance over the frame (metres per frame pixel, the smallest singular value of the local
+// Jacobian over the grid's cells) in map pixels of the local size.
+cv::Point2d ReadScale(const GeoMap& map, const Camera& camera,
+                      const std::vector<cv::Point2d>& grid_ground,
+                      const std::vector<cv::Point2d>& grid) {
+  const double du = (camera.width - 1.0) / (kGrid - 1), dv = (camera.height - 1.0) / (kGrid - 1);
+  double gsd = 1e300;
+  for (int j = 0; j + 1 < kGrid; ++j) {
+    for (int i = 0; i + 1 < kGrid; ++i) {
+      const cv::Point2d& g = grid_ground[j * kGrid + i];
+      const cv::Point2d a = (grid_ground[j * kGrid + i + 1] - g) * (1 / du);
+      const cv::Point2d b = (grid_ground[(j + 1) * kGrid + i] - g) * (1 / dv);
+      gsd = std::min(gsd, SmallestSingularValue(a, b));
+    }
+  }
+  const cv::Point2d centre = grid[(kGrid / 2) * kGrid + kGrid / 2];
+  const LatLon at = map.PixelToWgs84(centre);
+  const double pixel_x_m = GeodesicDistance(at, map.PixelToWgs84(centre + cv::Point2d(1, 0)));
+  const double pixel_y_m = GeodesicDistance(at, map.PixelToWgs84(centre + cv::Point2d(0, 1)));
+  return {std::max(1.0, gsd / pixel_x_m), std::max(1.0, gsd / pixel_y_m)};
+}
+
+// The map window to read: the bounding box of `point_sets` (map pixels) grown by the margins,
+// clipped to the map.
+cv::Rect ReadWindow(const GeoMap& map,
+                    std::initializer_list<const std::vector<cv::Point2d>*> point_sets,
+                    double margin_x, double margin_y) {
+  cv::Point2d low(1e300, 1e300), high(-1e300, -1e300);
+  for (const std::vector<cv::Point2d>* points : point_sets) {
+    for (const cv::Point2d& p : *points) {
+      low = {std::min(low.x, p.x), std::min(low.y, p.y)};
+      high = {std::max(high.x, p.x), std::max(high.y, p.y)};
+    }
+  }
+  const int x0 = static_cast<int>(std::floor(low.x - margin_x));
+  const int y0 = static_cast<int>(std::floor(low.y - margin_y));
+  const int x1 = static_cast<int>(std::ceil(high.x + margin_x)) + 1;
+  const int y1 = static_cast<int>(std::ceil(high.y + margin_y)) + 1;
+  return cv::Rect(x0, y0, x1 - x0, y1 - y0) & cv::Rect(0, 0, map.width(), map.height());
+}
+
 }  // namespace
 
 struct FrameRenderer::Impl {
@@ -171,39 +213,9 @@ RenderStatus FrameRenderer::Render(const CameraPose& pose, const SceneChange* ch
     residual = std::max(residual, cv::norm(Apply(map_from_ideal, m.grid_ideal[i]) - grid[i]));
   }
 
-  // Read resolution: the finest ground sample distance over the frame (metres per frame pixel,
-  // smallest singular value of the local Jacobian), in map pixels of the local size.
-  const double du = (m.camera.width - 1.0) / (kGrid - 1),
-               dv = (m.camera.height - 1.0) / (kGrid - 1);
-  double gsd = 1e300;
-  for (int j = 0; j + 1 < kGrid; ++j) {
-    for (int i = 0; i + 1 < kGrid; ++i) {
-      const cv::Point2d& g = grid_ground[j * kGrid + i];
-      const cv::Point2d a = (grid_ground[j * kGrid + i + 1] - g) * (1 / du);
-      const cv::Point2d b = (grid_ground[(j + 1) * kGrid + i] - g) * (1 / dv);
-      gsd = std::min(gsd, SmallestSingularValue(a, b));
-    }
-  }
-  const cv::Point2d centre = grid[(kGrid / 2) * kGrid + kGrid / 2];
-  const LatLon at = m.map.PixelToWgs84(centre);
-  const double pixel_x_m = GeodesicDistance(at, m.map.PixelToWgs84(centre + cv::Point2d(1, 0)));
-  const double pixel_y_m = GeodesicDistance(at, m.map.PixelToWgs84(centre + cv::Point2d(0, 1)));
-  double sx = std::max(1.0, gsd / pixel_x_m), sy = std::max(1.0, gsd / pixel_y_m);
-
-  cv::Point2d low(1e300, 1e300), high(-1e300, -1e300);
-  for (const std::vector<cv::Point2d>* points : {&outline, &grid}) {
-    for (const cv::Point2d& p : *points) {
-      low = {std::min(low.x, p.x), std::min(low.y, p.y)};
-      high = {std::max(high.x, p.x), std::max(high.y, p.y)};
-    }
-  }
-  const double margin_x = 2 * sx + 2, margin_y = 2 * sy + 2;
-  const int x0 = static_cast<int>(std::floor(low.x - margin_x));
-  const int y0 = static_cast<int>(std::floor(low.y - margin_y));
-  const int x1 = static_cast<int>(std::ceil(high.x + margin_x)) + 1;
-  const int y1 = static_cast<int>(std::ceil(high.y + margin_y)) + 1;
-  const cv::Rect window =
-      cv::Rect(x0, y0, x1 - x0, y1 - y0) & cv::Rect(0, 0, m.map.width(), m.map.height());
+  const cv::Point2d scale = ReadScale(m.map, m.camera, grid_ground, grid);
+  double sx = scale.x, sy = scale.y;
+  const cv::Rect window = ReadWindow(m.map, {&outline, &grid}, 2 * sx + 2, 2 * sy + 2);
   GLVL_CHECK(!window.empty());
   cv::Size size(std::max(1, static_cast<int>(std::ceil(window.width / sx))),
                 std::max(1, static_cast<int>(std::ceil(window.height / sy))));

@@ -11,17 +11,13 @@
 namespace glvl {
 
 bool DnnDetectorOptions::IsValid(std::string* error) const {
-  if (model.empty()) {
-    *error = "DnnDetectorOptions.model is empty, must name a bundled model or a sidecar file";
-  } else if (max_features <= 0) {
-    *error = GLVL_MESSAGE("DnnDetectorOptions.max_features = " << max_features << ", must be > 0");
-  } else if (!(detection_threshold < 1) || !std::isfinite(detection_threshold)) {
-    *error = GLVL_MESSAGE("DnnDetectorOptions.detection_threshold = "
-                          << detection_threshold << ", must be < 1 (negative: the model's)");
-  } else {
-    return true;
-  }
-  return false;
+  GLVL_REQUIRE(!model.empty(), "DnnDetectorOptions.model", "''",
+               "a bundled model or a sidecar file");
+  GLVL_REQUIRE(max_features > 0, "DnnDetectorOptions.max_features", max_features, "> 0");
+  GLVL_REQUIRE(detection_threshold < 1 && std::isfinite(detection_threshold),
+               "DnnDetectorOptions.detection_threshold", detection_threshold,
+               "< 1 (negative: the model's)");
+  return true;
 }
 
 void Bind(Config& block, DnnDetectorOptions* o) {
@@ -39,15 +35,11 @@ DnnDetectorOptions DnnDetectorOptions::FromConfig(Config& block) {
 Config DnnDetectorOptions::ToConfig() const { return WriteOptions(*this); }
 
 bool DnnRetrieverOptions::IsValid(std::string* error) const {
-  if (model.empty()) {
-    *error = "DnnRetrieverOptions.model is empty, must name a bundled model or a sidecar file";
-  } else if (!(gem_p >= 0) || !std::isfinite(gem_p)) {
-    *error =
-        GLVL_MESSAGE("DnnRetrieverOptions.gem_p = " << gem_p << ", must be > 0 (0: the model's)");
-  } else {
-    return true;
-  }
-  return false;
+  GLVL_REQUIRE(!model.empty(), "DnnRetrieverOptions.model", "''",
+               "a bundled model or a sidecar file");
+  GLVL_REQUIRE(gem_p >= 0 && std::isfinite(gem_p), "DnnRetrieverOptions.gem_p", gem_p,
+               "> 0 (0: the model's)");
+  return true;
 }
 
 void Bind(Config& block, DnnRetrieverOptions* o) {

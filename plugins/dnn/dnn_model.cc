@@ -26,35 +26,23 @@ namespace fs = std::filesystem;
 
 bool DnnModelSpec::IsValid(std::string* error) const {
   const std::string where = path.empty() ? "DnnModelSpec" : path;
-  if (model.empty()) {
-    *error = GLVL_MESSAGE(where << ": model is empty, must name the model");
-  } else if (!(input_scale > 0) || !std::isfinite(input_scale)) {
-    *error = GLVL_MESSAGE(where << ": input_scale = " << input_scale << ", must be > 0");
-  } else if (input_multiple < 1) {
-    *error = GLVL_MESSAGE(where << ": input_multiple = " << input_multiple << ", must be >= 1");
-  } else if (cell < 1) {
-    *error = GLVL_MESSAGE(where << ": cell = " << cell << ", must be >= 1");
-  } else if (input_multiple % cell != 0) {
-    *error = GLVL_MESSAGE(where << ": input_multiple = " << input_multiple
-                                << " is not a multiple of cell = " << cell);
-  } else if (semi.empty() || desc.empty()) {
-    *error = GLVL_MESSAGE(where << ": semi and desc must name outputs of the graph");
-  } else if (!(gem_p > 0) || !std::isfinite(gem_p)) {
-    *error = GLVL_MESSAGE(where << ": gem_p = " << gem_p << ", must be > 0");
-  } else if (descriptor_dim < 1) {
-    *error = GLVL_MESSAGE(where << ": descriptor_dim = " << descriptor_dim << ", must be > 0");
-  } else if (global_dim < 0 || (global.empty() != (global_dim == 0))) {
-    *error = GLVL_MESSAGE(where << ": global_dim = " << global_dim
-                                << ", must be > 0 with a global output and 0 without");
-  } else if (!(detection_threshold >= 0 && detection_threshold < 1)) {
-    *error = GLVL_MESSAGE(where << ": detection_threshold = " << detection_threshold
-                                << ", must be in [0, 1)");
-  } else if (nms_radius < 0) {
-    *error = GLVL_MESSAGE(where << ": nms_radius = " << nms_radius << ", must be >= 0");
-  } else {
-    return true;
-  }
-  return false;
+  GLVL_REQUIRE(!model.empty(), where << ": model", "''", "the model's name");
+  GLVL_REQUIRE(input_scale > 0 && std::isfinite(input_scale), where << ": input_scale",
+               input_scale, "> 0");
+  GLVL_REQUIRE(input_multiple >= 1, where << ": input_multiple", input_multiple, ">= 1");
+  GLVL_REQUIRE(cell >= 1, where << ": cell", cell, ">= 1");
+  GLVL_REQUIRE(input_multiple % cell == 0, where << ": input_multiple", input_multiple,
+               "a multiple of cell (" << cell << ")");
+  GLVL_REQUIRE(!semi.empty() && !desc.empty(), where << ": semi, desc",
+               "'" << semi << "', '" << desc << "'", "the names of outputs of the graph");
+  GLVL_REQUIRE(gem_p > 0 && std::isfinite(gem_p), where << ": gem_p", gem_p, "> 0");
+  GLVL_REQUIRE(descriptor_dim >= 1, where << ": descriptor_dim", descriptor_dim, "> 0");
+  GLVL_REQUIRE(global_dim >= 0 && global.empty() == (global_dim == 0), where << ": global_dim",
+               global_dim, "> 0 with a global output and 0 without");
+  GLVL_REQUIRE(detection_threshold >= 0 && detection_threshold < 1,
+               where << ": detection_threshold", detection_threshold, "in [0, 1)");
+  GLVL_REQUIRE(nms_radius >= 0, where << ": nms_radius", nms_radius, ">= 0");
+  return true;
 }
 
 DnnModelSpec DnnModelSpec::Load(const std::string& path) {

@@ -16,17 +16,11 @@ namespace glvl {
 namespace fs = std::filesystem;
 
 bool LightGlueOptions::IsValid(std::string* error) const {
-  if (model.empty()) {
-    *error = "LightGlueOptions.model is empty, must name a bundled model or a sidecar file";
-  } else if (max_keypoints <= 0) {
-    *error = GLVL_MESSAGE("LightGlueOptions.max_keypoints = " << max_keypoints << ", must be > 0");
-  } else if (!(min_confidence < 1) || !std::isfinite(min_confidence)) {
-    *error = GLVL_MESSAGE("LightGlueOptions.min_confidence = "
-                          << min_confidence << ", must be < 1 (negative: the model's)");
-  } else {
-    return true;
-  }
-  return false;
+  GLVL_REQUIRE(!model.empty(), "LightGlueOptions.model", "''", "a bundled model or a sidecar file");
+  GLVL_REQUIRE(max_keypoints > 0, "LightGlueOptions.max_keypoints", max_keypoints, "> 0");
+  GLVL_REQUIRE(min_confidence < 1 && std::isfinite(min_confidence),
+               "LightGlueOptions.min_confidence", min_confidence, "< 1 (negative: the model's)");
+  return true;
 }
 
 void Bind(Config& block, LightGlueOptions* o) {
@@ -44,17 +38,11 @@ Config LightGlueOptions::ToConfig() const { return WriteOptions(*this); }
 
 bool LightGlueModelSpec::IsValid(std::string* error) const {
   const std::string where = path.empty() ? "LightGlueModelSpec" : path;
-  if (model.empty()) {
-    *error = GLVL_MESSAGE(where << ": model is empty, must name the model");
-  } else if (descriptor_dim < 1) {
-    *error = GLVL_MESSAGE(where << ": descriptor_dim = " << descriptor_dim << ", must be > 0");
-  } else if (!(min_confidence >= 0 && min_confidence < 1)) {
-    *error = GLVL_MESSAGE(where << ": min_confidence = " << min_confidence
-                                << ", must be in [0, 1)");
-  } else {
-    return true;
-  }
-  return false;
+  GLVL_REQUIRE(!model.empty(), where << ": model", "''", "the model's name");
+  GLVL_REQUIRE(descriptor_dim >= 1, where << ": descriptor_dim", descriptor_dim, "> 0");
+  GLVL_REQUIRE(min_confidence >= 0 && min_confidence < 1, where << ": min_confidence",
+               min_confidence, "in [0, 1)");
+  return true;
 }
 
 LightGlueModelSpec LightGlueModelSpec::Load(const std::string& path) {

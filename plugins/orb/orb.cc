@@ -11,23 +11,15 @@
 namespace glvl {
 
 bool OrbOptions::IsValid(std::string* error) const {
-  if (max_features <= 0) {
-    *error = GLVL_MESSAGE("OrbOptions.max_features = " << max_features << ", must be > 0");
-  } else if (!(scale_factor > 1) || !std::isfinite(scale_factor)) {
-    *error = GLVL_MESSAGE("OrbOptions.scale_factor = " << scale_factor << ", must be > 1");
-  } else if (levels < 1) {
-    *error = GLVL_MESSAGE("OrbOptions.levels = " << levels << ", must be >= 1");
-  } else if (fast_threshold < 0 || fast_threshold > 255) {
-    *error =
-        GLVL_MESSAGE("OrbOptions.fast_threshold = " << fast_threshold << ", must be in [0, 255]");
-  } else if (edge_threshold < 0) {
-    *error = GLVL_MESSAGE("OrbOptions.edge_threshold = " << edge_threshold << ", must be >= 0");
-  } else if (patch_size < 2) {
-    *error = GLVL_MESSAGE("OrbOptions.patch_size = " << patch_size << ", must be >= 2");
-  } else {
-    return true;
-  }
-  return false;
+  GLVL_REQUIRE(max_features > 0, "OrbOptions.max_features", max_features, "> 0");
+  GLVL_REQUIRE(scale_factor > 1 && std::isfinite(scale_factor), "OrbOptions.scale_factor",
+               scale_factor, "> 1");
+  GLVL_REQUIRE(levels >= 1, "OrbOptions.levels", levels, ">= 1");
+  GLVL_REQUIRE(fast_threshold >= 0 && fast_threshold <= 255, "OrbOptions.fast_threshold",
+               fast_threshold, "in [0, 255]");
+  GLVL_REQUIRE(edge_threshold >= 0, "OrbOptions.edge_threshold", edge_threshold, ">= 0");
+  GLVL_REQUIRE(patch_size >= 2, "OrbOptions.patch_size", patch_size, ">= 2");
+  return true;
 }
 
 void Bind(Config& block, OrbOptions* o) {

@@ -9,21 +9,14 @@
 namespace glvl {
 
 bool SiftOptions::IsValid(std::string* error) const {
-  if (max_features <= 0) {
-    *error = GLVL_MESSAGE("SiftOptions.max_features = " << max_features << ", must be > 0");
-  } else if (octave_layers < 1) {
-    *error = GLVL_MESSAGE("SiftOptions.octave_layers = " << octave_layers << ", must be >= 1");
-  } else if (!(contrast_threshold >= 0) || !std::isfinite(contrast_threshold)) {
-    *error =
-        GLVL_MESSAGE("SiftOptions.contrast_threshold = " << contrast_threshold << ", must be >= 0");
-  } else if (!(edge_threshold > 0) || !std::isfinite(edge_threshold)) {
-    *error = GLVL_MESSAGE("SiftOptions.edge_threshold = " << edge_threshold << ", must be > 0");
-  } else if (!(sigma > 0) || !std::isfinite(sigma)) {
-    *error = GLVL_MESSAGE("SiftOptions.sigma = " << sigma << ", must be > 0");
-  } else {
-    return true;
-  }
-  return false;
+  GLVL_REQUIRE(max_features > 0, "SiftOptions.max_features", max_features, "> 0");
+  GLVL_REQUIRE(octave_layers >= 1, "SiftOptions.octave_layers", octave_layers, ">= 1");
+  GLVL_REQUIRE(contrast_threshold >= 0 && std::isfinite(contrast_threshold),
+               "SiftOptions.contrast_threshold", contrast_threshold, ">= 0");
+  GLVL_REQUIRE(edge_threshold > 0 && std::isfinite(edge_threshold), "SiftOptions.edge_threshold",
+               edge_threshold, "> 0");
+  GLVL_REQUIRE(sigma > 0 && std::isfinite(sigma), "SiftOptions.sigma", sigma, "> 0");
+  return true;
 }
 
 void Bind(Config& block, SiftOptions* o) {

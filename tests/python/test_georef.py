@@ -94,3 +94,8 @@ def test_tiling_options_accept_dicts(geo_map):
         glvl.TilingOptions({"unit": "feet"})
     with pytest.raises(ValueError, match="unknown key 'sizes'"):
         glvl.TilingOptions({"sizes": 3})
+    options.unit = "px"
+    assert options.unit == "px" and glvl.TilingOptions(size=40, stride=20, unit="px").unit == "px"
+    with pytest.raises(ValueError, match="must be one of m, px"):
+        options.unit = "ft"
+    assert options.unit == "px"  # unchanged by the rejected name
