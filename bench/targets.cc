@@ -4,10 +4,52 @@
 #include <vector>
 
 #include "bench/report_util.h"
+#include "libglvl/util/check.h"
+#include "libglvl/util/config.h"
 #include "libglvl/util/strings.h"
 
 namespace glvl::bench {
 namespace {
+
+// The thresholds of bench/targets.yaml.
+struct Thresholds {
+  double cross_within_pct, cross_worst_pct, cross_wrong_m, cross_time_s;
+  double default_within_pct, native_median_m, native_within_pct, village_within_pct, village_ale_m;
+  double naive_within_pct, native_time_s, speedup;
+  double time_growth;
+};
+
+const Thresholds& Limits() {
+  static const Thresholds limits = [] {
+    Config file = Config::Load(GLVL_BENCH_SOURCE_DIR "/bench/targets.yaml");
+    Thresholds t;
+    Config cross = file.Block("cross_date");
+    t.cross_within_pct = cross.Require<double>("within_5m_pct");
+    t.cross_worst_pct = cross.Require<double>("worst_scene_within_5m_pct");
+    t.cross_wrong_m = cross.Require<double>("wrong_m");
+    t.cross_time_s = cross.Require<double>("median_time_s");
+    Config same = file.Block("same_source");
+    t.default_within_pct = same.Require<double>("default_within_5m_pct");
+    t.native_median_m = same.Require<double>("native_median_m");
+    t.native_within_pct = same.Require<double>("native_within_5m_pct");
+    t.village_within_pct = same.Require<double>("village_within_5m_pct");
+    t.village_ale_m = same.Require<double>("village_ale_m");
+    Config baseline = file.Block("baseline");
+    t.naive_within_pct = baseline.Require<double>("naive_within_5m_pct");
+    t.native_time_s = baseline.Require<double>("native_median_time_s");
+    t.speedup = baseline.Require<double>("speedup");
+    Config scaling = file.Block("scaling");
+    t.time_growth = scaling.Require<double>("time_growth");
+    for (const Config* block : {&cross, &same, &baseline, &scaling, &file}) {
+      block->CheckNoUnknownKeys();
+    }
+    return t;
+  }();
+  return limits;
+}
+
+// A threshold as the targets' text writes it: 70, 0.5, 2.39.
+std::string Num(double value) { return GLVL_MESSAGE(value); }
 
 std::string Missed(double measured, double target, const std::string& unit, bool upper) {
   const double by = upper ? measured - target : target - measured;
@@ -50,7 +92,7 @@ std::vector<Target> CrossDateTargets(const std::vector<Scene>& scenes,
     for (const FrameRecord& r : row->records) {
       ++frames;
       within += r.success && r.error_m >= 0 && r.error_m <= 5;
-      wrong += r.success && r.error_m > 10;
+      wrong += r.success && r.error_m > Limits().cross_wrong_m;
       times.push_back(r.time_s);
     }
     if (row->summary.within_5m_pct < worst) {
@@ -59,10 +101,13 @@ std::vector<Target> CrossDateTargets(const std::vector<Scene>& scenes,
     }
   }
   std::vector<Target> targets(3);
-  targets[0].what = "cross-date (" + label + "): within 5 m >= 70% of all frames, >= 40% in each "
-                    "scene";
-  targets[1].what = "cross-date (" + label + "): no reported fix wrong by more than 10 m";
-  targets[2].what = "cross-date (" + label + "): median time per frame <= 0.5 s";
+  const Thresholds& limit = Limits();
+  targets[0].what = "cross-date (" + label + "): within 5 m >= " + Num(limit.cross_within_pct) +
+                    "% of all frames, >= " + Num(limit.cross_worst_pct) + "% in each scene";
+  targets[1].what = "cross-date (" + label + "): no reported fix wrong by more than " +
+                    Num(limit.cross_wrong_m) + " m";
+  targets[2].what =
+      "cross-date (" + label + "): median time per frame <= " + Num(limit.cross_time_s) + " s";
   if (frames == 0) return targets;
   for (Target& t : targets) t.evaluated = true;
   std::sort(times.begin(), times.end());
@@ -70,66 +115,82 @@ std::vector<Target> CrossDateTargets(const std::vector<Scene>& scenes,
   const double median = times[times.size() / 2];
   targets[0].measured = Pct(pct) + " of " + std::to_string(frames) + " frames (" + Join(names) +
                         "); worst scene " + worst_scene + " " + Pct(worst);
-  targets[0].met = pct >= 70 && worst >= 40;
-  if (pct < 70) targets[0].note = "missed by " + Fmt(70 - pct, 1) + " points";
-  if (worst < 40) {
-    targets[0].note += (targets[0].note.empty() ? "" : "; ") + worst_scene + " missed by " +
-                       Fmt(40 - worst, 1) + " points";
+  targets[0].met = pct >= limit.cross_within_pct && worst >= limit.cross_worst_pct;
+  if (pct < limit.cross_within_pct) {
+    targets[0].note = "missed by " + Fmt(limit.cross_within_pct - pct, 1) + " points";
   }
-  targets[1].measured = std::to_string(wrong) + " fixes wrong by more than 10 m";
+  if (worst < limit.cross_worst_pct) {
+    targets[0].note += (targets[0].note.empty() ? "" : "; ") + worst_scene + " missed by " +
+                       Fmt(limit.cross_worst_pct - worst, 1) + " points";
+  }
+  targets[1].measured =
+      std::to_string(wrong) + " fixes wrong by more than " + Num(limit.cross_wrong_m) + " m";
   targets[1].met = wrong == 0;
   if (wrong > 0) targets[1].note = std::to_string(wrong) + " such fixes";
   targets[2].measured = Seconds(median) + " s median over the frames";
-  targets[2].met = median <= 0.5;
-  if (!targets[2].met) targets[2].note = Missed(median, 0.5, "s", true);
+  targets[2].met = median <= limit.cross_time_s;
+  if (!targets[2].met) targets[2].note = Missed(median, limit.cross_time_s, "s", true);
   return targets;
 }
 
 // The same-source scenes: every frame within 5 m with the default preset; turku-native and
 // turku-1m against the paper with each target preset.
 std::vector<Target> SameSourceTargets(const std::vector<RowResult>& rows) {
+  const Thresholds& limit = Limits();
   std::vector<Target> targets;
   for (const char* scene : {"turku-native", "turku-1m", "turku-hard"}) {
     Target t;
-    t.what = std::string(scene) + " (" + DefaultPreset() + ", default): within 5 m 100%";
+    t.what = std::string(scene) + " (" + DefaultPreset() + ", default): within 5 m " +
+             Num(limit.default_within_pct) + "%";
     if (const RowResult* row = FindRow(rows, scene, DefaultPreset())) {
       t.evaluated = true;
       t.measured = "within 5 m " + Pct(row->summary.within_5m_pct);
-      t.met = row->summary.within_5m_pct >= 100;
-      if (!t.met) t.note = "missed by " + Fmt(100 - row->summary.within_5m_pct, 1) + " points";
+      t.met = row->summary.within_5m_pct >= limit.default_within_pct;
+      if (!t.met) {
+        t.note =
+            "missed by " + Fmt(limit.default_within_pct - row->summary.within_5m_pct, 1) + " points";
+      }
     }
     targets.push_back(t);
   }
   for (const std::string& preset : TargetPresets(rows)) {
     Target t;
-    t.what = "turku-native (" + Label(preset, rows) + "): median error <= 0.5 m, within 5 m >= 99%";
+    t.what = "turku-native (" + Label(preset, rows) + "): median error <= " +
+             Num(limit.native_median_m) + " m, within 5 m >= " + Num(limit.native_within_pct) + "%";
     if (const RowResult* row = FindRow(rows, "turku-native", preset)) {
       t.evaluated = true;
       t.measured = "median " + Metres(row->summary.median_m) + " m, within 5 m " +
                    Pct(row->summary.within_5m_pct);
-      t.met = row->summary.median_m <= 0.5 && row->summary.within_5m_pct >= 99;
-      if (row->summary.median_m > 0.5) t.note += Missed(row->summary.median_m, 0.5, "m", true);
-      if (row->summary.within_5m_pct < 99) {
+      t.met = row->summary.median_m <= limit.native_median_m &&
+              row->summary.within_5m_pct >= limit.native_within_pct;
+      if (row->summary.median_m > limit.native_median_m) {
+        t.note += Missed(row->summary.median_m, limit.native_median_m, "m", true);
+      }
+      if (row->summary.within_5m_pct < limit.native_within_pct) {
         t.note += (t.note.empty() ? "" : "; ") + std::string("within 5 m missed by ") +
-                  Fmt(99 - row->summary.within_5m_pct, 1) + " points";
+                  Fmt(limit.native_within_pct - row->summary.within_5m_pct, 1) + " points";
       }
     }
     targets.push_back(t);
   }
   for (const std::string& preset : TargetPresets(rows)) {
     Target t;
-    t.what = "turku-1m (" + Label(preset, rows) +
-             "): within 5 m >= 90% and ALE <= 2.39 m (the paper's Village)";
+    t.what = "turku-1m (" + Label(preset, rows) + "): within 5 m >= " +
+             Num(limit.village_within_pct) + "% and ALE <= " + Num(limit.village_ale_m) +
+             " m (the paper's Village)";
     if (const RowResult* row = FindRow(rows, "turku-1m", preset)) {
       t.evaluated = true;
       t.measured = "within 5 m " + Pct(row->summary.within_5m_pct) + ", ALE " +
                    Metres(row->summary.ale_m) + " m";
-      t.met = row->summary.within_5m_pct >= 90 && row->summary.ale_m <= 2.39;
-      if (row->summary.within_5m_pct < 90) {
-        t.note += "within 5 m missed by " + Fmt(90 - row->summary.within_5m_pct, 1) + " points";
+      t.met = row->summary.within_5m_pct >= limit.village_within_pct &&
+              row->summary.ale_m <= limit.village_ale_m;
+      if (row->summary.within_5m_pct < limit.village_within_pct) {
+        t.note += "within 5 m missed by " +
+                  Fmt(limit.village_within_pct - row->summary.within_5m_pct, 1) + " points";
       }
-      if (row->summary.ale_m > 2.39) {
-        t.note += (t.note.empty() ? "" : "; ") + Missed(row->summary.ale_m, 2.39, "m", true);
+      if (row->summary.ale_m > limit.village_ale_m) {
+        t.note += (t.note.empty() ? "" : "; ") +
+                  Missed(row->summary.ale_m, limit.village_ale_m, "m", true);
       }
     }
     targets.push_back(t);
@@ -139,16 +200,18 @@ std::vector<Target> SameSourceTargets(const std::vector<RowResult>& rows) {
 
 // Against the naive OpenCV baseline, and the time per frame on the paper-size map.
 std::vector<Target> BaselineTargets(const std::vector<RowResult>& rows) {
+  const Thresholds& limit = Limits();
   std::vector<Target> targets;
   for (const char* naive_method : {"naive-sift", "naive-sift-flann"}) {
     Target t;
     t.what = std::string("turku-1m: the naive baseline (") + naive_method +
-             ") loses more than half the frames (within 5 m < 50%)";
+             ") loses more than half the frames (within 5 m < " + Num(limit.naive_within_pct) +
+             "%)";
     if (const RowResult* row = FindRow(rows, "turku-1m", naive_method)) {
       t.evaluated = true;
       t.measured = "naive within 5 m " + Pct(row->summary.within_5m_pct) + ", localized " +
                    Pct(LocalizedPct(*row));
-      t.met = row->summary.within_5m_pct < 50;
+      t.met = row->summary.within_5m_pct < limit.naive_within_pct;
       if (!t.met) {
         t.note = "it keeps " + Pct(row->summary.within_5m_pct) + " of the frames within 5 m";
       }
@@ -158,22 +221,23 @@ std::vector<Target> BaselineTargets(const std::vector<RowResult>& rows) {
   for (const std::string& preset : TargetPresets(rows)) {
     Target t;
     t.what = "turku-native (" + Label(preset, rows) +
-             "): median time per frame <= 0.2 s, no position prior, paper-size map";
+             "): median time per frame <= " + Num(limit.native_time_s) +
+             " s, no position prior, paper-size map";
     if (const RowResult* row = FindRow(rows, "turku-native", preset)) {
       t.evaluated = true;
       t.measured = Seconds(row->summary.median_time_s) + " s median (" +
                    std::to_string(row->map_width) + " x " + std::to_string(row->map_height) +
                    " px map)";
-      t.met = row->summary.median_time_s <= 0.2;
-      if (!t.met) t.note = Missed(row->summary.median_time_s, 0.2, "s", true);
+      t.met = row->summary.median_time_s <= limit.native_time_s;
+      if (!t.met) t.note = Missed(row->summary.median_time_s, limit.native_time_s, "s", true);
     }
     targets.push_back(t);
   }
   for (const std::string& preset : TargetPresets(rows)) {
     for (const char* naive_method : {"naive-sift", "naive-sift-flann"}) {
       Target t;
-      t.what = "turku-native (" + Label(preset, rows) + "): >= 5x faster than " + naive_method +
-               " at equal or better accuracy";
+      t.what = "turku-native (" + Label(preset, rows) + "): >= " + Num(limit.speedup) +
+               "x faster than " + naive_method + " at equal or better accuracy";
       const RowResult* row = FindRow(rows, "turku-native", preset);
       const RowResult* naive = FindRow(rows, "turku-native", naive_method);
       if (row && naive) {
@@ -187,8 +251,10 @@ std::vector<Target> BaselineTargets(const std::vector<RowResult>& rows) {
                      Pct(row->summary.within_5m_pct) + " vs " + Pct(naive->summary.within_5m_pct) +
                      ", median " + Metres(row->summary.median_m) + " m vs " +
                      Metres(naive->summary.median_m) + " m";
-        t.met = ratio >= 5 && accurate;
-        if (ratio < 5) t.note = "speed-up missed by " + Fmt(5 - ratio, 1) + "x";
+        t.met = ratio >= limit.speedup && accurate;
+        if (ratio < limit.speedup) {
+          t.note = "speed-up missed by " + Fmt(limit.speedup - ratio, 1) + "x";
+        }
         if (!accurate) t.note += (t.note.empty() ? "" : "; ") + std::string("less accurate");
       }
       targets.push_back(t);
@@ -202,7 +268,9 @@ std::vector<Target> ScalingTargets(const std::vector<RowResult>& rows) {
   std::vector<Target> targets;
   {
     Target t;
-    t.what = "scaling (sift): time per frame grows < 2x when the map area grows 16x";
+    const double limit = Limits().time_growth;
+    t.what = "scaling (sift): time per frame grows < " + Num(limit) +
+             "x when the map area grows 16x";
     const RowResult* one = FindRow(rows, "scale-1x", "sift");
     const RowResult* sixteen = FindRow(rows, "scale-16x", "sift");
     if (one && sixteen) {
@@ -216,8 +284,8 @@ std::vector<Target> ScalingTargets(const std::vector<RowResult>& rows) {
         t.measured +=
             "; exhaustive " + Fmt(e16->summary.median_time_s / e1->summary.median_time_s, 1) + "x";
       }
-      t.met = growth < 2;
-      if (!t.met) t.note = "missed by " + Fmt(growth - 2, 2) + "x";
+      t.met = growth < limit;
+      if (!t.met) t.note = "missed by " + Fmt(growth - limit, 2) + "x";
     }
     targets.push_back(t);
   }
