@@ -21,28 +21,33 @@ struct Thresholds {
 
 const Thresholds& Limits() {
   static const Thresholds limits = [] {
-    Config file = Config::Load(GLVL_BENCH_SOURCE_DIR "/bench/targets.yaml");
     Thresholds t;
-    Config cross = file.Block("cross_date");
-    t.cross_within_pct = cross.Require<double>("within_5m_pct");
-    t.cross_worst_pct = cross.Require<double>("worst_scene_within_5m_pct");
-    t.cross_wrong_m = cross.Require<double>("wrong_m");
-    t.cross_time_s = cross.Require<double>("median_time_s");
-    Config same = file.Block("same_source");
-    t.default_within_pct = same.Require<double>("default_within_5m_pct");
-    t.native_median_m = same.Require<double>("native_median_m");
-    t.native_within_pct = same.Require<double>("native_within_5m_pct");
-    t.village_within_pct = same.Require<double>("village_within_5m_pct");
-    t.village_ale_m = same.Require<double>("village_ale_m");
-    Config baseline = file.Block("baseline");
-    t.naive_within_pct = baseline.Require<double>("naive_within_5m_pct");
-    t.native_time_s = baseline.Require<double>("native_median_time_s");
-    t.speedup = baseline.Require<double>("speedup");
-    Config scaling = file.Block("scaling");
-    t.time_growth = scaling.Require<double>("time_growth");
-    for (const Config* block : {&cross, &same, &baseline, &scaling, &file}) {
-      block->CheckNoUnknownKeys();
+    // Each block of the file and its keys, every one required.
+    using Keys = std::vector<std::pair<const char*, double*>>;
+    const std::vector<std::pair<const char*, Keys>> file_keys = {
+        {"cross_date",
+         {{"within_5m_pct", &t.cross_within_pct},
+          {"worst_scene_within_5m_pct", &t.cross_worst_pct},
+          {"wrong_m", &t.cross_wrong_m},
+          {"median_time_s", &t.cross_time_s}}},
+        {"same_source",
+         {{"default_within_5m_pct", &t.default_within_pct},
+          {"native_median_m", &t.native_median_m},
+          {"native_within_5m_pct", &t.native_within_pct},
+          {"village_within_5m_pct", &t.village_within_pct},
+          {"village_ale_m", &t.village_ale_m}}},
+        {"baseline",
+         {{"naive_within_5m_pct", &t.naive_within_pct},
+          {"native_median_time_s", &t.native_time_s},
+          {"speedup", &t.speedup}}},
+        {"scaling", {{"time_growth", &t.time_growth}}}};
+    Config file = Config::Load(GLVL_BENCH_SOURCE_DIR "/bench/targets.yaml");
+    for (const auto& [name, keys] : file_keys) {
+      Config block = file.Block(name);
+      for (const auto& [key, value] : keys) *value = block.Require<double>(key);
+      block.CheckNoUnknownKeys();
     }
+    file.CheckNoUnknownKeys();
     return t;
   }();
   return limits;
