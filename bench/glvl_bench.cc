@@ -24,10 +24,22 @@
 #include "libglvl/localization/presets.h"
 #include "libglvl/util/check.h"
 #include "libglvl/util/config.h"
+#include "libglvl/util/options.h"
 #include "libglvl/util/strings.h"
 #include "libglvl/util/timer.h"
 
 namespace glvl::bench {
+
+void Bind(Config& block, RunInfo* info) {
+  block.Read("commit", &info->commit);
+  block.Read("cpu", &info->cpu);
+  block.Read("cores", &info->cores);
+  block.Read("opencv", &info->opencv);
+  block.Read("wall_s", &info->wall_s);
+  block.Read("load_start", &info->load_start);
+  block.Read("load_end", &info->load_end);
+}
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -93,29 +105,14 @@ int RunChild(const std::vector<std::string>& args, const std::vector<std::string
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
+
 // The run information of the last run, for --report-only.
-void SaveRunInfo(const RunInfo& info, const std::string& path) {
-  Config config;
-  config.Set("commit", info.commit);
-  config.Set("cpu", info.cpu);
-  config.Set("cores", info.cores);
-  config.Set("opencv", info.opencv);
-  config.Set("wall_s", info.wall_s);
-  config.Set("load_start", info.load_start);
-  config.Set("load_end", info.load_end);
-  config.Save(path);
-}
+void SaveRunInfo(const RunInfo& info, const std::string& path) { WriteOptions(info).Save(path); }
 
 RunInfo LoadRunInfo(const std::string& path) {
   Config config = Config::Load(path);
   RunInfo info;
-  config.Read("commit", &info.commit);
-  config.Read("cpu", &info.cpu);
-  config.Read("cores", &info.cores);
-  config.Read("opencv", &info.opencv);
-  config.Read("wall_s", &info.wall_s);
-  config.Read("load_start", &info.load_start);
-  config.Read("load_end", &info.load_end);
+  Bind(config, &info);
   return info;
 }
 

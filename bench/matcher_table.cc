@@ -20,6 +20,7 @@
 #include "libglvl/feature/matcher.h"
 #include "libglvl/util/check.h"
 #include "libglvl/util/config.h"
+#include "libglvl/util/options.h"
 #include "libglvl/util/progress.h"
 #include "libglvl/util/timer.h"
 #include "plugins/builtin_plugins.h"
@@ -313,37 +314,31 @@ MatcherRow RunMatcherRow(const PairSet& set, const Method& method) {
   return row;
 }
 
+void Bind(Config& block, MatcherRow* row) {
+  block.Read("set", &row->set);
+  block.Read("method", &row->method);
+  block.Read("pairs", &row->pairs);
+  block.Read("matches_mean", &row->matches_mean);
+  block.Read("correct_mean", &row->correct_mean);
+  block.Read("precision_pct", &row->precision_pct);
+  block.Read("solved_5px_pct", &row->solved_5px_pct);
+  block.Read("solved_10px_pct", &row->solved_10px_pct);
+  block.Read("corner_error_median_px", &row->corner_error_median_px);
+  block.Read("time_median_s", &row->time_median_s);
+  block.Read("corner_errors_px", &row->corner_errors_px);
+}
+
 void SaveMatcherRow(const MatcherRow& row, const std::string& path) {
-  Config config;
-  config.Set("set", row.set);
-  config.Set("method", row.method);
-  config.Set("pairs", row.pairs);
-  config.Set("matches_mean", row.matches_mean);
-  config.Set("correct_mean", row.correct_mean);
-  config.Set("precision_pct", row.precision_pct);
-  config.Set("solved_5px_pct", row.solved_5px_pct);
-  config.Set("solved_10px_pct", row.solved_10px_pct);
+  MatcherRow saved = row;
   // YAML has no infinity that yaml-cpp reads back as a double: a median past every fit is 1e9.
-  config.Set("corner_error_median_px", std::min(row.corner_error_median_px, 1e9));
-  config.Set("time_median_s", row.time_median_s);
-  config.Set("corner_errors_px", row.corner_errors_px);
-  config.Save(path);
+  saved.corner_error_median_px = std::min(row.corner_error_median_px, 1e9);
+  WriteOptions(saved).Save(path);
 }
 
 MatcherRow LoadMatcherRow(const std::string& path) {
   Config config = Config::Load(path);
   MatcherRow row;
-  config.Read("set", &row.set);
-  config.Read("method", &row.method);
-  config.Read("pairs", &row.pairs);
-  config.Read("matches_mean", &row.matches_mean);
-  config.Read("correct_mean", &row.correct_mean);
-  config.Read("precision_pct", &row.precision_pct);
-  config.Read("solved_5px_pct", &row.solved_5px_pct);
-  config.Read("solved_10px_pct", &row.solved_10px_pct);
-  config.Read("corner_error_median_px", &row.corner_error_median_px);
-  config.Read("time_median_s", &row.time_median_s);
-  config.Read("corner_errors_px", &row.corner_errors_px);
+  Bind(config, &row);
   return row;
 }
 

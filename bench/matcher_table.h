@@ -47,6 +47,8 @@ struct MatcherRow {
   double time_median_s = 0;           // detection of both images, matching and the homography
   std::vector<double> corner_errors_px;  // per pair, in pair order (1e9: no fit)
 };
+// Its fields in a cached row file (libglvl/util/options.h).
+void Bind(Config& block, MatcherRow* row);
 
 // A match is correct when the truth maps its first keypoint within this many pixels of its second.
 constexpr double kCorrectPx = 5;

@@ -20,6 +20,7 @@ struct RunInfo {
   double wall_s = 0;  // the whole suite
   double load_start = 0, load_end = 0;
 };
+void Bind(Config& block, RunInfo* info);
 
 // Number formatting shared by the report's sections: Fmt(1.234, 1) "1.2", Pct(12.34) "12.3%".
 // Writes the markdown, JSON and plots into options.results and returns the markdown's path.
