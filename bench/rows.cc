@@ -360,10 +360,20 @@ RowResult RunRow(const SuiteOptions& options, const Scene& scene, const Method& 
 
 namespace {
 
-// The per-frame FixEvidence (and tentative matches) as one list per field of the `records` block.
-// Each field: its name, and a getter of a reference into the record (const for a const record).
+// The per-frame fields as one list per field of the `records` block, but for `frame` (which makes
+// the records) and `success` (a bool, kept as 0 and 1). Each field: its name, and a getter of a
+// reference into the record (const for a const record).
 template <typename Visit>
-void ForEachEvidenceField(Visit&& visit) {
+void ForEachRecordField(Visit&& visit) {
+  visit("error_m", [](auto& r) -> auto& { return r.error_m; });
+  visit("error_alt_m", [](auto& r) -> auto& { return r.error_alt_m; });
+  visit("sigma_m", [](auto& r) -> auto& { return r.sigma_m; });
+  visit("time_s", [](auto& r) -> auto& { return r.time_s; });
+  visit("inliers", [](auto& r) -> auto& { return r.inliers; });
+  visit("candidates", [](auto& r) -> auto& { return r.candidates; });
+  visit("correct_rank", [](auto& r) -> auto& { return r.correct_rank; });
+  visit("reason", [](auto& r) -> auto& { return r.reason; });
+  // The FixEvidence, and the tentative matches.
   visit("matches", [](auto& r) -> auto& { return r.matches; });
   visit("log10_nfa", [](auto& r) -> auto& { return r.evidence.log10_nfa; });
   visit("inlier_ratio", [](auto& r) -> auto& { return r.evidence.inlier_ratio; });
@@ -381,176 +391,123 @@ void ForEachEvidenceField(Visit&& visit) {
   visit("map_error_m", [](auto& r) -> auto& { return r.map_error_m; });
 }
 
-void SaveEvidence(const std::vector<FrameRecord>& records, Config& block) {
-  ForEachEvidenceField([&](const char* name, auto field) {
+void SaveRecords(const std::vector<FrameRecord>& records, Config& block) {
+  std::vector<std::string> names;
+  std::vector<int> success;
+  for (const FrameRecord& r : records) {
+    names.push_back(r.frame);
+    success.push_back(r.success ? 1 : 0);
+  }
+  block.Set("frame", names);
+  block.Set("success", success);
+  ForEachRecordField([&](const char* name, auto field) {
     using T = std::decay_t<std::invoke_result_t<decltype(field), FrameRecord&>>;
     std::vector<T> values;
     for (const FrameRecord& r : records) {
-      // YAML has no infinity that yaml-cpp reads back: a log NFA past every bound is 1e9.
-      values.push_back(std::isfinite(static_cast<double>(field(r))) ? field(r) : T(1e9));
+      if constexpr (std::is_arithmetic_v<T>) {
+        // YAML has no infinity that yaml-cpp reads back: a log NFA past every bound is 1e9.
+        values.push_back(std::isfinite(static_cast<double>(field(r))) ? field(r) : T(1e9));
+      } else {
+        values.push_back(field(r));
+      }
     }
     block.Set(name, values);
   });
 }
 
-void LoadEvidence(Config& block, std::vector<FrameRecord>* records) {
-  ForEachEvidenceField([&](const char* name, auto field) {
+void LoadRecords(Config& block, std::vector<FrameRecord>* records) {
+  std::vector<std::string> names;
+  std::vector<int> success;
+  block.Read("frame", &names);
+  block.Read("success", &success);
+  GLVL_CHECK_ARG(success.size() == names.size(),
+                 block.Where("success") << ": " << success.size() << " values for "
+                                        << names.size() << " frames");
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    FrameRecord r;
+    r.frame = names[i];
+    r.success = success[i] != 0;
+    records->push_back(r);
+  }
+  ForEachRecordField([&](const char* name, auto field) {
     using T = std::decay_t<std::invoke_result_t<decltype(field), FrameRecord&>>;
     std::vector<T> values;
     block.Read(name, &values);
-    if (values.size() != records->size()) return;  // a row cached before evidence was recorded
+    if (values.size() != records->size()) return;  // a row cached before the field was recorded
     for (std::size_t i = 0; i < values.size(); ++i) field((*records)[i]) = values[i];
   });
+  for (FrameRecord& r : *records) r.rejected = !r.success && r.confidence >= 0;
+}
+
+void Bind(Config& block, Summary* s) {
+  block.Read("frames", &s->frames);
+  block.Read("localized", &s->localized);
+  block.Read("ale_m", &s->ale_m);
+  block.Read("median_m", &s->median_m);
+  block.Read("p90_m", &s->p90_m);
+  block.Read("within_5m_pct", &s->within_5m_pct);
+  block.Read("within_10m_pct", &s->within_10m_pct);
+  block.Read("within_sigma_pct", &s->within_sigma_pct);
+  block.Read("median_time_s", &s->median_time_s);
+  block.Read("mean_time_s", &s->mean_time_s);
+  block.Read("index_time_s", &s->index_time_s);
+}
+
+// A row's fields but its records; absent keys (a row cached before they were recorded) keep
+// their defaults.
+void BindRow(Config& config, RowResult* row) {
+  config.Read("scene", &row->scene);
+  config.Read("method", &row->method);
+  config.Read("preset", &row->preset);
+  config.Read("frames", &row->frames);
+  config.Read("scene_frames", &row->scene_frames);
+  Config summary = config.Block("summary");
+  Bind(summary, &row->summary);
+  config.Read("has_alt", &row->has_alt);
+  if (row->has_alt) {
+    Config summary_alt = config.Block("summary_alt");
+    Bind(summary_alt, &row->summary_alt);
+  }
+  config.Read("index_build_s", &row->index_build_s);
+  config.Read("index_loaded", &row->index_loaded);
+  config.Read("index_file_mb", &row->index_file_mb);
+  config.Read("patches", &row->patches);
+  config.Read("index_resolution_m", &row->index_resolution_m);
+  config.Read("map_width", &row->map_width);
+  config.Read("map_height", &row->map_height);
+  config.Read("map_parts", &row->map_parts);
+  config.Read("map_area_km2", &row->map_area_km2);
+  double map_features = static_cast<double>(row->map_features);  // a count past int's range
+  config.Read("map_features", &map_features);
+  row->map_features = static_cast<long>(map_features);
+  config.Read("recall", &row->recall);
+  config.Read("uncertainty_scale", &row->uncertainty_scale);
+  config.Read("uncertainty_floor_px", &row->uncertainty_floor_px);
+  config.Read("wall_s", &row->wall_s);
+  config.Read("started", &row->started);
+  config.Read("load_before", &row->load_before);
+  config.Read("load_after", &row->load_after);
+  config.Read("peak_rss_mb", &row->peak_rss_mb);
 }
 
 }  // namespace
 
 // Rows travel from the child to the driver as a config file (YAML), read back with Config.
 void RowResult::Save(const std::string& path) const {
+  RowResult row = *this;
   Config config;
-  config.Set("scene", scene);
-  config.Set("method", method);
-  config.Set("preset", preset);
-  config.Set("frames", frames);
-  config.Set("scene_frames", scene_frames);
-  const auto save_summary = [](Config block, const Summary& s) {
-    block.Set("frames", s.frames);
-    block.Set("localized", s.localized);
-    block.Set("ale_m", s.ale_m);
-    block.Set("median_m", s.median_m);
-    block.Set("p90_m", s.p90_m);
-    block.Set("within_5m_pct", s.within_5m_pct);
-    block.Set("within_10m_pct", s.within_10m_pct);
-    block.Set("within_sigma_pct", s.within_sigma_pct);
-    block.Set("median_time_s", s.median_time_s);
-    block.Set("mean_time_s", s.mean_time_s);
-    block.Set("index_time_s", s.index_time_s);
-  };
-  save_summary(config.Block("summary"), summary);
-  config.Set("has_alt", has_alt);
-  if (has_alt) save_summary(config.Block("summary_alt"), summary_alt);
-  config.Set("index_build_s", index_build_s);
-  config.Set("index_loaded", index_loaded);
-  config.Set("index_file_mb", index_file_mb);
-  config.Set("patches", patches);
-  config.Set("index_resolution_m", index_resolution_m);
-  config.Set("map_width", map_width);
-  config.Set("map_height", map_height);
-  config.Set("map_parts", map_parts);
-  config.Set("map_area_km2", map_area_km2);
-  config.Set("map_features", static_cast<double>(map_features));
-  config.Set("recall", recall);
-  config.Set("uncertainty_scale", uncertainty_scale);
-  config.Set("uncertainty_floor_px", uncertainty_floor_px);
-  config.Set("wall_s", wall_s);
-  config.Set("started", started);
-  config.Set("load_before", load_before);
-  config.Set("load_after", load_after);
-  config.Set("peak_rss_mb", peak_rss_mb);
-  Config frames_block = config.Block("records");
-  std::vector<std::string> names, reasons;
-  std::vector<int> success, inliers, candidates, ranks;
-  std::vector<double> errors, errors_alt, sigmas, times;
-  for (const FrameRecord& r : records) {
-    names.push_back(r.frame);
-    reasons.push_back(r.reason);
-    success.push_back(r.success ? 1 : 0);
-    inliers.push_back(r.inliers);
-    candidates.push_back(r.candidates);
-    ranks.push_back(r.correct_rank);
-    errors.push_back(r.error_m);
-    errors_alt.push_back(r.error_alt_m);
-    sigmas.push_back(r.sigma_m);
-    times.push_back(r.time_s);
-  }
-  SaveEvidence(records, frames_block);
-  frames_block.Set("frame", names);
-  frames_block.Set("success", success);
-  frames_block.Set("error_m", errors);
-  frames_block.Set("error_alt_m", errors_alt);
-  frames_block.Set("sigma_m", sigmas);
-  frames_block.Set("time_s", times);
-  frames_block.Set("inliers", inliers);
-  frames_block.Set("candidates", candidates);
-  frames_block.Set("correct_rank", ranks);
-  frames_block.Set("reason", reasons);
+  BindRow(config, &row);  // an empty config: every Read() writes the value it holds
+  Config records_block = config.Block("records");
+  SaveRecords(records, records_block);
   config.Save(path);
 }
 
 RowResult RowResult::Load(const std::string& path) {
   Config config = Config::Load(path);
   RowResult row;
-  config.Read("scene", &row.scene);
-  config.Read("method", &row.method);
-  config.Read("preset", &row.preset);
-  config.Read("frames", &row.frames);
-  config.Read("scene_frames", &row.scene_frames);
-  const auto load_summary = [](Config block, Summary* s) {
-    block.Read("frames", &s->frames);
-    block.Read("localized", &s->localized);
-    block.Read("ale_m", &s->ale_m);
-    block.Read("median_m", &s->median_m);
-    block.Read("p90_m", &s->p90_m);
-    block.Read("within_5m_pct", &s->within_5m_pct);
-    block.Read("within_10m_pct", &s->within_10m_pct);
-    block.Read("within_sigma_pct", &s->within_sigma_pct);
-    block.Read("median_time_s", &s->median_time_s);
-    block.Read("mean_time_s", &s->mean_time_s);
-    block.Read("index_time_s", &s->index_time_s);
-  };
-  load_summary(config.Block("summary"), &row.summary);
-  config.Read("has_alt", &row.has_alt);
-  if (row.has_alt) load_summary(config.Block("summary_alt"), &row.summary_alt);
-  config.Read("index_build_s", &row.index_build_s);
-  config.Read("index_loaded", &row.index_loaded);
-  config.Read("index_file_mb", &row.index_file_mb);
-  config.Read("patches", &row.patches);
-  config.Read("index_resolution_m", &row.index_resolution_m);
-  config.Read("map_width", &row.map_width);
-  config.Read("map_height", &row.map_height);
-  config.Read("map_parts", &row.map_parts);
-  config.Read("map_area_km2", &row.map_area_km2);
-  double map_features = 0;
-  config.Read("map_features", &map_features);
-  row.map_features = static_cast<long>(map_features);
-  config.Read("recall", &row.recall);
-  config.Read("uncertainty_scale", &row.uncertainty_scale);
-  config.Read("uncertainty_floor_px", &row.uncertainty_floor_px);
-  config.Read("wall_s", &row.wall_s);
-  config.Read("started", &row.started);
-  config.Read("load_before", &row.load_before);
-  config.Read("load_after", &row.load_after);
-  config.Read("peak_rss_mb", &row.peak_rss_mb);
-  Config frames_block = config.Block("records");
-  std::vector<std::string> names, reasons;
-  std::vector<int> success, inliers, candidates, ranks;
-  std::vector<double> errors, errors_alt, sigmas, times;
-  frames_block.Read("frame", &names);
-  frames_block.Read("success", &success);
-  frames_block.Read("error_m", &errors);
-  frames_block.Read("error_alt_m", &errors_alt);
-  frames_block.Read("sigma_m", &sigmas);
-  frames_block.Read("time_s", &times);
-  frames_block.Read("inliers", &inliers);
-  frames_block.Read("candidates", &candidates);
-  frames_block.Read("correct_rank", &ranks);
-  frames_block.Read("reason", &reasons);
-  for (std::size_t i = 0; i < names.size(); ++i) {
-    FrameRecord r;
-    r.frame = names[i];
-    r.success = success.at(i) != 0;
-    r.error_m = errors.at(i);
-    r.error_alt_m = errors_alt.at(i);
-    r.sigma_m = sigmas.at(i);
-    r.time_s = times.at(i);
-    r.inliers = inliers.at(i);
-    r.candidates = candidates.at(i);
-    r.correct_rank = ranks.at(i);
-    r.reason = reasons.at(i);
-    row.records.push_back(r);
-  }
-  LoadEvidence(frames_block, &row.records);
-  for (FrameRecord& r : row.records) r.rejected = !r.success && r.confidence >= 0;
+  BindRow(config, &row);
+  Config records_block = config.Block("records");
+  LoadRecords(records_block, &row.records);
   return row;
 }
 
