@@ -41,12 +41,7 @@ NaiveSiftBaseline::NaiveSiftBaseline(const GeoMap& map, const NaiveOptions& opti
 Fix NaiveSiftBaseline::Localize(const cv::Mat& image, const FrameInput& frame) const {
   Timer timer;
   Fix fix;
-  const auto fail = [&](const std::string& reason) {
-    fix.success = false;
-    fix.reason = reason;
-    fix.time_s = timer.Seconds();
-    return fix;
-  };
+  const auto fail = [&](const std::string& reason) { return fix.Fail(reason, timer.Seconds()); };
   if (map_features_ == 0) return fail("no SIFT features on the map");
   cv::Mat gray = image;
   if (image.channels() == 3) cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);

@@ -71,6 +71,15 @@ struct Fix {
   FixEvidence evidence;        // on success
   cv::Matx33d map_from_frame = cv::Matx33d::eye();  // frame pixels -> map pixels
   double time_s = 0;                                // wall-clock seconds spent on this frame
+
+  // This fix made a failure with `reason` after `seconds`; returns it, so that a localizer can
+  // `return fix.Fail("blank frame", timer.Seconds());`.
+  Fix& Fail(const std::string& why, double seconds) {
+    success = false;
+    reason = why;
+    time_s = seconds;
+    return *this;
+  }
 };
 
 }  // namespace glvl

@@ -247,12 +247,7 @@ Fix Localizer::Localize(const cv::Mat& image, const FrameInput& frame) const {
   const Impl& impl = *impl_;
   Timer timer;
   Fix fix;
-  const auto fail = [&](const std::string& reason) {
-    fix.success = false;
-    fix.reason = reason;
-    fix.time_s = timer.Seconds();
-    return fix;
-  };
+  const auto fail = [&](const std::string& reason) { return fix.Fail(reason, timer.Seconds()); };
   const FrameSetup setup = impl.Setup(image, frame);
   if (!setup.failure.empty()) return fail(setup.failure);
   const cv::Point2d& centre = setup.centre;
