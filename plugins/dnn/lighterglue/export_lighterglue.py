@@ -47,6 +47,8 @@ TEST_IMAGE = os.path.join(ROOT, "tests", "dnn", "data", "brighton_256x320.png")
 MODELS = os.path.join(ROOT, "plugins", "dnn", "models")
 NAME = "xfeat_lighterglue"
 REFERENCE = os.path.join(ROOT, "tests", "dnn", "data", NAME + "_reference.yml.gz")
+sys.path.insert(0, os.path.join(ROOT, "plugins", "dnn"))
+from onnx_check import check_opencv  # noqa: E402
 EXPORT_KEYPOINTS = 512  # the static size written in the file; any size runs
 REFERENCE_KEYPOINTS = 300  # XFeat keypoints per image in the reference file
 MIN_CONFIDENCE = 0.1  # LighterGlue's filter_threshold
@@ -327,20 +329,6 @@ def write_reference(cv2, views, outputs, matches):
     print(f"wrote {REFERENCE}")
 
 
-def check_opencv(cv2, onnx_path, inputs, outputs):
-    """cv2.dnn runs the exported file to the PyTorch outputs within TOLERANCE, or exit."""
-    dnn = cv2.dnn.readNetFromONNX(onnx_path)
-    for name, value in zip(("kpts0", "kpts1", "desc0", "desc1"), inputs):
-        dnn.setInput(value.numpy().astype(np.float32), name)
-    got = dnn.forward(OUTPUTS)
-    for name, ref_out, out in zip(OUTPUTS, outputs, got):
-        diff = float(np.abs(ref_out.numpy() - out).max())
-        print(f"OpenCV DNN vs PyTorch: {name} {tuple(out.shape)} max |diff| = {diff:.2e}")
-        if diff > TOLERANCE:
-            sys.exit(f"OpenCV DNN runs {onnx_path} to a different {name} (tolerance "
-                     f"{TOLERANCE})")
-
-
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--skip-opencv-check", action="store_true",
@@ -363,7 +351,11 @@ def main():
     write_sidecar(net)
     write_reference(cv2, views, outputs, matches)
     if not args.skip_opencv_check:
-        check_opencv(cv2, onnx_path, inputs, outputs)
+        check_opencv(onnx_path,
+                     [(name, value.numpy()) for name, value in
+                      zip(("kpts0", "kpts1", "desc0", "desc1"), inputs)],
+                     [(name, value.numpy()) for name, value in zip(OUTPUTS, outputs)],
+                     TOLERANCE)
 
 if __name__ == "__main__":
     main()

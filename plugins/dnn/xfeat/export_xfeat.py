@@ -32,6 +32,8 @@ ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", "..", "..")
 TEST_IMAGE = os.path.join(ROOT, "tests", "dnn", "data", "brighton_256x320.png")
 MODELS = os.path.join(ROOT, "plugins", "dnn", "models")
 REFERENCE = os.path.join(ROOT, "tests", "dnn", "data", "xfeat_reference.yml.gz")
+sys.path.insert(0, os.path.join(ROOT, "plugins", "dnn"))
+from onnx_check import check_opencv  # noqa: E402
 INPUT_SCALE = 1.0 / 255.0
 MAX_FEATURES = 500  # keypoints kept in the reference file
 # XFeat's detectAndCompute() defaults, which the sidecar hands to the C++ post-processing.
@@ -169,21 +171,6 @@ def write_reference(xfeat, x, keypoints, feats, heatmap):
     print(f"wrote {REFERENCE}")
 
 
-def check_opencv(onnx_path, x, references):
-    """cv2.dnn runs the exported file to the PyTorch maps within TOLERANCE, or exit."""
-    import cv2
-
-    dnn = cv2.dnn.readNetFromONNX(onnx_path)
-    dnn.setInput(x.numpy())
-    outputs = dnn.forward(["semi", "desc", "heatmap"])
-    for name, ref, got in zip(("semi", "desc", "heatmap"), references, outputs):
-        diff = float(np.abs(ref.numpy() - got).max())
-        print(f"OpenCV DNN vs PyTorch: {name} {tuple(got.shape)} max |diff| = {diff:.2e}")
-        if diff > TOLERANCE:
-            sys.exit(f"OpenCV DNN runs {onnx_path} to a different {name} (tolerance "
-                     f"{TOLERANCE})")
-
-
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--skip-opencv-check", action="store_true",
@@ -216,7 +203,9 @@ def main():
     write_sidecar()
     write_reference(xfeat, x, keypoints, feats, heatmap)
     if not args.skip_opencv_check:
-        check_opencv(onnx_path, x, (keypoints, feats, heatmap))
+        check_opencv(onnx_path, [("image", x.numpy())],
+                     [("semi", keypoints.numpy()), ("desc", feats.numpy()),
+                      ("heatmap", heatmap.numpy())], TOLERANCE)
 
 if __name__ == "__main__":
     main()
