@@ -242,7 +242,16 @@ Config Config::Block(const std::string& key) {
   return Config(found->second);
 }
 
-Config Config::Block(const std::string& key) const { return Clone().Block(key); }
+Config Config::Block(const std::string& key) const {
+  // A parent holding a copy of the `key` entry alone: the non-const Block() then checks it and
+  // names it, without this whole block being copied for one of its entries.
+  Config parent;
+  parent.state_->source = state_->source;
+  parent.state_->path = state_->path;
+  const YAML::Node node = Lookup(state_->node, key);
+  if (node.IsDefined()) parent.state_->node[key] = YAML::Clone(node);
+  return parent.Block(key);
+}
 
 Config Config::Clone() const {
   auto state = std::make_shared<State>();

@@ -158,6 +158,12 @@ TEST_CASE("Config: Clone is an independent tree; a const block reads a copy", "[
   CHECK_FALSE(config.Block("detector").Has("max_features"));
   CHECK(view.Block("absent").Keys().empty());
   CHECK_FALSE(config.Has("absent"));
+  const Config scalar = Config::Parse("a: 1\n", "r.yaml");
+  GLVL_CHECK_THROWS(scalar.Block("a"), std::invalid_argument, "r.yaml: a = '1'");
+  // A nested block keeps its dotted path in messages.
+  const Config nested = Config::Parse("outer: {inner: {k: x}}\n", "r.yaml");
+  GLVL_CHECK_THROWS(nested.Block("outer").Block("inner").Require<int>("k"), std::invalid_argument,
+                    "r.yaml: outer.inner.k = 'x'");
 }
 
 TEST_CASE("Config: a required key that is absent is an error", "[util]") {
