@@ -304,8 +304,11 @@ void Config::Merge(const Config& overrides) {
   // In place: a cached child block's node is the same yaml-cpp node (a replaced block is assigned
   // through it), so blocks taken before see the merged values.
   MergeNodes(state_->node, overrides.state_->node);
-  // Messages name both: "run.yaml (over preset 'sift'): detector.max_features = ...".
-  state_->source = overrides.state_->source + " (over " + state_->source + ")";
+  // Messages name both: "run.yaml (over preset 'sift'): detector.max_features = ...", or the
+  // one file when both come from it.
+  if (overrides.state_->source != state_->source) {
+    state_->source = overrides.state_->source + " (over " + state_->source + ")";
+  }
 }
 
 std::string Config::ToYaml() const {

@@ -120,6 +120,17 @@ TEST_CASE("Config: Merge overlays a user's file on a preset", "[util]") {
   CHECK(preset.Require<int>("extra") == 1);
 }
 
+TEST_CASE("Config: messages after a Merge name both sources, or the one file", "[util]") {
+  Config preset = Config::Parse("top_k: 5\n", "preset 'sift'");
+  preset.Merge(Config::Parse("top_k: x\n", "run.yaml"));
+  GLVL_CHECK_THROWS(preset.Require<int>("top_k"), std::invalid_argument,
+                    "run.yaml (over preset 'sift'): top_k = 'x'");
+  // Two blocks of one file (a scene `like` another): the file once.
+  Config same = Config::Parse("a: 1\n", "scenes.yaml");
+  same.Merge(Config::Parse("a: y\n", "scenes.yaml"));
+  GLVL_CHECK_THROWS(same.Require<int>("a"), std::invalid_argument, "scenes.yaml: a = 'y'");
+}
+
 TEST_CASE("Config: Merge replaces a block that names another plugin", "[util]") {
   Config preset = Config::Parse("detector:\n  name: sift\n  contrast_threshold: 0.01\n");
   preset.Merge(Config::Parse("detector:\n  name: orb\n  fast_threshold: 9\n", "user.yaml"));
