@@ -38,6 +38,7 @@ struct SuiteOptions {
   bool reuse = false;             // keep row results of an earlier identical run (same signature)
   std::vector<std::string> only;  // run only rows whose "scene:method" contains one of these
   std::string notes;  // hand-written closing note appended to the results (may be empty)
+  std::string scenes;  // the scene file (default ROOT/bench/scenes.yaml)
 
   // Folder of the simulated scenes (separate for --quick, which has fewer frames).
   std::string SimDir() const;
@@ -74,7 +75,11 @@ struct Scene {
   bool sequential = false;
   int blackout_start = 0, blackout_end = 0;
   std::vector<Scene> parts;  // a composite scene: its parts, each with its own map and frames
+  std::vector<std::string> methods;  // the methods it runs (bench/methods.yaml), in order
 };
+// A scene's fields as one block (libglvl/util/options.h), its parts as nested blocks by name;
+// `name` is its key. What glvl-bench --list prints.
+void Bind(Config& block, Scene* scene);
 
 // A way of localizing frames: a glvl preset or the naive OpenCV baseline.
 struct Method {
@@ -167,21 +172,17 @@ std::string ResolvedMethodYaml(const Method& method);
 // Recall@K is measured at these K.
 const std::vector<int>& RecallK();
 
-// The accuracy scenes, the cross-date ones (when options.crossdate and the shared data has them),
-// then (when options.scaling) the scaling maps: ScalingCopies() copies of the 1 m/px map.
+// The scenes of options.scenes (bench/scenes.yaml) that the suite runs, in its order: a composite
+// scene with the parts that were simulated, an optional one only with its data.
 std::vector<Scene> Scenes(const SuiteOptions& options);
-// The region-scale mosaic (--region): 44 x 44 copies of the 0.52 km2 map, about 1,000 km2.
-constexpr int kRegionCopies = 44 * 44;
-// 1, 4, 16, 64 and, with options.region, kRegionCopies.
-std::vector<int> ScalingCopies(const SuiteOptions& options);
-// Every method; those of a scene (scaling scenes: sift and sift-exhaustive, region: sift).
+// Every method (bench/methods.yaml), and those a scene names.
 std::vector<Method> Methods();
 std::vector<Method> MethodsFor(const Scene& scene);
 const Scene& FindScene(const std::vector<Scene>& scenes, const std::string& name);
 Method FindMethod(const std::string& name);
 
-// Simulates the flights and writes the derived maps (degraded, mosaics) that are missing or were
-// made with other options. Prints progress to stderr.
+// Simulates the scenes' flights and writes their maps (degraded, mosaics) where they are missing
+// or were made with other options. Prints progress to stderr.
 void PrepareScenes(const SuiteOptions& options);
 
 // Runs one row (in the child process) and returns its result; progress on stderr.

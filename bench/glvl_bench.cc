@@ -154,6 +154,7 @@ struct CommandLine {
   bool no_scaling = false, no_crossdate = false, report_only = false;
   std::string child_row, child_matcher, child_out;
   bool child_prepare = false;
+  bool list = false;
 };
 
 void AddOptions(CLI::App& app, CommandLine* cl) {
@@ -205,6 +206,12 @@ void AddOptions(CLI::App& app, CommandLine* cl) {
                "running nothing (after editing the closing note, say)");
   app.add_option("--notes", options.notes,
                  "Markdown appended as the closing note (default ROOT/bench/closing_note.md)");
+  app.add_option("--scenes", options.scenes,
+                 "Scene file: the scenes, their flights and methods (default "
+                 "ROOT/bench/scenes.yaml)");
+  app.add_flag("--list", cl->list,
+               "Print the scenes (every field, as YAML) and the methods each runs, and exit; "
+               "a scene whose flight was not simulated yet may be missing");
   app.add_option("--child-row", cl->child_row)->group("");
   app.add_option("--child-matcher", cl->child_matcher)->group("");
   app.add_option("--child-out", cl->child_out)->group("");
@@ -239,6 +246,7 @@ int ParseCommandLine(int argc, char** argv, CommandLine* cl) {
   if (options.data.empty()) options.data = options.root + "/../shared/data";
   if (options.work.empty()) options.work = options.root + "/bench/work";
   if (options.results.empty()) options.results = options.root + "/bench/results";
+  if (options.scenes.empty()) options.scenes = options.root + "/bench/scenes.yaml";
   if (options.notes.empty()) options.notes = options.root + "/bench/closing_note.md";
   options.scaling = !cl->no_scaling;
   options.crossdate = !cl->no_crossdate;
@@ -253,10 +261,25 @@ int ParseCommandLine(int argc, char** argv, CommandLine* cl) {
   return -1;
 }
 
+// The plan: every scene's fields and the methods it runs, as YAML.
+std::string ListScenes(const std::vector<Scene>& scenes) {
+  Config list;
+  for (const Scene& scene : scenes) {
+    Config block = list.Block(scene.name);
+    Scene copy = scene;
+    Bind(block, &copy);
+  }
+  return list.ToYaml();
+}
+
 // A child process's work (preparing the scenes, one row, one matcher row); false when this is
 // the driver.
 bool RunChildMode(const CommandLine& cl) {
   const SuiteOptions& options = cl.options;
+  if (cl.list) {
+    std::cout << ListScenes(Scenes(options));
+    return true;
+  }
   if (cl.child_prepare) {
     PrepareScenes(options);
     return true;

@@ -1,4 +1,4 @@
-// The benchmark's methods (bench/methods.yaml) and which of them run on each scene.
+// The benchmark's methods (bench/methods.yaml); each scene names those it runs (bench/scenes.yaml).
 #include <string>
 #include <vector>
 
@@ -67,44 +67,7 @@ std::string ResolvedMethodYaml(const Method& method) {
 
 std::vector<Method> MethodsFor(const Scene& scene) {
   std::vector<Method> methods;
-  for (const Method& method : Methods()) {
-    if (scene.sequential) {
-      // Tracked, and cold on the same flights for the speed-up (not on the blackout copy).
-      if (method.tracking ||
-          (method.name == "xfeat-lightglue" && scene.blackout_end == 0)) {
-        methods.push_back(method);
-      }
-    } else if (method.tracking) {
-      continue;  // tracking needs a dense flight
-    } else if (scene.copies > 0) {
-      // Exhaustive search over 1,000 km2 would take an hour a frame.
-      if (method.name == "sift" || (method.name == "sift-exhaustive" && scene.copies <= 64)) {
-        methods.push_back(method);
-      }
-    } else if (scene.cross_date) {
-      // Every preset, with and without a heading for the learned ones, and the naive baseline;
-      // not the non-preset variants of the learned-plugin study.
-      if (method.overrides.empty() && method.name != "sift-no-altitude") {
-        methods.push_back(method);
-      }
-    } else if (method.name == "xfeat-lightglue" || !method.heading) {
-      // The cross-date methods also where the same-source figures must hold (turku, brighton);
-      // without a heading on the 1 m/px map, where the issue measured the rotation search.
-      if (method.heading || scene.name == "turku-1m") methods.push_back(method);
-    } else if (method.name == "sift-no-altitude") {
-      if (scene.name == "turku-native") methods.push_back(method);
-    } else if (method.learned) {
-      // All of them where the issue's targets are (turku-1m) and on the real frames; the two
-      // learned end-to-end methods on the native map.
-      if (scene.name == "turku-1m" || scene.name == "brighton" ||
-          (scene.name == "turku-native" &&
-           (method.name == "dnn-glvl" || method.name == "dnn-xfeat"))) {
-        methods.push_back(method);
-      }
-    } else {
-      methods.push_back(method);
-    }
-  }
+  for (const std::string& name : scene.methods) methods.push_back(FindMethod(name));
   return methods;
 }
 

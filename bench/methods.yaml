@@ -6,7 +6,7 @@
 #   altitude    the frames' altitude given (default true); heading: their compass heading (true)
 #   retrieval   has a retrieval stage whose recall is measured (true); exhaustive: matches all
 #   tracking    the frames are tracked as a flight
-# Which scenes run which method is MethodsFor() (bench/scenes.cc).
+# Each scene of bench/scenes.yaml names the methods it runs.
 sift: {preset: sift}
 orb: {preset: orb}
 sift-exhaustive: {preset: sift-exhaustive, retrieval: false, exhaustive: true}

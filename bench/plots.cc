@@ -146,13 +146,15 @@ void WriteErrorPlot(const std::string& path, const std::vector<Scene>& scenes,
   cv::imwrite(path, image);
 }
 
-void WriteScalingPlot(const std::string& path, const std::vector<RowResult>& rows) {
+void WriteScalingPlot(const std::string& path, const std::vector<Scene>& scenes,
+                      const std::vector<RowResult>& rows) {
   std::vector<const RowResult*> series[2];
   const char* methods[2] = {"sift", "sift-exhaustive"};
   double max_time = 0.01, min_time = 10, max_area = 0, min_area = 1e9;
   for (int m = 0; m < 2; ++m) {
-    for (int copies : {1, 4, 16, 64, kRegionCopies}) {
-      const RowResult* row = FindRow(rows, "scale-" + std::to_string(copies) + "x", methods[m]);
+    for (const Scene& scene : scenes) {
+      if (!IsScaling(scene)) continue;
+      const RowResult* row = FindRow(rows, scene.name, methods[m]);
       if (!row) continue;
       series[m].push_back(row);
       max_time = std::max(max_time, row->summary.median_time_s);

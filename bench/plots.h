@@ -12,7 +12,8 @@ namespace glvl::bench {
 
 void WriteErrorPlot(const std::string& path, const std::vector<Scene>& scenes,
                     const std::vector<RowResult>& rows);
-void WriteScalingPlot(const std::string& path, const std::vector<RowResult>& rows);
+void WriteScalingPlot(const std::string& path, const std::vector<Scene>& scenes,
+                      const std::vector<RowResult>& rows);
 void WriteMatcherPlot(const std::string& path, const std::vector<PairSet>& sets,
                       const std::vector<MatcherRow>& rows);
 

@@ -328,7 +328,7 @@ std::string WriteReport(const SuiteOptions& options, const RunInfo& info,
   }
   WriteErrorPlot(stem + "-errors.png", scenes, rows);
   WriteIntegrityPlot(stem + "-integrity.png", scenes, rows);
-  WriteScalingPlot(stem + "-scaling.png", rows);
+  WriteScalingPlot(stem + "-scaling.png", scenes, rows);
   WriteMatcherPlot(stem + "-matchers.png", pair_sets, matcher_rows);
 
   const std::string path = stem + ".md";

@@ -1,19 +1,36 @@
-// The maps of the benchmark's scaling study: the turku tiles degraded to 1 m/px, and mosaics of
-// it with mirrored, rolled, graded copies.
+// The maps the benchmark writes (a scene's map_from, bench/scenes.yaml): a map degraded (the turku
+// tiles at 1 m/px), and mosaics of one with mirrored, rolled, graded copies (the scaling study).
 #include <array>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <opencv2/core.hpp>
+#include <sstream>
 
-#include "bench/scene_files.h"
+#include "bench/scene_maps.h"
 #include "libglvl/georef/geo_map.h"
 #include "libglvl/georef/raster_writer.h"
 #include "libglvl/simulation/map_degradation.h"
 #include "libglvl/util/check.h"
+#include "libglvl/util/options.h"
 
 namespace glvl::bench {
+
+std::string ReadText(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+void WriteText(const std::string& path, const std::string& text) {
+  std::ofstream out(path);
+  out << text;
+  GLVL_CHECK_IO(out.good(), "cannot write '" << path << "'");
+}
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -60,30 +77,32 @@ void MakeDistinctCopy(const cv::Mat& image, const cv::Mat& mask, std::uint64_t s
 
 }  // namespace
 
-void WriteDegraded(const SuiteOptions& options) {
-  const std::string path = DegradedMapPath(options);
+void WriteDegraded(const std::string& source, const MapDegradationOptions& degradation,
+                   const std::string& path) {
   const std::string marker = path + ".txt";
-  MapDegradationOptions degradation;
-  degradation.resolution_m = 1.0;
-  const std::string signature = "turku tiles degraded: resolution_m 1, no blur, no colour grade\n";
+  const std::string signature =
+      "degraded from: " + source + "\n" + WriteOptions(degradation).ToYaml();
   if (fs::exists(path) && fs::exists(marker) && ReadText(marker) == signature) return;
   fs::create_directories(fs::path(path).parent_path());
-  std::cerr << "glvl-bench: writing " << path << " (turku map at 1 m/px)\n";
-  WriteDegradedMap(GeoMap::Open(TurkuTiles(options)), degradation, path);
+  std::cerr << "glvl-bench: writing " << path << " (" << source << " degraded)\n";
+  WriteDegradedMap(GeoMap::Open(source), degradation, path);
   WriteText(marker, signature);
 }
 
-// The n x n mosaic: the 1 m/px map once, unchanged and with its own georeference, at cell
-// (n / 2, n / 2), and n^2 - 1 distinct copies around it.
-void WriteMosaic(const SuiteOptions& options, int n) {
-  const std::string path = MosaicPath(options, n * n);
+// The n x n mosaic: the map once, unchanged and with its own georeference, at cell (n / 2, n / 2),
+// and n^2 - 1 distinct copies around it.
+void WriteMosaic(const std::string& source, int copies, const std::string& path) {
+  const int n = static_cast<int>(std::lround(std::sqrt(copies)));
+  GLVL_CHECK_ARG(n >= 2 && n * n == copies,
+                 path << ": a mosaic of " << copies << " copies; the copies must be a square >= 4");
   const std::string marker = path + ".txt";
   const std::string signature = GLVL_MESSAGE(
-      "mosaic " << n << "x" << n << " of turku-1m.tif; original at cell (" << n / 2 << ", " << n / 2
+      "mosaic " << n << "x" << n << " of " << fs::path(source).filename().string()
+                << "; original at cell (" << n / 2 << ", " << n / 2
                 << "); copies mirrored, rolled and graded, seeds 1000 + n * 100 + cell\n");
   if (fs::exists(path) && fs::exists(marker) && ReadText(marker) == signature) return;
   std::cerr << "glvl-bench: writing " << path << " (" << n << " x " << n << " copies)\n";
-  const GeoMap map = GeoMap::Open(DegradedMapPath(options));
+  const GeoMap map = GeoMap::Open(source);
   const MapPatch whole = map.Read(cv::Rect(0, 0, map.width(), map.height()));
   GLVL_CHECK(whole.image.type() == CV_8UC3);
   const int w = map.width(), h = map.height();
@@ -106,7 +125,7 @@ void WriteMosaic(const SuiteOptions& options, int n) {
     }
   }
   std::array<double, 6> g = map.geo_transform().gdal();
-  GLVL_CHECK_ARG(g[2] == 0 && g[4] == 0, path << ": the 1 m/px map is not north-up");
+  GLVL_CHECK_ARG(g[2] == 0 && g[4] == 0, source << ": not north-up, so no mosaic of it");
   g[0] -= origin_col * w * g[1];
   g[3] -= origin_row * h * g[5];
   WriteGeoTiff(path, image, GeoTransform::FromGdal(g), map.crs().Wkt(), mask);

@@ -1,6 +1,9 @@
 # The command-line tools, driven as a user would: exit codes, messages and output files.
 set(cases help info presets run_brighton run_bad_frames run_bad_input run_deterministic
           run_announce index_shards index_dask)
+if(TARGET glvl-bench)
+  list(APPEND cases bench_scenes)  # the benchmark's scene file, not its figures
+endif()
 if(GLVL_HAVE_SHARED_DATA)
   list(APPEND cases info_turku)
 endif()

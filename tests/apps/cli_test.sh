@@ -190,6 +190,110 @@ print(rows)' "$work/threads-$threads/fixes.csv" > "$work/fixes-$threads.txt"
     [ -s "$work/fixes-1.txt" ] || fail "fixes.csv not read"
     cmp "$work/fixes-1.txt" "$work/fixes-3.txt" || fail "fixes.csv differs between 1 and 3 threads"
     ;;
+  bench_scenes)
+    # The benchmark's scene file (bench/scenes.yaml) and its errors; glvl-bench --list resolves
+    # the scenes without running them. Without the shared data the cross-date scenes (optional)
+    # are left out and the others still listed.
+    bench="$build/bench/glvl-bench"
+    nodata=(--data "$work/no-shared-data" --work "$work/bench")
+    expect 0 "^brighton:" "$bench" --list "${nodata[@]}"
+    expect 0 "methods: \[sift, orb, sift-exhaustive, orb-exhaustive, naive-sift, naive-sift-flann, sift-no-altitude," \
+      "$bench" --list "${nodata[@]}"
+    expect 0 "map: $work/bench/maps/turku-1m-x64.tif" "$bench" --list "${nodata[@]}"
+    expect 0 "^scale-1936x:" "$bench" --list "${nodata[@]}" --region
+    "$bench" --list "${nodata[@]}" > "$work/list.yaml" 2>&1
+    ! grep -Eq "^(xbd-santa-rosa|joplin|scale-1936x):" "$work/list.yaml" \
+      || fail "listed a scene without its data"
+    "$bench" --list "${nodata[@]}" --no-scaling > "$work/list.yaml" 2>&1
+    ! grep -q "^scale-" "$work/list.yaml" || fail "--no-scaling listed a scaling scene"
+    # A scene file of one's own: a flight over the brighton map, and a composite scene of tiles
+    # (t_2 without its source image is not one; t_4's source does not open, so it is left out).
+    mkdir -p "$work/tiles"
+    for tile in t_1 t_2 t_3 t_4; do cp "$data/map/odm_orthophoto.tif" "$work/tiles/${tile}_pre.tif"; done
+    for tile in t_1 t_3; do cp "$data/map/odm_orthophoto.tif" "$work/tiles/${tile}_post.tif"; done
+    printf 'not a tiff' > "$work/tiles/t_4_post.tif"
+    cat > "$work/scenes.yaml" <<SCENES
+flights:
+  low:
+    preset: realistic
+    config: {seed: 3, flight: {altitude_min_m: 30, altitude_max_m: 35}}
+  dense: {like: low, frames: sequential_frames, config: {camera: {width: 640, height: 480}}}
+scenes:
+  mini:
+    description: \${flight_frames} frames over brighton
+    map: \${root}/data/brighton/map/odm_orthophoto.tif
+    flight:
+      recipe: low
+      dir: mini
+      source: \${root}/data/brighton/map/odm_orthophoto.tif
+      gnss_first_frame: {sigma_m: 4, east_m: 3}
+    methods: [sift]
+  tiled:
+    description: \${parts} of \${tiles} tiles\${skipped}
+    skipped_note: ' (left out: \${skipped_tiles})'
+    tiles: {dir: '$work/tiles', map_suffix: _pre.tif, source_suffix: _post.tif}
+    part: {index_key: 'tile-\${part}'}
+    flight: {recipe: dense, dir: 'tiled/\${tile}', frames_factor: 2}
+    methods: [sift, orb]
+  first:
+    like: tiled
+    description: \${parts} tile, \${flight_frames} frames
+    tiles: {dir: '', of: tiled, first: 1}
+    flight: {dir: 'first/\${part}'}
+SCENES
+    own=(--scenes "$work/scenes.yaml" --work "$work/own" --frames 2 --sequential-frames 1)
+    expect 0 "" "$bench" "${own[@]}" --child-prepare
+    [ "$(ls "$work/own/sim/mini/frames" | wc -l)" -eq 2 ] || fail "mini: expected 2 frames"
+    [ "$(ls "$work/own/sim/tiled/t_3/frames" | wc -l)" -eq 2 ] || fail "tiled: expected 2 frames"
+    grep -q "not a readable raster" "$work/own/sim/tiled/t_4/skipped.txt" || fail "t_4: skipped.txt"
+    # The first frame's GNSS fix: 3 m east of the camera, sigma 4 m; none for the second.
+    python3 - "$work/own/sim/mini" <<'PY' || fail "meta-gnss.csv"
+import csv, math, sys
+truth = list(csv.DictReader(open(sys.argv[1] + "/truth.csv")))
+meta = list(csv.DictReader(open(sys.argv[1] + "/meta-gnss.csv")))
+lat, lon = float(truth[0]["cam_lat"]), float(truth[0]["cam_lon"])
+east = (float(meta[0]["prior_lon"]) - lon) * 111320 * math.cos(math.radians(lat))
+north = (float(meta[0]["prior_lat"]) - lat) * 110540
+assert abs(east - 3) < 0.05 and abs(north) < 0.05, (east, north)
+assert meta[0]["prior_sigma_m"] == "4" and meta[1]["prior_lat"] == "", meta
+PY
+    "$bench" "${own[@]}" --list > "$work/own.yaml" 2>/dev/null || fail "--list of the scene file"
+    python3 - "$work/own.yaml" "$work/own" <<'PY' || fail "the listed scenes"
+import sys, yaml
+scenes, own = yaml.safe_load(open(sys.argv[1])), sys.argv[2]
+assert list(scenes) == ["mini", "tiled", "first"], list(scenes)
+assert scenes["mini"]["description"] == "2 frames over brighton", scenes["mini"]
+assert scenes["mini"]["meta"] == own + "/sim/mini/meta-gnss.csv", scenes["mini"]
+tiled = scenes["tiled"]
+assert tiled["description"] == "2 of 3 tiles (left out: 4)", tiled["description"]
+assert list(tiled["parts"]) == [1, 3], tiled["parts"]
+assert tiled["parts"][3]["index_key"] == "tile-3" and tiled["parts"][3]["simulated"]
+assert tiled["parts"][3]["map"].endswith("/tiles/t_3_pre.tif"), tiled["parts"][3]
+assert tiled["methods"] == ["sift", "orb"]
+first = scenes["first"]
+assert first["description"] == "1 tile, 2 frames", first["description"]
+assert list(first["parts"]) == [1] and first["parts"][1]["frames"] == own + "/sim/first/1/frames"
+PY
+    # Errors name the file, the scene and the key.
+    bad() {  # bad PATTERN YAML: glvl-bench --list on a scene file holding YAML fails with PATTERN
+      printf '%s\n' "$2" > "$work/bad.yaml"
+      expect 2 "$1" "$bench" --list --scenes "$work/bad.yaml" --work "$work/own"
+    }
+    bad "bad.yaml: scenes.a: unknown key 'methds'; known keys: " "scenes: {a: {methds: [sift]}}"
+    bad "bad.yaml: scenes.a.methods: unknown method 'sfit'" "scenes: {a: {methods: [sfit]}}"
+    bad "bad.yaml: scenes.a: unknown variable \\$\\{nope\\} in '\\$\\{nope\\}/x.tif'; known: data, root, sim, work" \
+      "scenes: {a: {map: '\${nope}/x.tif', methods: [sift]}}"
+    bad "bad.yaml: scenes: 'a' is like itself: a -> b -> a" "scenes: {a: {like: b}, b: {like: a}}"
+    bad "bad.yaml: scenes: unknown scene 'c' \(like of a\)" "scenes: {a: {like: c}}"
+    bad "bad.yaml: flights: unknown flight recipe 'nope'" "scenes: {a: {flight: {recipe: nope, dir: d}}}"
+    bad "bad.yaml: scenes.a.needs names 'gpu', must be among crossdate, scaling, region" \
+      "scenes: {a: {needs: [gpu]}}"
+    bad "bad.yaml: scenes.a.map_from.name = 'blur', must be one of degrade, mosaic" \
+      "scenes: {a: {map_from: {name: blur, from: x}}}"
+    bad "bad.yaml: scenes.a.flight: flight.frames = 'many', must be one of frames, crossdate_tile_frames," \
+      "{flights: {x: {}}, scenes: {a: {flight: {recipe: x, dir: d, frames: many}}}}"
+    bad "bad.yaml: unknown key 'scene'" "scene: {a: {}}"
+    ;;
   *)
     fail "unknown case $case_name"
     ;;
