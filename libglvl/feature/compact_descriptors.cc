@@ -7,7 +7,8 @@
 
 namespace glvl {
 
-CompactDescriptors::CompactDescriptors(const cv::Mat& descriptors, DescriptorNorm norm)
+CompactDescriptors::CompactDescriptors(const cv::Mat& descriptors, DescriptorNorm norm,
+                                       DescriptorPrecision precision)
     : norm_(norm) {
   GLVL_CHECK_ARG(descriptors.empty() || descriptors.type() == DescriptorType(norm),
                  "CompactDescriptors: " << DescriptorNormName(norm) << " descriptors must be of "
@@ -15,6 +16,12 @@ CompactDescriptors::CompactDescriptors(const cv::Mat& descriptors, DescriptorNor
                                         << descriptors.type());
   if (norm == DescriptorNorm::kHamming) {
     codes_ = descriptors.empty() ? cv::Mat(0, descriptors.cols, CV_8U) : descriptors.clone();
+    return;
+  }
+  precision_ = precision;
+  if (precision == DescriptorPrecision::kHalf) {
+    codes_.create(descriptors.rows, descriptors.cols, CV_16F);
+    if (!descriptors.empty()) descriptors.convertTo(codes_, CV_16F);
     return;
   }
   codes_.create(descriptors.rows, descriptors.cols, CV_8U);
@@ -34,6 +41,11 @@ CompactDescriptors::CompactDescriptors(const cv::Mat& descriptors, DescriptorNor
 }
 
 void CompactDescriptors::DecodeRow(int row, cv::Mat out) const {
+  if (precision_ == DescriptorPrecision::kHalf) {
+    GLVL_CHECK(out.rows == 1 && out.cols == codes_.cols && out.type() == CV_32F);
+    codes_.row(row).convertTo(out, CV_32F);  // in place: `out` has the size and type already
+    return;
+  }
   const uchar* codes = codes_.ptr<uchar>(row);
   if (norm_ == DescriptorNorm::kHamming) {
     std::copy(codes, codes + codes_.cols, out.ptr<uchar>());
@@ -45,7 +57,8 @@ void CompactDescriptors::DecodeRow(int row, cv::Mat out) const {
 }
 
 float CompactDescriptors::Dot(int row, const float* query, float query_sum) const {
-  GLVL_CHECK(norm_ == DescriptorNorm::kL2 && row >= 0 && row < codes_.rows);
+  GLVL_CHECK(norm_ == DescriptorNorm::kL2 && precision_ == DescriptorPrecision::kBytes &&
+             row >= 0 && row < codes_.rows);
   const uchar* codes = codes_.ptr<uchar>(row);
   // Eight partial sums, so that the compiler vectorises the loop without reordering a sum.
   float partial[8] = {0, 0, 0, 0, 0, 0, 0, 0};
@@ -69,13 +82,14 @@ void CompactDescriptors::Append(const CompactDescriptors& more) {
   if (more.rows() == 0) return;
   if (rows() == 0) {
     norm_ = more.norm_;
+    precision_ = more.precision_;
     codes_ = more.codes_.clone();  // a copy: push_back below must never write into `more`
     ranges_ = more.ranges_.clone();
     return;
   }
-  GLVL_CHECK(more.cols() == cols() && more.norm_ == norm_);
+  GLVL_CHECK(more.cols() == cols() && more.norm_ == norm_ && more.precision_ == precision_);
   codes_.push_back(more.codes_);
-  if (norm_ == DescriptorNorm::kL2) ranges_.push_back(more.ranges_);
+  if (!ranges_.empty() || !more.ranges_.empty()) ranges_.push_back(more.ranges_);
 }
 
 void CompactDescriptors::Save(BinaryWriter* out) const {
@@ -91,15 +105,24 @@ CompactDescriptors CompactDescriptors::Load(BinaryReader* in, DescriptorNorm nor
   compact.ranges_ = in->ReadMat();
   const cv::Mat& codes = compact.codes_;
   const cv::Mat& ranges = compact.ranges_;
+  const bool half = norm == DescriptorNorm::kL2 && codes.rows > 0 && codes.type() == CV_16F;
+  if (half) compact.precision_ = DescriptorPrecision::kHalf;
+  bool values_ok = codes.rows == 0 || codes.type() == CV_8U;
+  if (half) {
+    cv::Mat values;
+    codes.convertTo(values, CV_32F);
+    values_ok = cv::checkRange(values);
+  }
   const bool ranges_ok =
-      norm == DescriptorNorm::kHamming
+      norm == DescriptorNorm::kHamming || half
           ? ranges.empty()
           : codes.rows == 0 || (ranges.rows == codes.rows && ranges.cols == 2 &&
                                 ranges.type() == CV_32F && cv::checkRange(ranges));
-  GLVL_CHECK_IO((codes.rows == 0 || codes.type() == CV_8U) && ranges_ok,
+  GLVL_CHECK_IO(values_ok && ranges_ok,
                 where << " is corrupt (" << codes.rows << " x " << codes.cols
-                      << " descriptor codes, " << ranges.rows << " x " << ranges.cols
-                      << " ranges for " << DescriptorNormName(norm) << " descriptors)");
+                      << " descriptor codes of type " << codes.type() << ", " << ranges.rows
+                      << " x " << ranges.cols << " ranges for " << DescriptorNormName(norm)
+                      << " descriptors)");
   if (codes.rows == 0) {
     compact.codes_ = cv::Mat(0, codes.cols, CV_8U);
     if (norm == DescriptorNorm::kL2) compact.ranges_ = cv::Mat(0, 2, CV_32F);

@@ -35,6 +35,9 @@ constexpr const char* kGlvlJoint = "{name: dnn, model: glvl_joint}";
 constexpr const char* kGlvlSeparate = "{name: dnn, model: glvl_separate}";
 }  // namespace retrievers
 
+// XFeat's descriptors kept as half floats in the index: a byte per value cost its matcher fits
+// (the tracked demo kept 2 map fixes of 4; CompactDescriptors).
+constexpr const char* kXfeatDescriptors = "local_descriptors: half";
 // An exhaustive retriever matches every patch.
 constexpr const char* kAllPatches = "localizer: {top_k: 0}\n";
 // ORB's binary descriptors give more chance matches: it asks for more inliers than the default.
@@ -82,9 +85,9 @@ const PresetEntry kPresets[] = {
      "XFeat + LightGlue behind a nearest-neighbour screen: robust to a map of another date (the "
      "default)",
      detectors::kXfeat, matchers::kLightGlue, retrievers::kVlad,
-     "index: {upsample: 1, fine_upsample: 2}\n"
-     "localizer: {top_k: 10, early_exit_inliers: 40}\n"
-     "screen: {keep: 1, max_features: 1000}\n"},
+     std::string("index: {upsample: 1, fine_upsample: 2, ") + kXfeatDescriptors + "}\n" +
+         "localizer: {top_k: 10, early_exit_inliers: 40}\n"
+         "screen: {keep: 1, max_features: 1000}\n"},
     {"sift", "VLAD retrieval + RootSIFT matching: accurate and fast on a map of the same date",
      detectors::kSift, matchers::kRatio, retrievers::kVlad},
     {"orb", "VLAD retrieval + ORB matching: fastest, less accurate", detectors::kOrb,
@@ -100,7 +103,8 @@ const PresetEntry kPresets[] = {
     // The glvl presets need the trained models (plugins/dnn/models/glvl_*.onnx, `make train`);
     // without them a run stops with an error that names the missing file.
     {"dnn-xfeat", "VLAD retrieval + XFeat matching (learned, pretrained)", detectors::kXfeat,
-     matchers::kMutualRatio, retrievers::kVlad},
+     matchers::kMutualRatio, retrievers::kVlad,
+     std::string("index: {") + kXfeatDescriptors + "}\n"},
     {"dnn-glvl", "GLVL encoder, jointly trained: learned retrieval + learned matching",
      detectors::kGlvlJoint, matchers::kMutualRatio, retrievers::kGlvlJoint, kGlvlUncertainty},
     {"dnn-glvl-separate", "GLVL encoder, non-joint ablation: one encoder per objective",

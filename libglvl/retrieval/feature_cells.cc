@@ -54,8 +54,14 @@ std::vector<cv::KeyPoint> MatToKeypoints(const cv::Mat& mat) {
   return keypoints;
 }
 
-FeatureCells::FeatureCells(cv::Size map_size, int side, int margin_px, DescriptorNorm norm)
-    : layout_(Layout::kGrid), map_size_(map_size), side_(side), margin_px_(margin_px), norm_(norm) {
+FeatureCells::FeatureCells(cv::Size map_size, int side, int margin_px, DescriptorNorm norm,
+                           DescriptorPrecision precision)
+    : layout_(Layout::kGrid),
+      map_size_(map_size),
+      side_(side),
+      margin_px_(margin_px),
+      norm_(norm),
+      precision_(precision) {
   GLVL_CHECK_ARG(side > 0 && margin_px > 0 && map_size.width > 0 && map_size.height > 0,
                  "FeatureCells: cells of " << side << " px with " << margin_px
                                            << " px of margin over a " << map_size.width << " x "
@@ -67,8 +73,13 @@ FeatureCells::FeatureCells(cv::Size map_size, int side, int margin_px, Descripto
   for (Cell& cell : cells_) cell.descriptors = CompactDescriptors(cv::Mat(), norm);
 }
 
-FeatureCells::FeatureCells(cv::Size map_size, std::vector<cv::Rect> windows, DescriptorNorm norm)
-    : layout_(Layout::kPatches), map_size_(map_size), windows_(std::move(windows)), norm_(norm) {
+FeatureCells::FeatureCells(cv::Size map_size, std::vector<cv::Rect> windows, DescriptorNorm norm,
+                           DescriptorPrecision precision)
+    : layout_(Layout::kPatches),
+      map_size_(map_size),
+      windows_(std::move(windows)),
+      norm_(norm),
+      precision_(precision) {
   cells_.resize(windows_.size());
   counts_.resize(cells_.size());
   for (Cell& cell : cells_) cell.descriptors = CompactDescriptors(cv::Mat(), norm);
@@ -132,7 +143,7 @@ FeatureCells::Cell FeatureCells::Detect(std::size_t i, const GeoMap& map,
   Features features = detector.Detect(pixels_gray, mask);
   geometry.ToMapPixels(read_window, &features.keypoints);
   cell.keypoints = std::move(features.keypoints);
-  cell.descriptors = CompactDescriptors(features.descriptors, norm_);
+  cell.descriptors = CompactDescriptors(features.descriptors, norm_, precision_);
   return cell;
 }
 
@@ -316,6 +327,11 @@ void FeatureCells::LoadRange(BinaryReader* in, std::size_t begin, std::size_t en
     const std::uintmax_t start = in->Position();
     ReadCellFeatures(in, norm_, Window(i), cell_where, &cell);
     if (cell.descriptors.rows() > 0) {
+      GLVL_CHECK_IO(norm_ == DescriptorNorm::kHamming || cell.descriptors.precision() == precision_,
+                    cell_where << " has descriptors in "
+                               << NameOf(cell.descriptors.precision(), kDescriptorPrecisionNames)
+                               << ", the index's options say "
+                               << NameOf(precision_, kDescriptorPrecisionNames));
       if (cols < 0) cols = cell.descriptors.cols(), first = i;
       GLVL_CHECK_IO(cell.descriptors.cols() == cols,
                     cell_where << " has descriptors of " << cell.descriptors.cols()

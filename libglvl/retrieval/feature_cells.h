@@ -46,15 +46,19 @@ class FeatureCells {
   // kGrid: cells of `side` map pixels from the top-left corner of a map of `map_size` pixels
   // (those of the last row and column cut by the map's edge), read with `margin_px` (> 0) index
   // pixels around them.
-  FeatureCells(cv::Size map_size, int side, int margin_px, DescriptorNorm norm);
+  FeatureCells(cv::Size map_size, int side, int margin_px, DescriptorNorm norm,
+               DescriptorPrecision precision = DescriptorPrecision::kBytes);
   // kPatches: one cell per window.
-  FeatureCells(cv::Size map_size, std::vector<cv::Rect> windows, DescriptorNorm norm);
+  FeatureCells(cv::Size map_size, std::vector<cv::Rect> windows, DescriptorNorm norm,
+               DescriptorPrecision precision = DescriptorPrecision::kBytes);
 
   Layout layout() const { return layout_; }
   // Index pixels read around a cell: 0 with kPatches.
   int margin_px() const { return margin_px_; }
   std::size_t size() const { return cells_.size(); }
   DescriptorNorm norm() const { return norm_; }
+  // How float descriptors are kept (CompactDescriptors); a loaded cell in another is refused.
+  DescriptorPrecision precision() const { return precision_; }
   // Cell i's window in map pixels (kGrid: row-major).
   cv::Rect Window(std::size_t i) const;
   // Cell i as held: an on-demand store holds only its data box (Fetch() reads the rest).
@@ -123,6 +127,7 @@ class FeatureCells {
   int side_ = 1, cols_ = 0, margin_px_ = 0;  // kGrid
   std::vector<cv::Rect> windows_;             // kPatches
   DescriptorNorm norm_ = DescriptorNorm::kL2;
+  DescriptorPrecision precision_ = DescriptorPrecision::kBytes;
   std::vector<Cell> cells_;
   std::vector<std::size_t> counts_;  // features per cell
   std::shared_ptr<const PositionalFile> source_;  // the file an on-demand store reads from

@@ -17,26 +17,27 @@ namespace glvl {
 namespace {
 
 constexpr char kMagic[] = "GLVLINDX";
-// 6: a region's reduced global descriptors kept compact too (a byte per value); 5: global
+// 7: local descriptors in bytes or half floats (IndexOptions::local_descriptors); 6: a region's
+// reduced global descriptors kept compact too (a byte per value); 5: global
 // descriptors in PatchDescriptors (compact, and reduced for a region); 4: local
 // features in FeatureCells (grid or per patch); 3: per patch, compact descriptors; 2: per patch,
 // descriptors as detected.
-constexpr std::uint32_t kFormatVersion = 6;
+constexpr std::uint32_t kFormatVersion = 7;
 constexpr char kShardMagic[] = "glvl-index-shard";
 
 // The feature cells of a detector of context `context_px` (Detector::ContextPx()) on `map` cut
 // into `patches`: a grid of cells the patches' side (the first patch is a full one, or the whole
 // map) read with that margin when it is local, else the patches' own windows.
 FeatureCells MakeCells(const GeoMap& map, const std::vector<Patch>& patches, int context_px,
-                       DescriptorNorm norm) {
+                       DescriptorNorm norm, DescriptorPrecision precision) {
   const cv::Size size(map.width(), map.height());
   if (context_px > 0) {
     const int side = std::max(patches.front().window.width, patches.front().window.height);
-    return FeatureCells(size, side, context_px, norm);
+    return FeatureCells(size, side, context_px, norm, precision);
   }
   std::vector<cv::Rect> windows;
   for (const Patch& patch : patches) windows.push_back(patch.window);
-  return FeatureCells(size, std::move(windows), norm);
+  return FeatureCells(size, std::move(windows), norm, precision);
 }
 
 // The first line where two signatures differ, for the refusal message.
@@ -169,6 +170,7 @@ void Bind(Config& block, IndexOptions* o) {
   block.Read("descriptor_dims", &o->descriptor_dims);
   block.Read("reduction_samples", &o->reduction_samples);
   block.Read("whiten", &o->whiten);
+  ReadEnum(block, "local_descriptors", &o->local_descriptors, kDescriptorPrecisionNames);
   block.Read("build_memory_mb", &o->build_memory_mb);
 }
 
@@ -195,7 +197,8 @@ IndexEstimate PatchIndex::Estimate(const GeoMap& map, const IndexOptions& option
                                    const Detector& detector, int samples) {
   ThrowIfInvalid(options);
   const std::vector<Patch> patches = TileMap(map, options.tiling);
-  const FeatureCells cells = MakeCells(map, patches, detector.ContextPx(), detector.Norm());
+  const FeatureCells cells =
+      MakeCells(map, patches, detector.ContextPx(), detector.Norm(), options.local_descriptors);
   std::vector<std::size_t> with_data;
   for (std::size_t i = 0; i < cells.size(); ++i) {
     if (map.MayHaveData(cells.Window(i))) with_data.push_back(i);
@@ -243,6 +246,8 @@ std::string PatchIndex::Signature(const GeoMap& map, const IndexOptions& options
   out << "descriptor_dims: " << options.descriptor_dims << " from " << options.reduction_samples
       << " whiten: " << options.whiten << "\n";
   out << "feature_context_px: " << feature_context_px << "\n";
+  out << "local_descriptors: " << NameOf(options.local_descriptors, kDescriptorPrecisionNames)
+      << "\n";
   out << "detector:\n" << detector_yaml << "retriever:\n" << retriever_yaml;
   return out.str();
 }
@@ -266,7 +271,8 @@ PatchIndex PatchIndex::Start(const GeoMap& map, const IndexOptions& options,
                          << options.max_patches
                          << ": raise it (0: no limit), use a coarser index.tiling, or crop the "
                             "map");
-  index.cells_ = MakeCells(map, patches, detector.ContextPx(), detector.Norm());
+  index.cells_ =
+      MakeCells(map, patches, detector.ContextPx(), detector.Norm(), options.local_descriptors);
   index.cells_.SpillBeyond(static_cast<std::size_t>(options.build_memory_mb) << 20);
   index.entries_.resize(patches.size());
   for (std::size_t i = 0; i < patches.size(); ++i) index.entries_[i].patch = patches[i];
@@ -456,7 +462,7 @@ PatchIndex PatchIndex::Load(const std::string& path, const GeoMap& map, const In
   const int margin_px = in.ReadI32();
   GLVL_CHECK_IO(margin_px >= 0, "index '" << path << "' is corrupt (feature cells' margin "
                                           << margin_px << " px)");
-  index.cells_ = MakeCells(map, patches, margin_px, norm);
+  index.cells_ = MakeCells(map, patches, margin_px, norm, options.local_descriptors);
   index.cells_.Load(&in, "index '" + path + "'", path);  // features read on demand
   const int count = in.ReadI32();
   GLVL_CHECK_IO(count == static_cast<int>(patches.size()), "index '" << path << "' has " << count

@@ -63,6 +63,10 @@ struct IndexOptions {
   int descriptor_dims = 1024;  // >= 0, below reduction_samples
   int reduction_samples = 4096;
   bool whiten = true;
+  // How the map's local float descriptors are kept (CompactDescriptors): "bytes", a byte per
+  // value (RootSIFT loses nothing that matters, as in COLMAP), or "half", two (learned ones:
+  // XFeat's lost fits as bytes; the XFeat presets set it). Binary descriptors stay as they are.
+  DescriptorPrecision local_descriptors = DescriptorPrecision::kBytes;
   // Local features a build (or a merge) holds in memory, in MB; beyond them, each cell's go to a
   // temporary file and are read back when a patch gathers them (FeatureCells::SpillBeyond): a
   // region's build holds about this much, whatever the map's size (sift: about 10 MB per km2).

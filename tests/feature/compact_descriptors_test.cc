@@ -1,5 +1,8 @@
 #include "libglvl/feature/compact_descriptors.h"
 
+#include <algorithm>
+#include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include "tests/test_util.h"
@@ -64,8 +67,60 @@ TEST_CASE("CompactDescriptors: save and load round trip exactly; damage is refus
     CompactDescriptors::Load(&in, DescriptorNorm::kL2, "cell 4");
     FAIL("damaged ranges were accepted");
   } catch (const std::runtime_error& e) {
-    CHECK_THAT(e.what(), Catch::Contains("cell 4 is corrupt (10 x 64 descriptor codes, 9 x 2 "
-                                         "ranges for L2 descriptors)"));
+    CHECK_THAT(e.what(), Catch::Contains("cell 4 is corrupt (10 x 64 descriptor codes of type 0, "
+                                         "9 x 2 ranges for L2 descriptors)"));
+  }
+}
+
+TEST_CASE("CompactDescriptors: half floats within 2^-11 of each value, saved exactly",
+          "[feature]") {
+  test::TempDir dir;
+  cv::Mat floats(40, 64, CV_32F);
+  cv::randn(floats, 0, 0.15);
+  const CompactDescriptors half(floats, DescriptorNorm::kL2, DescriptorPrecision::kHalf);
+  CHECK(half.precision() == DescriptorPrecision::kHalf);
+  CHECK(half.bytes() == 40 * 64 * 2);
+  const cv::Mat decoded = half.Decode();
+  REQUIRE(decoded.type() == CV_32F);
+  for (int r = 0; r < floats.rows; ++r) {
+    for (int c = 0; c < floats.cols; ++c) {
+      const float value = floats.at<float>(r, c);
+      // Relative 2^-11 for normal halves; absolute 2^-25 below them (subnormal steps of 2^-24).
+      CHECK(std::abs(decoded.at<float>(r, c) - value) <=
+            std::max(std::abs(value) * std::ldexp(1.0f, -11), std::ldexp(1.0f, -25)));
+    }
+  }
+  // Tighter than bytes on the same rows: XFeat's unit-length rows of 64 are the case.
+  const cv::Mat bytes = CompactDescriptors(floats, DescriptorNorm::kL2).Decode();
+  CHECK(cv::norm(decoded, floats, cv::NORM_L2) < cv::norm(bytes, floats, cv::NORM_L2) / 4);
+  cv::Mat row(1, 64, CV_32F);
+  half.DecodeRow(5, row);
+  CHECK(cv::norm(row, decoded.row(5), cv::NORM_INF) == 0);
+  // Appended to an empty store, and to itself.
+  CompactDescriptors all;
+  all.Append(half);
+  all.Append(half);
+  CHECK(all.rows() == 80);
+  CHECK(cv::norm(all.Decode().rowRange(40, 80), decoded, cv::NORM_INF) == 0);
+  {
+    BinaryWriter out(dir.File("h.bin"));
+    half.Save(&out);
+    // A half-float code that is not finite.
+    cv::Mat bad(2, 64, CV_16F, cv::Scalar(0));
+    bad.at<cv::float16_t>(1, 3) = cv::float16_t(std::numeric_limits<float>::infinity());
+    out.WriteMat(bad);
+    out.WriteMat(cv::Mat());
+    out.Close();
+  }
+  BinaryReader in(dir.File("h.bin"));
+  const CompactDescriptors loaded = CompactDescriptors::Load(&in, DescriptorNorm::kL2, "x");
+  CHECK(loaded.precision() == DescriptorPrecision::kHalf);
+  CHECK(cv::norm(loaded.Decode(), decoded, cv::NORM_INF) == 0);
+  try {
+    CompactDescriptors::Load(&in, DescriptorNorm::kL2, "cell 9");
+    FAIL("a non-finite half float was accepted");
+  } catch (const std::runtime_error& e) {
+    CHECK_THAT(e.what(), Catch::Contains("cell 9 is corrupt (2 x 64 descriptor codes of type 7"));
   }
 }
 

@@ -563,6 +563,50 @@ TEST_CASE("PatchIndex: save and load round trip exactly", "[retrieval]") {
                  cv::NORM_INF) == 0);
 }
 
+TEST_CASE("PatchIndex: local descriptors as half floats: closer, saved exactly, in the signature",
+          "[retrieval]") {
+  Fixture f;
+  const PatchIndex bytes =
+      PatchIndex::Build(f.map, f.options, *f.detector, f.retriever.get(), f.Signature());
+  Config index_block = Config::Parse(
+      "{tiling: {size: 100, stride: 50}, min_resolution_m: 0.5, upsample: 1, "
+      "local_descriptors: half}");
+  const IndexOptions half_options = IndexOptions::FromConfig(index_block);
+  REQUIRE(half_options.local_descriptors == DescriptorPrecision::kHalf);
+  const std::string signature = PatchIndex::Signature(
+      f.map, half_options, f.detector_block.ToYaml(), f.retriever_block.ToYaml());
+  CHECK_THAT(signature, Catch::Contains("local_descriptors: half\n"));
+  auto retriever = GlobalDescriptorRegistry().Create(f.retriever_block);
+  const PatchIndex half =
+      PatchIndex::Build(f.map, half_options, *f.detector, retriever.get(), signature);
+  CHECK(half.cells().precision() == DescriptorPrecision::kHalf);
+  // The same features; their descriptors differ by the bytes' rounding (RootSIFT rows span
+  // about 0.4: within 0.0008), the half floats' being far finer (CompactDescriptors' test).
+  const Features fh = half.PatchFeatures(4), fb = bytes.PatchFeatures(4);
+  REQUIRE(fh.size() == fb.size());
+  REQUIRE(fh.size() > 0);
+  for (std::size_t k = 0; k < fh.size(); ++k) REQUIRE(fh.keypoints[k].pt == fb.keypoints[k].pt);
+  const double difference = cv::norm(fh.descriptors, fb.descriptors, cv::NORM_INF);
+  CHECK(difference > 0);
+  CHECK(difference < 0.002);
+  const std::string path = f.dir.File("half.glvl");
+  half.Save(path, *retriever);
+  auto loaded_retriever = GlobalDescriptorRegistry().Create(f.retriever_block);
+  const PatchIndex loaded =
+      PatchIndex::Load(path, f.map, half_options, loaded_retriever.get(), signature);
+  for (std::size_t i = 0; i < half.entries().size(); ++i) {
+    CHECK(cv::norm(half.PatchFeatures(static_cast<int>(i)).descriptors,
+                   loaded.PatchFeatures(static_cast<int>(i)).descriptors, cv::NORM_INF) == 0);
+  }
+  // An index in bytes is not one in half floats: the signature says which.
+  GLVL_CHECK_THROWS(PatchIndex::Load(path, f.map, f.options, f.retriever.get(), f.Signature()),
+                    std::invalid_argument,
+                    "the index has 'local_descriptors: half', this run 'local_descriptors: bytes'");
+  Config bad = Config::Parse("{local_descriptors: float}", "run.yaml");
+  GLVL_CHECK_THROWS(IndexOptions::FromConfig(bad), std::invalid_argument,
+                    "run.yaml: local_descriptors = 'float', must be one of bytes, half");
+}
+
 TEST_CASE("PatchIndex: refuses an index made for another map, tiling or detector", "[retrieval]") {
   Fixture f;
   const PatchIndex index =
