@@ -1,6 +1,8 @@
 #include "bench/targets.h"
 
 #include <string>
+#include <type_traits>
+#include <variant>
 #include <vector>
 
 #include "bench/report_util.h"
@@ -11,43 +13,94 @@
 namespace glvl::bench {
 namespace {
 
-// The thresholds of bench/targets.yaml.
+// bench/targets.yaml: the thresholds, and the scenes and methods each group is measured on.
 struct Thresholds {
   double cross_within_pct, cross_worst_pct, cross_wrong_m, cross_time_s;
+  std::vector<std::string> default_scenes;
+  std::string native_scene, village_scene;
   double default_within_pct, native_median_m, native_within_pct, village_within_pct, village_ale_m;
+  std::vector<std::string> naive_methods;
   double naive_within_pct, native_time_s, speedup;
+  std::string best_scene;
+  std::vector<std::string> best_candidates;
+  std::string scaling_method, scaling_exhaustive, scaling_from, scaling_to;
   double time_growth;
+  std::string learned_scene, glvl_retrieval, glvl_separate, classical;
 };
+
+// A key of the file and where its value goes.
+using Value = std::variant<double*, std::string*, std::vector<std::string>*>;
+using Keys = std::vector<std::pair<const char*, Value>>;
+
+// Each block of the file and its keys, in the file's order.
+std::vector<std::pair<const char*, Keys>> FileKeys(Thresholds& t) {
+  return {{"cross_date",
+           {{"within_5m_pct", &t.cross_within_pct},
+            {"worst_scene_within_5m_pct", &t.cross_worst_pct},
+            {"wrong_m", &t.cross_wrong_m},
+            {"median_time_s", &t.cross_time_s}}},
+          {"same_source",
+           {{"default_scenes", &t.default_scenes},
+            {"default_within_5m_pct", &t.default_within_pct},
+            {"native_scene", &t.native_scene},
+            {"native_median_m", &t.native_median_m},
+            {"native_within_5m_pct", &t.native_within_pct},
+            {"village_scene", &t.village_scene},
+            {"village_within_5m_pct", &t.village_within_pct},
+            {"village_ale_m", &t.village_ale_m}}},
+          {"baseline",
+           {{"naive_methods", &t.naive_methods},
+            {"naive_within_5m_pct", &t.naive_within_pct},
+            {"native_median_time_s", &t.native_time_s},
+            {"speedup", &t.speedup}}},
+          {"best_preset", {{"scene", &t.best_scene}, {"candidates", &t.best_candidates}}},
+          {"scaling",
+           {{"method", &t.scaling_method},
+            {"time_growth", &t.time_growth},
+            {"exhaustive_method", &t.scaling_exhaustive},
+            {"from_scene", &t.scaling_from},
+            {"to_scene", &t.scaling_to}}},
+          {"learned",
+           {{"scene", &t.learned_scene},
+            {"retrieval_method", &t.glvl_retrieval},
+            {"separate_method", &t.glvl_separate},
+            {"classical_method", &t.classical}}}};
+}
+
+// Every method the file names is one of bench/methods.yaml.
+void CheckMethods(const Thresholds& t, const std::string& path) {
+  std::vector<std::string> methods = t.naive_methods;
+  methods.insert(methods.end(), t.best_candidates.begin(), t.best_candidates.end());
+  for (const std::string* m : {&t.scaling_method, &t.scaling_exhaustive, &t.glvl_retrieval,
+                               &t.glvl_separate, &t.classical}) {
+    methods.push_back(*m);
+  }
+  GLVL_CHECK_ARG(!t.best_candidates.empty(), path << ": best_preset.candidates is empty");
+  for (const std::string& method : methods) {
+    try {
+      FindMethod(method);
+    } catch (const std::invalid_argument& e) {
+      GLVL_THROW_ARG(path << ": " << e.what() << " (bench/methods.yaml)");
+    }
+  }
+}
 
 const Thresholds& Limits() {
   static const Thresholds limits = [] {
+    const std::string path = GLVL_BENCH_SOURCE_DIR "/bench/targets.yaml";
     Thresholds t;
-    // Each block of the file and its keys, every one required.
-    using Keys = std::vector<std::pair<const char*, double*>>;
-    const std::vector<std::pair<const char*, Keys>> file_keys = {
-        {"cross_date",
-         {{"within_5m_pct", &t.cross_within_pct},
-          {"worst_scene_within_5m_pct", &t.cross_worst_pct},
-          {"wrong_m", &t.cross_wrong_m},
-          {"median_time_s", &t.cross_time_s}}},
-        {"same_source",
-         {{"default_within_5m_pct", &t.default_within_pct},
-          {"native_median_m", &t.native_median_m},
-          {"native_within_5m_pct", &t.native_within_pct},
-          {"village_within_5m_pct", &t.village_within_pct},
-          {"village_ale_m", &t.village_ale_m}}},
-        {"baseline",
-         {{"naive_within_5m_pct", &t.naive_within_pct},
-          {"native_median_time_s", &t.native_time_s},
-          {"speedup", &t.speedup}}},
-        {"scaling", {{"time_growth", &t.time_growth}}}};
-    Config file = Config::Load(GLVL_BENCH_SOURCE_DIR "/bench/targets.yaml");
-    for (const auto& [name, keys] : file_keys) {
+    Config file = Config::Load(path);
+    for (const auto& [name, keys] : FileKeys(t)) {
       Config block = file.Block(name);
-      for (const auto& [key, value] : keys) *value = block.Require<double>(key);
+      for (const auto& [key, value] : keys) {
+        std::visit(
+            [&](auto* target) { *target = block.Require<std::decay_t<decltype(*target)>>(key); },
+            value);
+      }
       block.CheckNoUnknownKeys();
     }
     file.CheckNoUnknownKeys();
+    CheckMethods(t, path);
     return t;
   }();
   return limits;
@@ -143,26 +196,26 @@ std::vector<Target> CrossDateTargets(const std::vector<Scene>& scenes,
 std::vector<Target> SameSourceTargets(const std::vector<RowResult>& rows) {
   const Thresholds& limit = Limits();
   std::vector<Target> targets;
-  for (const char* scene : {"turku-native", "turku-1m", "turku-hard"}) {
+  for (const std::string& scene : limit.default_scenes) {
     Target t;
-    t.what = std::string(scene) + " (" + DefaultPreset() + ", default): within 5 m " +
+    t.what = scene + " (" + DefaultPreset() + ", default): within 5 m " +
              Num(limit.default_within_pct) + "%";
     if (const RowResult* row = FindRow(rows, scene, DefaultPreset())) {
       t.evaluated = true;
       t.measured = "within 5 m " + Pct(row->summary.within_5m_pct);
       t.met = row->summary.within_5m_pct >= limit.default_within_pct;
       if (!t.met) {
-        t.note =
-            "missed by " + Fmt(limit.default_within_pct - row->summary.within_5m_pct, 1) + " points";
+        t.note = "missed by " + Fmt(limit.default_within_pct - row->summary.within_5m_pct, 1) +
+                 " points";
       }
     }
     targets.push_back(t);
   }
   for (const std::string& preset : TargetPresets(rows)) {
     Target t;
-    t.what = "turku-native (" + Label(preset, rows) + "): median error <= " +
+    t.what = limit.native_scene + " (" + Label(preset, rows) + "): median error <= " +
              Num(limit.native_median_m) + " m, within 5 m >= " + Num(limit.native_within_pct) + "%";
-    if (const RowResult* row = FindRow(rows, "turku-native", preset)) {
+    if (const RowResult* row = FindRow(rows, limit.native_scene, preset)) {
       t.evaluated = true;
       t.measured = "median " + Metres(row->summary.median_m) + " m, within 5 m " +
                    Pct(row->summary.within_5m_pct);
@@ -180,10 +233,10 @@ std::vector<Target> SameSourceTargets(const std::vector<RowResult>& rows) {
   }
   for (const std::string& preset : TargetPresets(rows)) {
     Target t;
-    t.what = "turku-1m (" + Label(preset, rows) + "): within 5 m >= " +
+    t.what = limit.village_scene + " (" + Label(preset, rows) + "): within 5 m >= " +
              Num(limit.village_within_pct) + "% and ALE <= " + Num(limit.village_ale_m) +
              " m (the paper's Village)";
-    if (const RowResult* row = FindRow(rows, "turku-1m", preset)) {
+    if (const RowResult* row = FindRow(rows, limit.village_scene, preset)) {
       t.evaluated = true;
       t.measured = "within 5 m " + Pct(row->summary.within_5m_pct) + ", ALE " +
                    Metres(row->summary.ale_m) + " m";
@@ -207,12 +260,12 @@ std::vector<Target> SameSourceTargets(const std::vector<RowResult>& rows) {
 std::vector<Target> BaselineTargets(const std::vector<RowResult>& rows) {
   const Thresholds& limit = Limits();
   std::vector<Target> targets;
-  for (const char* naive_method : {"naive-sift", "naive-sift-flann"}) {
+  for (const std::string& naive_method : limit.naive_methods) {
     Target t;
-    t.what = std::string("turku-1m: the naive baseline (") + naive_method +
+    t.what = limit.village_scene + ": the naive baseline (" + naive_method +
              ") loses more than half the frames (within 5 m < " + Num(limit.naive_within_pct) +
              "%)";
-    if (const RowResult* row = FindRow(rows, "turku-1m", naive_method)) {
+    if (const RowResult* row = FindRow(rows, limit.village_scene, naive_method)) {
       t.evaluated = true;
       t.measured = "naive within 5 m " + Pct(row->summary.within_5m_pct) + ", localized " +
                    Pct(LocalizedPct(*row));
@@ -225,10 +278,10 @@ std::vector<Target> BaselineTargets(const std::vector<RowResult>& rows) {
   }
   for (const std::string& preset : TargetPresets(rows)) {
     Target t;
-    t.what = "turku-native (" + Label(preset, rows) +
+    t.what = limit.native_scene + " (" + Label(preset, rows) +
              "): median time per frame <= " + Num(limit.native_time_s) +
              " s, no position prior, paper-size map";
-    if (const RowResult* row = FindRow(rows, "turku-native", preset)) {
+    if (const RowResult* row = FindRow(rows, limit.native_scene, preset)) {
       t.evaluated = true;
       t.measured = Seconds(row->summary.median_time_s) + " s median (" +
                    std::to_string(row->map_width) + " x " + std::to_string(row->map_height) +
@@ -239,12 +292,12 @@ std::vector<Target> BaselineTargets(const std::vector<RowResult>& rows) {
     targets.push_back(t);
   }
   for (const std::string& preset : TargetPresets(rows)) {
-    for (const char* naive_method : {"naive-sift", "naive-sift-flann"}) {
+    for (const std::string& naive_method : limit.naive_methods) {
       Target t;
-      t.what = "turku-native (" + Label(preset, rows) + "): >= " + Num(limit.speedup) +
+      t.what = limit.native_scene + " (" + Label(preset, rows) + "): >= " + Num(limit.speedup) +
                "x faster than " + naive_method + " at equal or better accuracy";
-      const RowResult* row = FindRow(rows, "turku-native", preset);
-      const RowResult* naive = FindRow(rows, "turku-native", naive_method);
+      const RowResult* row = FindRow(rows, limit.native_scene, preset);
+      const RowResult* naive = FindRow(rows, limit.native_scene, naive_method);
       if (row && naive) {
         t.evaluated = true;
         const double ratio = naive->summary.median_time_s / row->summary.median_time_s;
@@ -268,23 +321,33 @@ std::vector<Target> BaselineTargets(const std::vector<RowResult>& rows) {
   return targets;
 }
 
-// How the time per frame grows with the map.
-std::vector<Target> ScalingTargets(const std::vector<RowResult>& rows) {
+// How the time per frame grows with the map: from one scaling scene to a larger one.
+std::vector<Target> ScalingTargets(const std::vector<Scene>& scenes,
+                                   const std::vector<RowResult>& rows) {
   std::vector<Target> targets;
   {
     Target t;
-    const double limit = Limits().time_growth;
-    t.what = "scaling (sift): time per frame grows < " + Num(limit) +
-             "x when the map area grows 16x";
-    const RowResult* one = FindRow(rows, "scale-1x", "sift");
-    const RowResult* sixteen = FindRow(rows, "scale-16x", "sift");
+    const Thresholds& limits = Limits();
+    const double limit = limits.time_growth;
+    const auto copies = [&](const std::string& name) {
+      for (const Scene& scene : scenes) {
+        if (scene.name == name) return scene.copies;
+      }
+      return 0;
+    };
+    const int from = copies(limits.scaling_from), to = copies(limits.scaling_to);
+    t.what = "scaling (" + limits.scaling_method + "): time per frame grows < " + Num(limit) +
+             "x when the map area grows " + (from > 0 ? std::to_string(to / from) : "?") + "x (" +
+             limits.scaling_from + " to " + limits.scaling_to + ")";
+    const RowResult* one = FindRow(rows, limits.scaling_from, limits.scaling_method);
+    const RowResult* sixteen = FindRow(rows, limits.scaling_to, limits.scaling_method);
     if (one && sixteen) {
       t.evaluated = true;
       const double growth = sixteen->summary.median_time_s / one->summary.median_time_s;
       t.measured = Fmt(growth, 2) + "x (" + Seconds(one->summary.median_time_s) + " s -> " +
                    Seconds(sixteen->summary.median_time_s) + " s)";
-      const RowResult* e1 = FindRow(rows, "scale-1x", "sift-exhaustive");
-      const RowResult* e16 = FindRow(rows, "scale-16x", "sift-exhaustive");
+      const RowResult* e1 = FindRow(rows, limits.scaling_from, limits.scaling_exhaustive);
+      const RowResult* e16 = FindRow(rows, limits.scaling_to, limits.scaling_exhaustive);
       if (e1 && e16) {
         t.measured +=
             "; exhaustive " + Fmt(e16->summary.median_time_s / e1->summary.median_time_s, 1) + "x";
@@ -299,17 +362,20 @@ std::vector<Target> ScalingTargets(const std::vector<RowResult>& rows) {
 
 // The learned plugins (issue 6), on the turku test region with the map at 1 m/px.
 std::vector<Target> LearnedTargets(const std::vector<RowResult>& rows) {
+  const Thresholds& limit = Limits();
+  const std::string& scene = limit.learned_scene;
   std::vector<Target> targets;
   {
     Target t;
-    t.what = "turku-1m: GLVL retrieval (dnn-glvl) recall@1 above the classical retriever's (sift)";
-    const RowResult* glvl = FindRow(rows, "turku-1m", "dnn-glvl");
-    const RowResult* classical = FindRow(rows, "turku-1m", "sift");
-    const RowResult* separate = FindRow(rows, "turku-1m", "dnn-glvl-separate");
+    t.what = scene + ": GLVL retrieval (" + limit.glvl_retrieval +
+             ") recall@1 above the classical retriever's (" + limit.classical + ")";
+    const RowResult* glvl = FindRow(rows, scene, limit.glvl_retrieval);
+    const RowResult* classical = FindRow(rows, scene, limit.classical);
+    const RowResult* separate = FindRow(rows, scene, limit.glvl_separate);
     if (glvl && classical && !glvl->recall.empty() && !classical->recall.empty()) {
       t.evaluated = true;
-      t.measured = "R@1 " + Pct(glvl->recall[0]) + " vs " + Pct(classical->recall[0]) +
-                   " (dnn-glvl-separate " +
+      t.measured = "R@1 " + Pct(glvl->recall[0]) + " vs " + Pct(classical->recall[0]) + " (" +
+                   limit.glvl_separate + " " +
                    (separate && !separate->recall.empty() ? Pct(separate->recall[0]) : "-") + ")";
       t.met = glvl->recall[0] > classical->recall[0];
       if (!t.met)
@@ -323,7 +389,7 @@ std::vector<Target> LearnedTargets(const std::vector<RowResult>& rows) {
     const RowResult* best = nullptr;
     for (const Method& method : Methods()) {
       if (!method.learned) continue;
-      const RowResult* row = FindRow(rows, "turku-1m", method.name);
+      const RowResult* row = FindRow(rows, scene, method.name);
       if (!row) continue;
       if (!best || row->summary.within_5m_pct > best->summary.within_5m_pct ||
           (row->summary.within_5m_pct == best->summary.within_5m_pct &&
@@ -331,10 +397,10 @@ std::vector<Target> LearnedTargets(const std::vector<RowResult>& rows) {
         best = row;
       }
     }
-    const RowResult* sift = FindRow(rows, "turku-1m", "sift");
+    const RowResult* sift = FindRow(rows, scene, limit.classical);
     Target t;
-    t.what = "turku-1m: the best learned method (" + (best ? best->method : std::string("-")) +
-             ") at least as accurate as sift and faster per frame";
+    t.what = scene + ": the best learned method (" + (best ? best->method : std::string("-")) +
+             ") at least as accurate as " + limit.classical + " and faster per frame";
     if (best && sift) {
       t.evaluated = true;
       t.measured = "within 5 m " + Pct(best->summary.within_5m_pct) + " vs " +
@@ -355,7 +421,7 @@ std::vector<Target> LearnedTargets(const std::vector<RowResult>& rows) {
       if (!faster) {
         t.note += (t.note.empty() ? "" : "; ") + std::string("time ") +
                   Fmt(best->summary.median_time_s / sift->summary.median_time_s, 2) +
-                  "x sift's by the median, " +
+                  "x " + limit.classical + "'s by the median, " +
                   Fmt(best->summary.mean_time_s / sift->summary.mean_time_s, 2) + "x by the mean";
       }
     }
@@ -374,8 +440,8 @@ std::vector<std::string> TargetPresets(const std::vector<RowResult>& rows) {
 
 std::string BestPreset(const std::vector<RowResult>& rows) {
   const RowResult* best = nullptr;
-  for (const char* preset : {"sift", "orb", "sift-exhaustive", "orb-exhaustive"}) {
-    const RowResult* row = FindRow(rows, "turku-native", preset);
+  for (const std::string& preset : Limits().best_candidates) {
+    const RowResult* row = FindRow(rows, Limits().best_scene, preset);
     if (!row) continue;
     if (!best || row->summary.within_5m_pct > best->summary.within_5m_pct ||
         (row->summary.within_5m_pct == best->summary.within_5m_pct &&
@@ -383,7 +449,7 @@ std::string BestPreset(const std::vector<RowResult>& rows) {
       best = row;
     }
   }
-  return best ? best->method : "sift";
+  return best ? best->method : Limits().best_candidates.front();
 }
 
 std::vector<Target> Targets(const std::vector<Scene>& scenes, const std::vector<RowResult>& rows) {
@@ -396,8 +462,8 @@ std::vector<Target> Targets(const std::vector<Scene>& scenes, const std::vector<
                          NoHeadingMethod(DefaultPreset()) + ", no heading")}) {
     targets.insert(targets.end(), group.begin(), group.end());
   }
-  for (const auto& group : {SameSourceTargets(rows), BaselineTargets(rows), ScalingTargets(rows),
-                            LearnedTargets(rows)}) {
+  for (const auto& group : {SameSourceTargets(rows), BaselineTargets(rows),
+                            ScalingTargets(scenes, rows), LearnedTargets(rows)}) {
     targets.insert(targets.end(), group.begin(), group.end());
   }
   return targets;

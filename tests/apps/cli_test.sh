@@ -206,6 +206,12 @@ print(rows)' "$work/threads-$threads/fixes.csv" > "$work/fixes-$threads.txt"
       || fail "listed a scene without its data"
     "$bench" --list "${nodata[@]}" --no-scaling > "$work/list.yaml" 2>&1
     ! grep -q "^scale-" "$work/list.yaml" || fail "--no-scaling listed a scaling scene"
+    # The report of no rows reads bench/targets.yaml: its groups' scenes and methods named.
+    expect 0 "wrote $work/results/t.md" "$bench" --report-only "${nodata[@]}" --results "$work/results" --date t
+    grep -q "scaling (sift): time per frame grows < 2x when the map area grows 16x (scale-1x to scale-16x) | not measured" \
+      "$work/results/t.md" || fail "the scaling target"
+    grep -q "turku-1m: GLVL retrieval (dnn-glvl) recall@1 above the classical retriever's (sift) | not measured" \
+      "$work/results/t.md" || fail "the learned target"
     # A scene file of one's own: a flight over the brighton map, and a composite scene of tiles
     # (t_2 without its source image is not one; t_4's source does not open, so it is left out).
     mkdir -p "$work/tiles"
