@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 
 #include "libglvl/util/check.h"
 
@@ -42,8 +43,11 @@ CompactDescriptors::CompactDescriptors(const cv::Mat& descriptors, DescriptorNor
 
 void CompactDescriptors::DecodeRow(int row, cv::Mat out) const {
   if (precision_ == DescriptorPrecision::kHalf) {
+    // A loop rather than convertTo(), whose set-up costs more than one row's 64 values.
     GLVL_CHECK(out.rows == 1 && out.cols == codes_.cols && out.type() == CV_32F);
-    codes_.row(row).convertTo(out, CV_32F);  // in place: `out` has the size and type already
+    const cv::float16_t* halves = codes_.ptr<cv::float16_t>(row);
+    float* values = out.ptr<float>();
+    for (int c = 0; c < codes_.cols; ++c) values[c] = static_cast<float>(halves[c]);
     return;
   }
   const uchar* codes = codes_.ptr<uchar>(row);
@@ -74,6 +78,10 @@ float CompactDescriptors::Dot(int row, const float* query, float query_sum) cons
 
 cv::Mat CompactDescriptors::Decode() const {
   cv::Mat decoded(codes_.rows, codes_.cols, DescriptorType(norm_));
+  if (precision_ == DescriptorPrecision::kHalf) {
+    if (codes_.rows > 0) codes_.convertTo(decoded, CV_32F);  // all rows at once
+    return decoded;
+  }
   for (int r = 0; r < codes_.rows; ++r) DecodeRow(r, decoded.row(r));
   return decoded;
 }
@@ -109,9 +117,13 @@ CompactDescriptors CompactDescriptors::Load(BinaryReader* in, DescriptorNorm nor
   if (half) compact.precision_ = DescriptorPrecision::kHalf;
   bool values_ok = codes.rows == 0 || codes.type() == CV_8U;
   if (half) {
-    cv::Mat values;
-    codes.convertTo(values, CV_32F);
-    values_ok = cv::checkRange(values);
+    // Finite unless every exponent bit is set (infinity, NaN): checked on the bits, as each
+    // fetch of a cell from the index file loads it.
+    values_ok = true;
+    for (int r = 0; r < codes.rows && values_ok; ++r) {
+      const std::uint16_t* bits = codes.ptr<std::uint16_t>(r);
+      for (int c = 0; c < codes.cols; ++c) values_ok &= (bits[c] & 0x7C00) != 0x7C00;
+    }
   }
   const bool ranges_ok =
       norm == DescriptorNorm::kHamming || half
