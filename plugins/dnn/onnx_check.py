@@ -1,9 +1,28 @@
-"""The check every export script ends with: OpenCV DNN (what the C++ plugins run) reproduces
+"""What every export script shares: its start (the command line, a seeded PyTorch on at most two
+threads) and the check it ends with, that OpenCV DNN (what the C++ plugins run) reproduces
 PyTorch's outputs on the exported graph."""
 
+import argparse
+import os
 import sys
 
 import numpy as np
+
+
+def start_export(description):
+    """Parses the export command line (--skip-opencv-check) and returns (args, cv2, torch), torch
+    seeded with 0 and on at most two threads, so that an export writes the same bytes again."""
+    parser = argparse.ArgumentParser(description=description)
+    parser.add_argument("--skip-opencv-check", action="store_true",
+                        help="do not run the ONNX file through cv2.dnn")
+    args = parser.parse_args()
+
+    import cv2
+    import torch
+
+    torch.manual_seed(0)
+    torch.set_num_threads(max(1, min(2, os.cpu_count() or 1)))
+    return args, cv2, torch
 
 
 def check_opencv(onnx_path, inputs, references, tolerance):

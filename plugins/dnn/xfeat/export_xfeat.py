@@ -21,7 +21,6 @@ The script checks that the rewritten module equals XFeatModel and that OpenCV DN
 file to the same outputs, and fails otherwise.
 """
 
-import argparse
 import os
 import sys
 import types
@@ -33,7 +32,7 @@ TEST_IMAGE = os.path.join(ROOT, "tests", "dnn", "data", "brighton_256x320.png")
 MODELS = os.path.join(ROOT, "plugins", "dnn", "models")
 REFERENCE = os.path.join(ROOT, "tests", "dnn", "data", "xfeat_reference.yml.gz")
 sys.path.insert(0, os.path.join(ROOT, "plugins", "dnn"))
-from onnx_check import check_opencv  # noqa: E402
+from onnx_check import check_opencv, start_export  # noqa: E402
 INPUT_SCALE = 1.0 / 255.0
 MAX_FEATURES = 500  # keypoints kept in the reference file
 # XFeat's detectAndCompute() defaults, which the sidecar hands to the C++ post-processing.
@@ -172,16 +171,7 @@ def write_reference(xfeat, x, keypoints, feats, heatmap):
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--skip-opencv-check", action="store_true",
-                        help="do not run the ONNX file through cv2.dnn")
-    args = parser.parse_args()
-
-    import cv2
-    import torch
-
-    torch.manual_seed(0)
-    torch.set_num_threads(max(1, min(2, os.cpu_count() or 1)))
+    args, cv2, torch = start_export(__doc__.split("\n")[0])
     XFeat, weights = import_xfeat()
     xfeat = XFeat(weights=weights, top_k=MAX_FEATURES,
                             detection_threshold=DETECTION_THRESHOLD)
