@@ -168,7 +168,9 @@ std::string ScalingSection(const SuiteOptions& options, const std::vector<Scene>
                            const std::vector<RowResult>& rows) {
   std::ostringstream md;
   bool any_scaling = false;
-  for (const RowResult& row : rows) any_scaling |= row.scene.rfind("scale-", 0) == 0;
+  for (const RowResult& row : rows) {
+    for (const Scene& scene : scenes) any_scaling |= IsScaling(scene) && row.scene == scene.name;
+  }
   if (any_scaling) {
     md << "\n## Scaling with the map area\n\n"
        << "The turku 1 m/px map, and mosaics of 2 x 2, 4 x 4 and 8 x 8 copies of it (and with "
@@ -247,7 +249,7 @@ std::string TargetsSection(const std::vector<Target>& targets, const std::vector
                         : "**missed**: " + t.note)
        << " |\n";
   }
-  md << "\nBest preset (highest within 5 m on turku-native, then the fastest): `"
+  md << "\nBest preset (highest within 5 m on " << BestPresetScene() << ", then the fastest): `"
      << BestPreset(rows) << "`; the default preset is `" << DefaultPreset()
      << "`. The naive baseline is run twice: with exact nearest neighbours (naive-sift, "
         "cv::BFMatcher) and with approximate ones (naive-sift-flann, as in OpenCV's "

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "libglvl/simulation/simulation_options.h"
 #include "libglvl/util/check.h"
 #include "libglvl/util/options.h"
 #include "libglvl/util/strings.h"
@@ -96,11 +97,17 @@ void Bind(Config& block, FirstFrameGnss* gnss) {
 }
 
 bool FlightRecipe::IsValid(std::string* error) const {
+  const std::vector<std::string> presets = SimulationPresetNames();
+  GLVL_REQUIRE(std::find(presets.begin(), presets.end(), preset) != presets.end(),
+               "flight.preset", "'" << preset << "'", "one of " << Join(presets));
   GLVL_REQUIRE(!dir.empty(), "flight.dir", "''", "a folder name");
   GLVL_REQUIRE(std::find(std::begin(kFrameCounts), std::end(kFrameCounts), frames) !=
                    std::end(kFrameCounts),
                "flight.frames", "'" << frames << "'", "one of " << Join(kFrameCounts));
   GLVL_REQUIRE(frames_factor >= 1, "flight.frames_factor", frames_factor, ">= 1");
+  GLVL_REQUIRE(!(config.Has("flight") && config.Block("flight").Has("frames")),
+               "flight.config.flight.frames", "set", "left out: flight.frames and frames_factor "
+               "give the count, from the suite's options");
   return true;
 }
 
@@ -121,6 +128,9 @@ bool TileSource::IsValid(std::string* error) const {
   GLVL_REQUIRE(dir.empty() != of.empty(), "tiles", "{dir: '" << dir << "', of: '" << of << "'}",
                "either a dir or an earlier scene (of)");
   GLVL_REQUIRE(first >= 0, "tiles.first", first, ">= 0 (0: all)");
+  GLVL_REQUIRE(first == 0 || !of.empty(), "tiles.first", first, "0 with a dir (first: of `of`)");
+  GLVL_REQUIRE(dir.empty() || !map_suffix.empty(), "tiles.map_suffix", "''",
+               "the suffix of a tile's map file");
   return true;
 }
 
@@ -162,7 +172,8 @@ std::vector<Config> LikeChain(const Config& section, const std::string& name,
     GLVL_CHECK_ARG(section.Has(current),
                    section.Where() << ": unknown " << what << " '" << current << "'" << like_of);
     GLVL_CHECK_ARG(std::find(names.begin(), names.end(), current) == names.end(),
-                   section.Where() << ": '" << name << "' is like itself: " << Join(names, " -> ")
+                   section.Where() << ": '" << current << "' is like itself: "
+                                   << Join(names, " -> ")
                                    << " -> " << current);
     names.push_back(current);
     const Config block = section.Block(current);
@@ -196,11 +207,36 @@ void ReadMapFrom(Config& block, SceneRecipe* recipe) {
   }
 }
 
+// The keys a scene may not combine: what its flight or tiles give it is not also written.
+void CheckCombination(const Config& block, const SceneRecipe& recipe) {
+  GLVL_CHECK_ARG(recipe.composite || !block.Has("part"),
+                 block.Where("part") << ": only with tiles (a composite scene's parts)");
+  if (recipe.simulated) {
+    for (const char* key : {"frames", "truth", "meta", "camera"}) {
+      GLVL_CHECK_ARG(!block.Has(key), block.Where(key) << ": not with a flight (the simulated "
+                                                          "flight's files are the scene's)");
+    }
+  }
+  if (!recipe.composite) return;
+  GLVL_CHECK_ARG(recipe.simulated,
+                 block.Where("tiles") << ": needs a flight (each part's frames are simulated)");
+  const std::string& dir = recipe.flight.dir;
+  GLVL_CHECK_ARG(dir.find("${tile}") != std::string::npos ||
+                     dir.find("${part}") != std::string::npos,
+                 block.Where("flight") << ".dir = '" << dir
+                                       << "': must name ${tile} or ${part} (a folder per part)");
+  for (const char* key : {"map", "map_from"}) {
+    GLVL_CHECK_ARG(!block.Has(key),
+                   block.Where(key) << ": not with tiles (each part's map is its tile)");
+  }
+}
+
 // One scene's merged block into its recipe; `flights` is the file's recipes section.
 SceneRecipe ReadScene(Config& block, const std::string& name, const Config& flights,
                       const std::string& source) {
   SceneRecipe recipe;
   recipe.scene.name = name;
+  const Config written = block.Clone();  // as written: reading fills in the defaults
   for (const char* key : {"like", "flight", "tiles", "part", "map_from"}) block.Accept(key);
   BindWrittenFields(block, &recipe.scene);
   block.Read("needs", &recipe.needs);
@@ -221,10 +257,12 @@ SceneRecipe ReadScene(Config& block, const std::string& name, const Config& flig
     Config tiles = block.Block("tiles");
     recipe.tiles = ReadOptions<TileSource>(tiles);
     Config part = block.Block("part");
-    BindWrittenFields(part, &recipe.part);
+    part.Read("map_label", &recipe.part.map_label);
+    part.Read("index_key", &recipe.part.index_key);
     part.CheckNoUnknownKeys();
   }
   block.CheckNoUnknownKeys();
+  CheckCombination(written, recipe);
   for (const std::string& need : recipe.needs) {
     GLVL_CHECK_ARG(need == "crossdate" || need == "scaling" || need == "region",
                    block.Where("needs") << " names '" << need
@@ -258,12 +296,26 @@ std::vector<SceneRecipe> ReadSceneFile(const SuiteOptions& options) {
   const Config scenes = file.Block("scenes");
   file.CheckNoUnknownKeys();
   std::vector<SceneRecipe> recipes;
+  std::vector<std::string> composites;  // every composite scene so far, needed or not
   for (const std::string& name : scenes.Keys()) {
     Config block = Merged(options.scenes, {"scenes", name}, LikeChain(scenes, name, "scene"));
     SceneRecipe recipe = ReadScene(block, name, flights, options.scenes);
+    const std::string& of = recipe.tiles.of;
+    GLVL_CHECK_ARG(of.empty() || std::find(composites.begin(), composites.end(), of) !=
+                                     composites.end(),
+                   block.Where("tiles") << ".of: '" << of
+                                        << "' is not an earlier scene with tiles");
+    if (recipe.composite) composites.push_back(name);
     if (Needed(recipe, options)) recipes.push_back(recipe);
   }
-  for (const std::string& name : Config(flights).Keys()) LikeChain(flights, name, "flight recipe");
+  // A recipe no scene uses is checked too: its keys (its values are a scene's to complete).
+  for (const std::string& name : Config(flights).Keys()) {
+    Config block = Merged(options.scenes, {"flights", name},
+                          LikeChain(flights, name, "flight recipe"));
+    FlightRecipe flight;
+    Bind(block, &flight);
+    block.CheckNoUnknownKeys();
+  }
   return recipes;
 }
 

@@ -21,7 +21,8 @@ void BindWrittenFields(Config& block, Scene* scene);
 using Variables = std::map<std::string, std::string>;
 
 // `text` with every ${name} replaced by its value. An unknown name throws, naming `where`:
-//   "bench/scenes.yaml: scenes.joplin.map: unknown variable ${date}; known: data, root, sim".
+//   "bench/scenes.yaml: scenes.joplin.map: unknown variable ${date} in '${date}/x.tif'; known:
+//   data, root, sim, work".
 std::string Expand(const std::string& text, const Variables& variables, const std::string& where);
 
 // A GNSS fix written for the first frame of a flight (meta-gnss.csv): the camera's true position
@@ -68,7 +69,7 @@ void Bind(Config& block, TileSource* tiles);
 struct SceneRecipe {
   Scene scene;  // the fields the file sets (Bind(Config&, Scene*)'s written ones), unexpanded
   std::vector<std::string> needs;  // "crossdate", "scaling", "region": the suite runs it with
-  bool optional = false;           // left out when its map, source or frames are missing
+  bool optional = false;           // left out when its data is missing (scenes.yaml)
   std::string skipped_note;        // ${skipped} when tiles were left out
   bool simulated = false;          // has a flight
   FlightRecipe flight;

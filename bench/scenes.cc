@@ -8,6 +8,7 @@
 #include <optional>
 #include <opencv2/core.hpp>
 #include <sstream>
+#include <utility>
 
 #include "bench/bench.h"
 #include "bench/scene_file.h"
@@ -188,27 +189,33 @@ class SceneBuilder {
     const std::string where = options_.scenes + ": scenes." + recipe.scene.name;
     std::optional<Scene> scene = recipe.composite ? Composite(recipe, variables, where)
                                                   : Single(recipe, variables, where);
-    if (scene) tiles_of_[recipe.scene.name] = kept_tiles_;
+    if (scene && recipe.composite) tiles_of_[recipe.scene.name] = kept_tiles_;
     return scene;
   }
 
  private:
-  // The text fields of `scene` expanded.
+  // The text fields of `scene` expanded; a message names the field ("WHERE.map: ...").
   static void ExpandText(const Variables& variables, const std::string& where, Scene* scene) {
-    for (std::string* text : {&scene->description, &scene->map, &scene->map_label,
-                              &scene->index_key, &scene->frames, &scene->truth, &scene->truth_alt,
-                              &scene->meta, &scene->camera}) {
-      *text = Expand(*text, variables, where);
+    const std::pair<const char*, std::string*> fields[] = {
+        {"description", &scene->description}, {"map", &scene->map},
+        {"map_label", &scene->map_label},     {"index_key", &scene->index_key},
+        {"frames", &scene->frames},           {"truth", &scene->truth},
+        {"truth_alt", &scene->truth_alt},     {"meta", &scene->meta},
+        {"camera", &scene->camera}};
+    for (const auto& [field, text] : fields) {
+      *text = Expand(*text, variables, where + "." + field);
     }
   }
 
   // Points `scene` at the simulated flight in `dir`; with prepare_, simulates it first.
   void UseFlight(const SceneRecipe& recipe, const std::string& source, int index,
                  const std::string& dir, const std::string& label, Scene* scene) const {
+    // An optional scene whose source is missing is not simulated (nor its area read).
+    const bool simulate = prepare_ && (!recipe.optional || fs::exists(source));
     const SimulationOptions simulation =
-        FlightSimulation(recipe.flight, source, index, options_, prepare_);
+        FlightSimulation(recipe.flight, source, index, options_, simulate);
     const bool gnss = recipe.flight.gnss_first_frame.sigma_m > 0;
-    if (prepare_ && (!recipe.optional || fs::exists(source))) {
+    if (simulate) {
       recipe.composite ? SimulatePart(label, source, simulation, dir)
                        : SimulateFlight(label, source, simulation, dir);
       if (gnss && fs::exists(dir + "/truth.csv")) {
@@ -247,7 +254,8 @@ class SceneBuilder {
     if (recipe.simulated) {
       const std::string dir =
           options_.SimDir() + "/" + Expand(recipe.flight.dir, variables, where + ".flight.dir");
-      const std::string source = Expand(recipe.flight.source, variables, where + ".flight");
+      const std::string source =
+          Expand(recipe.flight.source, variables, where + ".flight.source");
       UseFlight(recipe, source, 0, dir, scene.name, &scene);
     }
     if (recipe.optional && !(fs::exists(scene.map) && fs::exists(scene.truth))) return {};
@@ -259,10 +267,15 @@ class SceneBuilder {
     std::vector<Tile> tiles;
     if (recipe.tiles.of.empty()) {
       tiles = TilesInFolder(recipe.tiles, variables, where + ".tiles.dir");
+      GLVL_CHECK_ARG(!tiles.empty() || recipe.optional,
+                     where << ".tiles: no <tile>" << recipe.tiles.map_suffix << " with its <tile>"
+                           << recipe.tiles.source_suffix << " in '"
+                           << Expand(recipe.tiles.dir, variables, where + ".tiles.dir") << "'");
     } else {
       const auto found = tiles_of_.find(recipe.tiles.of);
       GLVL_CHECK_ARG(found != tiles_of_.end() || recipe.optional,
-                     where << ".tiles.of: '" << recipe.tiles.of << "' is not an earlier scene");
+                     where << ".tiles.of: '" << recipe.tiles.of
+                           << "' was left out (its data is missing, or the suite runs it not)");
       if (found != tiles_of_.end()) tiles = found->second;
       if (recipe.tiles.first > 0 && static_cast<int>(tiles.size()) > recipe.tiles.first) {
         tiles.resize(recipe.tiles.first);

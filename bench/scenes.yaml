@@ -1,5 +1,5 @@
-# The benchmark's scenes (glvl-bench, Scenes(); bench/scene_file.cc reads this file), in the order of
-# the report. `glvl-bench --list` prints every scene as it resolves here, with the methods it runs;
+# The benchmark's scenes (glvl-bench, Scenes(); bench/scene_file.cc reads this file), in the
+# order of the report. `glvl-bench --list` prints every scene as it resolves here, with the methods it runs;
 # `glvl-bench --scenes FILE` runs another file of this form.
 #
 # Two sections:
@@ -34,7 +34,14 @@
 #   needs       the suite's parts the scene belongs to: crossdate (--no-crossdate drops it),
 #               scaling (--no-scaling), region (only with --region)
 #   cross_date, sequential, targeted (default true), map_accuracy_m (default -1: the library's)
-#   optional    left out when its map or source is missing (the shared data has not got it)
+#   optional    left out when its data is missing (the shared data has not got it): a scene
+#               without its map or truth, a composite one without tiles or a simulated part
+#
+# A simulated scene's frames, truth, meta and camera are its flight's, and a composite scene's
+# map each part's tile: the file does not set them. A composite scene's flight.dir names ${tile}
+# or ${part} (a folder per part); its part block sets map_label and index_key only; tiles.first
+# goes with tiles.of, an earlier composite scene. The flight's frame count is flight.frames (and
+# frames_factor), never its config's flight.frames. A misplaced key is an error naming it.
 #
 # Text may name ${root} (the repository), ${data} (the shared data), ${work} (the cache folder),
 # ${sim} (its simulated flights); in a scene also ${flight_frames} (its flight's frames), and in a

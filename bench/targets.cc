@@ -85,6 +85,24 @@ void CheckMethods(const Thresholds& t, const std::string& path) {
   }
 }
 
+// Every scene the file names is one of the suite's scene file (bench/scenes.yaml, which the
+// targets are written for; a scene it leaves out, for want of data, is "not measured").
+void CheckScenes(const Thresholds& t, const std::string& path) {
+  const std::string scene_file = GLVL_BENCH_SOURCE_DIR "/bench/scenes.yaml";
+  const Config scenes = Config::Load(scene_file).Block("scenes");
+  std::vector<std::pair<std::string, std::string>> named = {
+      {"same_source.native_scene", t.native_scene}, {"same_source.village_scene", t.village_scene},
+      {"best_preset.scene", t.best_scene},          {"scaling.from_scene", t.scaling_from},
+      {"scaling.to_scene", t.scaling_to},           {"learned.scene", t.learned_scene}};
+  for (const std::string& scene : t.default_scenes) {
+    named.push_back({"same_source.default_scenes", scene});
+  }
+  for (const auto& [key, scene] : named) {
+    GLVL_CHECK_ARG(scenes.Has(scene), path << ": " << key << " names '" << scene
+                                           << "', not a scene of " << scene_file);
+  }
+}
+
 const Thresholds& Limits() {
   static const Thresholds limits = [] {
     const std::string path = GLVL_BENCH_SOURCE_DIR "/bench/targets.yaml";
@@ -101,6 +119,7 @@ const Thresholds& Limits() {
     }
     file.CheckNoUnknownKeys();
     CheckMethods(t, path);
+    CheckScenes(t, path);
     return t;
   }();
   return limits;
@@ -133,7 +152,7 @@ std::string NoHeadingMethod(const std::string& preset) {
 }
 
 // Frames of `method` over the targeted cross-date scenes: pooled within 5 m, the worst scene,
-// fixes wrong by more than 10 m and the median time per frame.
+// fixes wrong by more than cross_date.wrong_m and the median time per frame.
 std::vector<Target> CrossDateTargets(const std::vector<Scene>& scenes,
                                      const std::vector<RowResult>& rows,
                                      const std::string& method, const std::string& label) {
@@ -191,8 +210,8 @@ std::vector<Target> CrossDateTargets(const std::vector<Scene>& scenes,
   return targets;
 }
 
-// The same-source scenes: every frame within 5 m with the default preset; turku-native and
-// turku-1m against the paper with each target preset.
+// The same-source scenes: every frame within 5 m with the default preset; the native and village
+// scenes (targets.yaml) against the paper with each target preset.
 std::vector<Target> SameSourceTargets(const std::vector<RowResult>& rows) {
   const Thresholds& limit = Limits();
   std::vector<Target> targets;
@@ -437,6 +456,8 @@ std::vector<std::string> TargetPresets(const std::vector<RowResult>& rows) {
   if (best == DefaultPreset()) return {best};
   return {best, DefaultPreset()};
 }
+
+const std::string& BestPresetScene() { return Limits().best_scene; }
 
 std::string BestPreset(const std::vector<RowResult>& rows) {
   const RowResult* best = nullptr;

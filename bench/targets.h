@@ -21,7 +21,9 @@ struct Target {
 std::vector<Target> Targets(const std::vector<Scene>& scenes, const std::vector<RowResult>& rows);
 // The presets the preset-dependent targets are evaluated for: the best one and the default.
 std::vector<std::string> TargetPresets(const std::vector<RowResult>& rows);
-// The preset with the highest within-5 m share on turku-native, then the fastest.
+// The preset with the highest within-5 m share on BestPresetScene(), then the fastest (among
+// targets.yaml's best_preset.candidates).
 std::string BestPreset(const std::vector<RowResult>& rows);
+const std::string& BestPresetScene();
 
 }  // namespace glvl::bench

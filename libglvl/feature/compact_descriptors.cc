@@ -21,6 +21,11 @@ CompactDescriptors::CompactDescriptors(const cv::Mat& descriptors, DescriptorNor
   }
   precision_ = precision;
   if (precision == DescriptorPrecision::kHalf) {
+    // A half float holds up to 65504: a larger value would be saved as infinity and the index
+    // then refused as corrupt when it loads.
+    GLVL_CHECK_ARG(descriptors.empty() || cv::checkRange(descriptors, true, nullptr, -65504, 65504),
+                   "CompactDescriptors: a descriptor value is not finite or beyond +-65504, the "
+                   "range of half floats (index.local_descriptors: half); use bytes");
     codes_.create(descriptors.rows, descriptors.cols, CV_16F);
     if (!descriptors.empty()) descriptors.convertTo(codes_, CV_16F);
     return;
@@ -132,7 +137,8 @@ CompactDescriptors CompactDescriptors::Load(BinaryReader* in, DescriptorNorm nor
                                 ranges.type() == CV_32F && cv::checkRange(ranges));
   GLVL_CHECK_IO(values_ok && ranges_ok,
                 where << " is corrupt (" << codes.rows << " x " << codes.cols
-                      << " descriptor codes of type " << codes.type() << ", " << ranges.rows
+                      << " descriptor codes of type " << cv::typeToString(codes.type())
+                      << (values_ok ? "" : ", a half float not finite") << ", " << ranges.rows
                       << " x " << ranges.cols << " ranges for " << DescriptorNormName(norm)
                       << " descriptors)");
   if (codes.rows == 0) {

@@ -95,7 +95,8 @@ class Config {
   // Overlays `overrides` on this block, recursively: a key in both whose values are both blocks
   // is merged, unless the two blocks have different `name`s (another plugin: its block replaces
   // this one whole); any other key of `overrides` replaces or adds. Used to apply a user's file
-  // on top of a preset. Messages then name both sources: "run.yaml (over preset 'sift')".
+  // on top of a preset. Messages then name both sources: "run.yaml (over preset 'sift')", or
+  // the file once when both blocks come from the same one ("scenes.yaml: ...").
   // Blocks taken before the merge see the merged values.
   void Merge(const Config& overrides);
 

@@ -201,10 +201,10 @@ print(rows)' "$work/threads-$threads/fixes.csv" > "$work/fixes-$threads.txt"
       "$bench" --list "${nodata[@]}"
     expect 0 "map: $work/bench/maps/turku-1m-x64.tif" "$bench" --list "${nodata[@]}"
     expect 0 "^scale-1936x:" "$bench" --list "${nodata[@]}" --region
-    "$bench" --list "${nodata[@]}" > "$work/list.yaml" 2>&1
+    "$bench" --list "${nodata[@]}" > "$work/list.yaml" 2>&1 || fail "--list without data"
     ! grep -Eq "^(xbd-santa-rosa|joplin|scale-1936x):" "$work/list.yaml" \
       || fail "listed a scene without its data"
-    "$bench" --list "${nodata[@]}" --no-scaling > "$work/list.yaml" 2>&1
+    "$bench" --list "${nodata[@]}" --no-scaling > "$work/list.yaml" 2>&1 || fail "--no-scaling --list"
     ! grep -q "^scale-" "$work/list.yaml" || fail "--no-scaling listed a scaling scene"
     # The report of no rows reads bench/targets.yaml: its groups' scenes and methods named.
     expect 0 "wrote $work/results/t.md" "$bench" --report-only "${nodata[@]}" --results "$work/results" --date t
@@ -287,7 +287,7 @@ PY
     }
     bad "bad.yaml: scenes.a: unknown key 'methds'; known keys: " "scenes: {a: {methds: [sift]}}"
     bad "bad.yaml: scenes.a.methods: unknown method 'sfit'" "scenes: {a: {methods: [sfit]}}"
-    bad "bad.yaml: scenes.a: unknown variable \\$\\{nope\\} in '\\$\\{nope\\}/x.tif'; known: data, root, sim, work" \
+    bad "bad.yaml: scenes.a.map: unknown variable \\$\\{nope\\} in '\\$\\{nope\\}/x.tif'; known: data, root, sim, work" \
       "scenes: {a: {map: '\${nope}/x.tif', methods: [sift]}}"
     bad "bad.yaml: scenes: 'a' is like itself: a -> b -> a" "scenes: {a: {like: b}, b: {like: a}}"
     bad "bad.yaml: scenes: unknown scene 'c' \(like of a\)" "scenes: {a: {like: c}}"
@@ -298,6 +298,24 @@ PY
       "scenes: {a: {map_from: {name: blur, from: x}}}"
     bad "bad.yaml: scenes.a.flight: flight.frames = 'many', must be one of frames, crossdate_tile_frames," \
       "{flights: {x: {}}, scenes: {a: {flight: {recipe: x, dir: d, frames: many}}}}"
+    bad "bad.yaml: scenes.a.flight: flight.preset = 'calm', must be one of " \
+      "{flights: {x: {preset: calm}}, scenes: {a: {flight: {recipe: x, dir: d}}}}"
+    bad "bad.yaml: scenes.a.flight: flight.config.flight.frames = set, must be left out" \
+      "{flights: {x: {config: {flight: {frames: 3}}}}, scenes: {a: {flight: {recipe: x, dir: d}}}}"
+    bad "bad.yaml: flights.y: unknown key 'frame'" \
+      "{flights: {x: {}, y: {frame: 3}}, scenes: {a: {flight: {recipe: x, dir: d}}}}"
+    bad "bad.yaml: scenes.a.part: only with tiles" "scenes: {a: {part: {index_key: k}}}"
+    bad "bad.yaml: scenes.a.frames: not with a flight" \
+      "{flights: {x: {}}, scenes: {a: {frames: f, flight: {recipe: x, dir: d}}}}"
+    bad "bad.yaml: scenes.a.tiles: needs a flight" "scenes: {a: {tiles: {dir: t, map_suffix: .tif}}}"
+    bad "bad.yaml: scenes.a.flight.dir = 'd': must name \\$\\{tile\\} or \\$\\{part\\}" \
+      "{flights: {x: {}}, scenes: {a: {tiles: {dir: t, map_suffix: .tif}, flight: {recipe: x, dir: d}}}}"
+    bad "bad.yaml: scenes.a.part: unknown key 'map'" \
+      "{flights: {x: {}}, scenes: {a: {tiles: {dir: t, map_suffix: .tif}, part: {map: m}, flight: {recipe: x, dir: '\${tile}'}}}}"
+    bad "bad.yaml: scenes.b.tiles.of: 'a' is not an earlier scene with tiles" \
+      "{flights: {x: {}}, scenes: {a: {map: m}, b: {tiles: {of: a}, flight: {recipe: x, dir: '\${part}'}}}}"
+    bad "bad.yaml: scenes.a.tiles: no <tile>.tif with its <tile>_b.tif in '/nowhere'" \
+      "{flights: {x: {}}, scenes: {a: {tiles: {dir: /nowhere, map_suffix: .tif, source_suffix: _b.tif}, flight: {recipe: x, dir: '\${tile}'}}}}"
     bad "bad.yaml: unknown key 'scene'" "scene: {a: {}}"
     ;;
   *)

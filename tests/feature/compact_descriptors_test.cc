@@ -67,7 +67,7 @@ TEST_CASE("CompactDescriptors: save and load round trip exactly; damage is refus
     CompactDescriptors::Load(&in, DescriptorNorm::kL2, "cell 4");
     FAIL("damaged ranges were accepted");
   } catch (const std::runtime_error& e) {
-    CHECK_THAT(e.what(), Catch::Contains("cell 4 is corrupt (10 x 64 descriptor codes of type 0, "
+    CHECK_THAT(e.what(), Catch::Contains("cell 4 is corrupt (10 x 64 descriptor codes of type CV_8UC1, "
                                          "9 x 2 ranges for L2 descriptors)"));
   }
 }
@@ -120,8 +120,14 @@ TEST_CASE("CompactDescriptors: half floats within 2^-11 of each value, saved exa
     CompactDescriptors::Load(&in, DescriptorNorm::kL2, "cell 9");
     FAIL("a non-finite half float was accepted");
   } catch (const std::runtime_error& e) {
-    CHECK_THAT(e.what(), Catch::Contains("cell 9 is corrupt (2 x 64 descriptor codes of type 7"));
+    CHECK_THAT(e.what(), Catch::Contains("cell 9 is corrupt (2 x 64 descriptor codes of type "
+                                         "CV_16FC1, a half float not finite"));
   }
+  // A value half floats cannot hold is refused when encoding, not saved as infinity.
+  cv::Mat large = floats.clone();
+  large.at<float>(2, 7) = 1e5f;
+  GLVL_CHECK_THROWS(CompactDescriptors(large, DescriptorNorm::kL2, DescriptorPrecision::kHalf),
+                    std::invalid_argument, "beyond +-65504, the range of half floats");
 }
 
 }  // namespace
