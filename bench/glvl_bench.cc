@@ -21,6 +21,7 @@
 #include "bench/bench.h"
 #include "bench/matcher_table.h"
 #include "bench/report.h"
+#include "bench/scene_maps.h"
 #include "libglvl/localization/presets.h"
 #include "libglvl/util/check.h"
 #include "libglvl/util/config.h"
@@ -272,6 +273,30 @@ std::string ListScenes(const std::vector<Scene>& scenes) {
   return list.ToYaml();
 }
 
+// What a scene's rows depend on besides the method and the suite's options: its fields (not its
+// methods, so that adding one keeps the others' rows) and the marker each of its written maps and
+// simulated flights was made with (scene_maps.cc, scenes.cc), so that a scene edited in the
+// scene file, a flight simulated with other options or a map written another way reruns its rows.
+std::string SceneSignature(const Scene& scene) {
+  Config block;
+  Scene copy = scene;
+  copy.methods.clear();
+  Bind(block, &copy);
+  std::string signature = block.ToYaml();
+  const auto add_marker = [&signature](const std::string& marker) {
+    if (fs::is_regular_file(marker)) signature += "# " + marker + "\n" + ReadText(marker);
+  };
+  const auto add_markers = [&add_marker](const Scene& s) {
+    if (!s.map.empty()) add_marker(s.map + ".txt");
+    if (s.simulated) {
+      add_marker(fs::path(s.frames).parent_path().string() + "/bench-simulation.yaml");
+    }
+  };
+  add_markers(scene);
+  for (const Scene& part : scene.parts) add_markers(part);
+  return signature;
+}
+
 // A child process's work (preparing the scenes, one row, one matcher row); false when this is
 // the driver.
 bool RunChildMode(const CommandLine& cl) {
@@ -339,10 +364,7 @@ std::vector<RowResult> RunRows(const SuiteOptions& options, const std::vector<Sc
     const std::string id = scene.name + ":" + method.name;
     const std::string path = RowsDir(options) + "/" + scene.name + "__" + method.name + ".yaml";
     const std::string signature_path = path + ".signature";
-    // A sequential scene's frames depend on --sequential-frames, which the suite's signature
-    // leaves out (so that adding it kept the cached rows of the other scenes).
-    const std::string signature =
-        RowSignature(options, method) + (scene.sequential ? scene.description + "\n" : "");
+    const std::string signature = RowSignature(options, method) + SceneSignature(scene);
     const auto cached = [&] { return CachedRowMatches(path, signature); };
     const bool run = Selected(options, id) && !(options.reuse && cached());
     if (!run) {

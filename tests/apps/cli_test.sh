@@ -317,6 +317,12 @@ PY
     bad "bad.yaml: scenes.a.tiles: no <tile>.tif with its <tile>_b.tif in '/nowhere'" \
       "{flights: {x: {}}, scenes: {a: {tiles: {dir: /nowhere, map_suffix: .tif, source_suffix: _b.tif}, flight: {recipe: x, dir: '\${tile}'}}}}"
     bad "bad.yaml: unknown key 'scene'" "scene: {a: {}}"
+    # A cached row is taken while its scene is as it was, and run again once the scene changes.
+    row=("$bench" "${own[@]}" --reuse --only 'mini:sift$' --results "$work/results" --date r)
+    expect 0 "\] mini:sift$" "${row[@]}"
+    expect 0 "\] mini:sift: from the cache" "${row[@]}"
+    sed -i 's/seed: 3,/seed: 4,/' "$work/scenes.yaml"
+    expect 0 "\] mini:sift$" "${row[@]}"
     ;;
   *)
     fail "unknown case $case_name"
