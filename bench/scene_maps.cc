@@ -100,7 +100,11 @@ void WriteMosaic(const std::string& source, int copies, const std::string& path)
       "mosaic " << n << "x" << n << " of " << fs::path(source).filename().string()
                 << "; original at cell (" << n / 2 << ", " << n / 2
                 << "); copies mirrored, rolled and graded, seeds 1000 + n * 100 + cell\n");
-  if (fs::exists(path) && fs::exists(marker) && ReadText(marker) == signature) return;
+  // Current while made the same way and after its source (a degraded map written again).
+  if (fs::exists(path) && fs::exists(marker) && ReadText(marker) == signature &&
+      fs::last_write_time(path) >= fs::last_write_time(source)) {
+    return;
+  }
   std::cerr << "glvl-bench: writing " << path << " (" << n << " x " << n << " copies)\n";
   const GeoMap map = GeoMap::Open(source);
   const MapPatch whole = map.Read(cv::Rect(0, 0, map.width(), map.height()));
