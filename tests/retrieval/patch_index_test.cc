@@ -296,7 +296,7 @@ TEST_CASE("PatchIndex: save and load round trip exactly", "[retrieval]") {
                  cv::NORM_INF) == 0);
 }
 
-TEST_CASE("PatchIndex: local descriptors as half floats: closer, saved exactly, in the signature",
+TEST_CASE("PatchIndex: local descriptors as half floats: near the bytes, saved exactly, signed",
           "[retrieval]") {
   IndexFixture f;
   const PatchIndex bytes =
