@@ -32,6 +32,8 @@ bool TrackingOptions::IsValid(std::string* error) const {
                map_heading_sigma_deg, "> 0");
   GLVL_REQUIRE(min_search_radius_m > 0, "TrackingOptions.min_search_radius_m",
                min_search_radius_m, "> 0");
+  GLVL_REQUIRE(local_min_inliers >= 0, "TrackingOptions.local_min_inliers", local_min_inliers,
+               ">= 0 (0: none)");
   return odometry.IsValid(error);
 }
 
@@ -48,6 +50,7 @@ void Bind(Config& block, TrackingOptions* o) {
   block.Read("lost_sigma_m", &o->lost_sigma_m);
   block.Read("min_search_radius_m", &o->min_search_radius_m);
   block.Read("local_search", &o->local_search);
+  block.Read("local_min_inliers", &o->local_min_inliers);
   block.Read("start_from_prior", &o->start_from_prior);
   block.Read("dead_reckoning_noise", &o->dead_reckoning_noise);
   block.Read("compass_sigma_deg", &o->compass_sigma_deg);
@@ -367,6 +370,15 @@ void Tracker::Impl::Search(const cv::Mat& image, const FrameInput& frame,
     input.meta.yaw_deg = MapFramePose(localizer.map(), map_from_frame, centre).heading_deg;
   }
   result->map_fix = localizer.Localize(image, input);
+  Fix& map_fix = result->map_fix;
+  if (input.local_search && map_fix.success && map_fix.inliers < options.local_min_inliers) {
+    map_fix.success = false;
+    map_fix.rejected = true;
+    map_fix.reason = GLVL_MESSAGE("not trusted: " << map_fix.inliers
+                                  << " inliers in a local search, fewer than "
+                                     "tracking.local_min_inliers "
+                                  << options.local_min_inliers);
+  }
   result->map_searched = true;
   frames_since_search = 0;
   // The map fix against the track. A frame without features (blank) says nothing of the map:

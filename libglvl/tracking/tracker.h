@@ -74,6 +74,12 @@ struct TrackingOptions {
   // cheap matcher (10 times faster on the benchmark's cross-date flights, and more fixes).
   // False: every search as a cold one, within the prior circle.
   bool local_search = true;
+  // A local search's fit is trusted only with at least this many inliers. Its matches are the
+  // cheap matcher's (nearest neighbours over all the features), while the confidence model was
+  // fitted on the matcher proper's: on the benchmark's cross-date flights (2026-12-22) the local
+  // fits with fewer than 15 inliers were the four least accurate (4.3-10.4 m off, two false
+  // fixes at confidence 0.94-0.97), those with 20 or more within 5.3 m. 0: no such bar.
+  int local_min_inliers = 20;
   // Start the track from a frame's position prior (a last GNSS fix: --prior, meta.csv's
   // prior_* columns) when its sigma (radius / 3) is at most lost_sigma_m and the frame has an
   // altitude, a camera (or EXIF focal length) and a heading: the first frames then get the

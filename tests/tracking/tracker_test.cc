@@ -133,6 +133,35 @@ TEST_CASE("Tracker: map fixes inconsistent with the track are gated, then reset 
   CHECK(results[9].map_status == "used");
 }
 
+TEST_CASE("Tracker: a local search's fit with too few inliers is not trusted", "[tracking]") {
+  Flight f;
+  // Every fit of this map has far fewer than 100,000 inliers: the first, a cold search, starts
+  // the track; the local searches after it are refused, and the track goes on by odometry.
+  Config config = Config::Parse("tracking: {map_interval: 1, local_min_inliers: 100000}\n");
+  Tracker tracker(f.localizer, TrackingOptions::FromConfig(config));
+  std::vector<FrameResult> results;
+  for (int i = 0; i < 4; ++i) {
+    const cv::Point2d centre = f.Centre(4.0 * i, 20.0);
+    results.push_back(tracker.Track(f.View(centre), f.Input(i)));
+    INFO("frame " << i << ": " << results.back().map_status);
+    CHECK(f.Error(results.back().fix, centre) < 1.0);
+  }
+  CHECK(results[0].map_status == "track started");
+  for (int i = 1; i < 4; ++i) {
+    CHECK(results[i].map_searched);
+    CHECK(results[i].source == FixSource::kOdometry);
+    CHECK(results[i].map_fix.rejected);
+    CHECK_THAT(results[i].map_status,
+               Catch::Matches("not trusted: [0-9]+ inliers in a local search, fewer than "
+                              "tracking.local_min_inliers 100000"));
+  }
+  // With the bar at 0 the same searches are used.
+  config = Config::Parse("tracking: {map_interval: 1, local_min_inliers: 0}\n");
+  Tracker unbarred(f.localizer, TrackingOptions::FromConfig(config));
+  unbarred.Track(f.View(f.Centre(0, 20.0)), f.Input(0));
+  CHECK(unbarred.Track(f.View(f.Centre(4.0, 20.0)), f.Input(1)).map_status == "used");
+}
+
 TEST_CASE("Tracker: a coast turns with the compass", "[tracking]") {
   Flight f;
   // East at 4 m a frame with the camera's up edge east (yaw 90), then a blackout of 4 frames in
@@ -228,6 +257,9 @@ TEST_CASE("TrackingOptions: config errors name the key", "[tracking]") {
   Config config = Config::Parse("tracking: {map_interval: 0}\n", "run.yaml");
   GLVL_CHECK_THROWS(TrackingOptions::FromConfig(config), std::invalid_argument,
                     "run.yaml: tracking: TrackingOptions.map_interval = 0, must be >= 1");
+  config = Config::Parse("tracking: {local_min_inliers: -1}\n", "run.yaml");
+  GLVL_CHECK_THROWS(TrackingOptions::FromConfig(config), std::invalid_argument,
+                    "TrackingOptions.local_min_inliers = -1, must be >= 0 (0: none)");
   config = Config::Parse("tracking: {gate: 3}\n", "run.yaml");
   GLVL_CHECK_THROWS(TrackingOptions::FromConfig(config), std::invalid_argument,
                     "run.yaml: tracking: unknown key 'gate'");
