@@ -77,8 +77,9 @@ struct TrackingOptions {
   // A local search's fit is trusted only with at least this many inliers. Its matches are the
   // cheap matcher's (nearest neighbours over all the features), while the confidence model was
   // fitted on the matcher proper's: on the benchmark's cross-date flights (2026-12-22) the local
-  // fits with fewer than 15 inliers were the four least accurate (4.3-10.4 m off, two false
-  // fixes at confidence 0.94-0.97), those with 20 or more within 5.3 m. 0: no such bar.
+  // fits with fewer than 15 inliers were the four least accurate (4.3-10.4 m off, at confidence
+  // 0.92-0.97; the worst a false fix the track then rested on), those with 20 or more within
+  // 5.3 m. 0: no such bar.
   int local_min_inliers = 20;
   // Start the track from a frame's position prior (a last GNSS fix: --prior, meta.csv's
   // prior_* columns) when its sigma (radius / 3) is at most lost_sigma_m and the frame has an

@@ -67,8 +67,8 @@ TEST_CASE("CompactDescriptors: save and load round trip exactly; damage is refus
     CompactDescriptors::Load(&in, DescriptorNorm::kL2, "cell 4");
     FAIL("damaged ranges were accepted");
   } catch (const std::runtime_error& e) {
-    CHECK_THAT(e.what(), Catch::Contains("cell 4 is corrupt (10 x 64 descriptor codes of type CV_8UC1, "
-                                         "9 x 2 ranges for L2 descriptors)"));
+    CHECK_THAT(e.what(), Catch::Contains("cell 4 is corrupt (10 x 64 descriptor codes of type "
+                                         "CV_8UC1, 9 x 2 ranges for L2 descriptors)"));
   }
 }
 
