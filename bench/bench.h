@@ -180,6 +180,9 @@ std::vector<Method> Methods();
 std::vector<Method> MethodsFor(const Scene& scene);
 const Scene& FindScene(const std::vector<Scene>& scenes, const std::string& name);
 Method FindMethod(const std::string& name);
+// Throws std::invalid_argument unless `name` is a method of bench/methods.yaml, the message
+// starting with `where` (the file and key that name it).
+void RequireMethod(const std::string& name, const std::string& where);
 
 // Simulates the scenes' flights and writes their maps (degraded, mosaics) where they are missing
 // or were made with other options. Prints progress to stderr.

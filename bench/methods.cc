@@ -1,4 +1,5 @@
 // The benchmark's methods (bench/methods.yaml); each scene names those it runs (bench/scenes.yaml).
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -76,6 +77,14 @@ Method FindMethod(const std::string& name) {
     if (method.name == name) return method;
   }
   GLVL_THROW_ARG("unknown method '" << name << "'");
+}
+
+void RequireMethod(const std::string& name, const std::string& where) {
+  try {
+    FindMethod(name);
+  } catch (const std::invalid_argument& e) {
+    GLVL_THROW_ARG(where << ": " << e.what() << " (bench/methods.yaml)");
+  }
 }
 
 }  // namespace glvl::bench

@@ -269,11 +269,7 @@ SceneRecipe ReadScene(Config& block, const std::string& name, const Config& flig
                                         << "', must be among crossdate, scaling, region");
   }
   for (const std::string& method : recipe.scene.methods) {
-    try {
-      FindMethod(method);
-    } catch (const std::invalid_argument& e) {
-      GLVL_THROW_ARG(block.Where("methods") << ": " << e.what() << " (bench/methods.yaml)");
-    }
+    RequireMethod(method, block.Where("methods"));
   }
   return recipe;
 }

@@ -76,13 +76,7 @@ void CheckMethods(const Thresholds& t, const std::string& path) {
     methods.push_back(*m);
   }
   GLVL_CHECK_ARG(!t.best_candidates.empty(), path << ": best_preset.candidates is empty");
-  for (const std::string& method : methods) {
-    try {
-      FindMethod(method);
-    } catch (const std::invalid_argument& e) {
-      GLVL_THROW_ARG(path << ": " << e.what() << " (bench/methods.yaml)");
-    }
-  }
+  for (const std::string& method : methods) RequireMethod(method, path);
 }
 
 // Every scene the file names is one of the suite's scene file (bench/scenes.yaml, which the
