@@ -5,6 +5,7 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Ceres 2 REQUIRED)
 find_package(GDAL REQUIRED CONFIG)  # its version file accepts only exact minor versions
 find_package(yaml-cpp 0.6 REQUIRED)
+find_package(LAPACK REQUIRED)  # DescriptorReduction's eigensolver (Debian: via libceres-dev's ATLAS)
 
 # GeographicLib ships a find module, not a package config, under /usr/share/cmake/geographiclib.
 if(NOT TARGET glvl_GeographicLib)

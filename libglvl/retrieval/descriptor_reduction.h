@@ -3,7 +3,8 @@
 // benefit of PCA and whitening"), so that a region's index keeps a few hundred floats per patch
 // instead of VLAD's 8192 and ranks them in a fraction of the time.
 //
-// Learned by cv::PCA from a sample of the map's own patch descriptors. Each reduced row is
+// Learned from a sample of the map's own patch descriptors (principal components by LAPACK's
+// eigensolver, for the leading ones alone). Each reduced row is
 // L2-normalised again, so that the dot product of two reduced descriptors stays a cosine
 // similarity (PatchIndex::TopK).
 #pragma once

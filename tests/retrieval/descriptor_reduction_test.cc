@@ -55,6 +55,35 @@ TEST_CASE("DescriptorReduction: leading components, whitened, L2-normalised rows
   CHECK(cv::countNonZero(white.Apply(cv::Mat::zeros(1, 12, CV_32F))) == 0);
 }
 
+// Fewer samples than values, as a region's 4,096 VLAD descriptors of 8,192: the components
+// come from the samples' own Gram matrix. They are cv::PCA's (a component's sign aside), and so
+// are the reduced rows: whitened by cv::PCA's variances, each normalised, up to the sign per
+// component.
+TEST_CASE("DescriptorReduction: fewer samples than values, as cv::PCA", "[retrieval]") {
+  cv::RNG rng(7);
+  cv::Mat basis(6, 200, CV_32F), weights(60, 6, CV_32F), noise(60, 200, CV_32F);
+  rng.fill(basis, cv::RNG::NORMAL, 0, 1);
+  rng.fill(weights, cv::RNG::NORMAL, 0, 1);
+  rng.fill(noise, cv::RNG::NORMAL, 0, 0.01);
+  // Six directions of distinct spread (8, 4, 2, 1, 0.5, 0.25) over a little noise.
+  for (int c = 0; c < 6; ++c) weights.col(c) *= 8.0 / (1 << c);
+  const cv::Mat samples = weights * basis + noise;
+  REQUIRE(samples.rows < samples.cols);
+  const cv::PCA pca(samples, cv::noArray(), cv::PCA::DATA_AS_ROW, 4);
+  const DescriptorReduction white = DescriptorReduction::Fit(samples, 4, true);
+  REQUIRE(white.output_dims() == 4);
+  cv::Mat expected = pca.project(samples);
+  for (int c = 0; c < 4; ++c) expected.col(c) /= std::sqrt(pca.eigenvalues.at<float>(c));
+  const cv::Mat reduced = white.Apply(samples);
+  for (int r = 0; r < samples.rows; ++r) {
+    const cv::Mat want = expected.row(r) / cv::norm(expected.row(r));
+    for (int c = 0; c < 4; ++c) {
+      REQUIRE(std::abs(reduced.at<float>(r, c)) ==
+              Approx(std::abs(want.at<float>(c))).margin(1e-3));
+    }
+  }
+}
+
 TEST_CASE("DescriptorReduction: none, save and load, and bad input", "[retrieval]") {
   const DescriptorReduction none;
   const cv::Mat row = Point(3, 1);
