@@ -65,20 +65,39 @@ void CompactDescriptors::DecodeRow(int row, cv::Mat out) const {
   for (int c = 0; c < codes_.cols; ++c) values[c] = low + step * codes[c];
 }
 
-float CompactDescriptors::Dot(int row, const float* query, float query_sum) const {
-  GLVL_CHECK(norm_ == DescriptorNorm::kL2 && precision_ == DescriptorPrecision::kBytes &&
-             row >= 0 && row < codes_.rows);
-  const uchar* codes = codes_.ptr<uchar>(row);
-  // Eight partial sums, so that the compiler vectorises the loop without reordering a sum.
-  float partial[8] = {0, 0, 0, 0, 0, 0, 0, 0};
-  int c = 0;
-  for (; c + 8 <= codes_.cols; c += 8) {
-    for (int j = 0; j < 8; ++j) partial[j] += static_cast<float>(codes[c + j]) * query[c + j];
+CompactDescriptors::Query CompactDescriptors::Prepare(const float* query) const {
+  GLVL_CHECK(norm_ == DescriptorNorm::kL2 && precision_ == DescriptorPrecision::kBytes);
+  const int cols = codes_.cols;
+  Query prepared;
+  prepared.values.assign(cols, 0);
+  float largest = 0;
+  double sum = 0;
+  for (int c = 0; c < cols; ++c) {
+    largest = std::max(largest, std::abs(query[c]));
+    sum += query[c];
   }
-  float dot = 0;
-  for (; c < codes_.cols; ++c) dot += static_cast<float>(codes[c]) * query[c];
-  for (float p : partial) dot += p;
-  return ranges_.at<float>(row, 0) * query_sum + ranges_.at<float>(row, 1) * dot;
+  prepared.sum = static_cast<float>(sum);
+  if (largest == 0) return prepared;
+  const double levels =
+      std::min(32767.0, std::floor(2147483647.0 / (255.0 * std::max(cols, 1))));
+  prepared.step = static_cast<float>(largest / levels);
+  for (int c = 0; c < cols; ++c) {
+    prepared.values[c] = static_cast<std::int16_t>(std::lround(query[c] / prepared.step));
+  }
+  return prepared;
+}
+
+float CompactDescriptors::Dot(int row, const Query& query) const {
+  GLVL_CHECK(norm_ == DescriptorNorm::kL2 && precision_ == DescriptorPrecision::kBytes &&
+             row >= 0 && row < codes_.rows &&
+             static_cast<int>(query.values.size()) == codes_.cols);
+  const uchar* codes = codes_.ptr<uchar>(row);
+  const std::int16_t* values = query.values.data();
+  // A plain integer sum, which the compiler vectorises (pmaddwd); Prepare() bounds it.
+  std::int32_t dot = 0;
+  for (int c = 0; c < codes_.cols; ++c) dot += static_cast<std::int16_t>(codes[c]) * values[c];
+  return ranges_.at<float>(row, 0) * query.sum +
+         ranges_.at<float>(row, 1) * (static_cast<float>(dot) * query.step);
 }
 
 cv::Mat CompactDescriptors::Decode() const {

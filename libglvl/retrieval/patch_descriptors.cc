@@ -119,13 +119,13 @@ std::vector<Candidate> PatchDescriptors::Score(const cv::Mat& query,
   }
   // A prior's few patches alone, so that a frame's time does not grow with the map; or every
   // reduced row, scored compact, in parallel.
-  const float* q = query.ptr<float>();
-  const float query_sum = static_cast<float>(cv::sum(query)[0]);
+  const CompactDescriptors::Query prepared =
+      reduction_.empty() ? CompactDescriptors::Query() : reduced_.Prepare(query.ptr<float>());
   cv::parallel_for_(cv::Range(0, static_cast<int>(patches.size())), [&](const cv::Range& range) {
     for (int c = range.start; c < range.end; ++c) {
       const int p = patches[c];
       candidates[c] = {p, reduction_.empty() ? static_cast<float>(ranked_.row(p).dot(query))
-                                             : reduced_.Dot(p, q, query_sum)};
+                                             : reduced_.Dot(p, prepared)};
     }
   }, 16);
   return candidates;

@@ -9,8 +9,9 @@
 // reduced ones, and the best kShortlist are ranked again by their whole descriptors, which a
 // loaded index reads from its file for those patches alone. This is how FAISS's IndexRefineFlat
 // re-ranks a compressed index's shortlist. On the benchmark's 1,000 km2 mosaic (1,936 mirrored
-// copies of one map) 1,024 whitened components put the right patch in the top 5 for every frame,
-// where the whole descriptors alone rank 10% of the frames below 20 and 256 components 25%.
+// copies of one map) 1,024 whitened components put the right patch in the top 5 for 18 to 20 of
+// the 20 frames, where the whole descriptors alone rank 10% of the frames below 20 and 256
+// components 25%.
 #pragma once
 
 #include <memory>
