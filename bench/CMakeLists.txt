@@ -12,7 +12,7 @@ add_executable(glvl-bench calibration.cc glvl_bench.cc integrity_report.cc match
                           methods.cc naive_baseline.cc plots.cc report.cc report_json.cc report_util.cc
                           rows.cc scene_file.cc scene_maps.cc scenes.cc targets.cc
                           tracking_report.cc)
-target_link_libraries(glvl-bench PRIVATE glvl glvl_plugins CLI11::CLI11 PkgConfig::MATIO
+target_link_libraries(glvl-bench PRIVATE glvl glvl_plugins glvl_app_common CLI11::CLI11 PkgConfig::MATIO
                                          nlohmann_json::nlohmann_json)
 # Headers are included as "bench/..." from the repository root; the data paths default to it.
 get_filename_component(GLVL_BENCH_SOURCE_DIR "${CMAKE_CURRENT_SOURCE_DIR}/.." ABSOLUTE)

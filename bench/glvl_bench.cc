@@ -18,6 +18,7 @@
 #include <opencv2/core.hpp>
 #include <thread>
 
+#include "apps/common/allocator.h"
 #include "bench/bench.h"
 #include "bench/matcher_table.h"
 #include "bench/report.h"
@@ -484,6 +485,7 @@ int Main(int argc, char** argv) {
 }  // namespace glvl::bench
 
 int main(int argc, char** argv) {
+  glvl::apps::TuneToolAllocator();  // as the tools run, so that the timings are theirs
   try {
     return glvl::bench::Main(argc, argv);
   } catch (const std::exception& e) {

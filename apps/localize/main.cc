@@ -3,9 +3,11 @@
 #include <iostream>
 #include <stdexcept>
 
+#include "apps/common/allocator.h"
 #include "apps/localize/commands.h"
 
 int main(int argc, char** argv) {
+  glvl::apps::TuneToolAllocator();
   CLI::App app("glvl-localize: visual localization of drone frames on a geo-referenced map",
                "glvl-localize");
   app.require_subcommand(1);
