@@ -27,18 +27,26 @@ void AnnounceIndexBuild(const GeoMap& map, const Config& config, const std::stri
   const std::unique_ptr<Detector> detector = DetectorRegistry().Create(detector_block);
   const std::vector<IndexOptions> levels = index.Levels(map);
   IndexEstimate total;
+  bool reduced = false;
   for (const IndexOptions& level : levels) {
     // About 1% of the patches, at most 8 cells: 4% or less of a build by cells (a quarter as
     // many cells as patches), 1% of one by patches.
     const std::size_t patches = TileMap(map, level.tiling).size();
     const int samples = static_cast<int>(std::clamp<std::size_t>(patches / 100, 1, 8));
-    const IndexEstimate estimate = PatchIndex::Estimate(map, level, *detector, samples);
+    Config retriever_block = copy.Block("retriever").Clone();
+    const std::unique_ptr<GlobalDescriptor> retriever =
+        GlobalDescriptorRegistry().Create(retriever_block);  // trained on the sample alone
+    const IndexEstimate estimate =
+        PatchIndex::Estimate(map, level, *detector, samples, retriever.get());
     total.patches += estimate.patches;
     total.cells += estimate.cells;
     total.with_data += estimate.with_data;
     total.sampled += estimate.sampled;
-    total.seconds += estimate.seconds;
+    total.seconds += estimate.seconds + estimate.describe_seconds;
     total.bytes += estimate.bytes;
+    // As the build decides (LearnReduction), taking every patch for one with data.
+    reduced = reduced || (level.descriptor_dims > 0 &&
+                          estimate.patches >= static_cast<std::size_t>(level.reduction_samples));
   }
   const double km2 = map.width() * map.height() * std::pow(map.meters_per_pixel(), 2) / 1e6;
   std::cerr << "glvl-localize: building the patch index: " << total.patches
@@ -48,9 +56,12 @@ void AnnounceIndexBuild(const GeoMap& map, const Config& config, const std::stri
             << " px at " << std::round(map.meters_per_pixel() * 1000) / 1000 << " m/px)";
   std::cerr << ", features detected in " << total.cells << (total.cells == 1 ? " cell" : " cells");
   if (total.with_data < total.cells) std::cerr << " (" << total.with_data << " with data)";
-  std::cerr << "; about " << HumanSeconds(total.seconds) << " and " << HumanBytes(total.bytes)
-            << " of features on disk (from " << total.sampled
-            << (total.sampled == 1 ? " cell" : " cells") << " read ahead)"
+  std::cerr << " and the patches described; about " << HumanSeconds(total.seconds)
+            << (reduced ? ", then the global descriptors' reduction learned from " +
+                              std::to_string(index.reduction_samples) + " patches,"
+                        : "")
+            << " and " << HumanBytes(total.bytes) << " of features on disk (from "
+            << total.sampled << (total.sampled == 1 ? " cell" : " cells") << " read ahead)"
             << (index_path.empty() ? "" : "; saved to " + index_path) << "\n";
 }
 

@@ -14,6 +14,8 @@ namespace {
 class Exhaustive : public GlobalDescriptor {
  public:
   std::string Name() const override { return "exhaustive"; }
+  bool DescribesPixels() const override { return false; }
+  bool ConcurrentDescribe() const override { return true; }
   cv::Mat Describe(const cv::Mat&, const Features&) const override { return {}; }
 };
 

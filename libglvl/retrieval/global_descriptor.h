@@ -38,6 +38,10 @@ class GlobalDescriptor {
   // False when Describe() reads only the local features, never the image (VLAD): an index build
   // then keeps no patch pixels for the pass after Train().
   virtual bool DescribesPixels() const { return true; }
+  // True when Describe() may be called from several threads at once (VLAD: it reads only its
+  // vocabulary): an index build then describes its patches in parallel. False (the default) for
+  // one whose calls share state, as an OpenCV DNN network does.
+  virtual bool ConcurrentDescribe() const { return false; }
 
   // Describes one image (8-bit gray) given its local features: an L2-normalised CV_32F row, so
   // that the dot product of two descriptors is their cosine similarity. An empty Mat means the

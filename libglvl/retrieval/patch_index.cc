@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <functional>
 #include <iomanip>
 #include <mutex>
@@ -194,10 +195,11 @@ std::vector<IndexOptions> IndexOptions::Levels(const GeoMap& map) const {
 }
 
 IndexEstimate PatchIndex::Estimate(const GeoMap& map, const IndexOptions& options,
-                                   const Detector& detector, int samples) {
+                                   const Detector& detector, int samples,
+                                   GlobalDescriptor* retriever) {
   ThrowIfInvalid(options);
   const std::vector<Patch> patches = TileMap(map, options.tiling);
-  const FeatureCells cells =
+  FeatureCells cells =
       MakeCells(map, patches, detector.ContextPx(), detector.Norm(), options.local_descriptors);
   std::vector<std::size_t> with_data;
   for (std::size_t i = 0; i < cells.size(); ++i) {
@@ -212,21 +214,55 @@ IndexEstimate PatchIndex::Estimate(const GeoMap& map, const IndexOptions& option
   if (count == 0) return estimate;
   const IndexGeometry geometry(options.Resolution(map) / map.meters_per_pixel());
   double seconds = 0, bytes = 0;
-  for (std::size_t i : sampled) {
+  std::vector<cv::Mat> grays(count);
+  for (std::size_t s = 0; s < count; ++s) {
     Timer timer;
-    const FeatureCells::Cell cell = cells.Detect(i, map, geometry, detector);
+    FeatureCells::Cell cell = cells.Detect(sampled[s], map, geometry, detector, &grays[s]);
     seconds += timer.Seconds();
     // As Save() writes them: a keypoint is 6 floats, the descriptors their compact bytes.
     bytes += cell.keypoints.size() * 6.0 * sizeof(float) + cell.descriptors.bytes();
+    cells.Set(sampled[s], std::move(cell));
   }
   estimate.sampled = static_cast<int>(count);
   // Grid cells are detected in parallel, a cell per patch one at a time (Build()).
-  const int threads =
-      cells.layout() == FeatureCells::Layout::kGrid ? std::max(1, cv::getNumThreads()) : 1;
-  estimate.seconds = seconds / count * with_data.size() / threads;
+  const int threads = std::max(1, cv::getNumThreads());
+  const bool grid = cells.layout() == FeatureCells::Layout::kGrid;
+  estimate.seconds = seconds / count * with_data.size() / (grid ? threads : 1);
   estimate.bytes = bytes / count * with_data.size();
+  if (retriever == nullptr) return estimate;
+  // A patch gathers about a cell's features (a grid cell is a patch's side): each sampled cell
+  // described as a patch, by the retriever trained on the sampled cells alone.
+  std::vector<Features> features;
+  for (std::size_t i : sampled) features.push_back(cells.CellFeatures(i));
+  try {
+    if (retriever->NeedsTraining()) retriever->Train(features, options.seed);
+  } catch (const std::invalid_argument&) {
+    return estimate;  // too few features in the sample to train on: no figure
+  }
+  Timer timer;
+  for (std::size_t s = 0; s < count; ++s) retriever->Describe(grays[s], features[s]);
+  const double patches_with_data =
+      static_cast<double>(patches.size()) * with_data.size() / cells.size();
+  estimate.describe_seconds = timer.Seconds() / count * patches_with_data /
+                              (retriever->ConcurrentDescribe() ? threads : 1);
   return estimate;
 }
+
+namespace {
+
+// The map as an index is keyed by it: a file by its canonical path, so that a run from another
+// folder, or through a link, finds the index built for it (a 1,000 km2 index takes half an hour
+// to build again); a GDAL virtual path or a mosaic's label as given.
+std::string MapKey(const std::string& path) {
+  std::error_code error;
+  if (path.rfind("/vsi", 0) != 0 && std::filesystem::is_regular_file(path, error)) {
+    const std::filesystem::path canonical = std::filesystem::canonical(path, error);
+    if (!error) return canonical.string();
+  }
+  return path;
+}
+
+}  // namespace
 
 std::string PatchIndex::Signature(const GeoMap& map, const IndexOptions& options,
                                   const std::string& detector_yaml,
@@ -234,7 +270,7 @@ std::string PatchIndex::Signature(const GeoMap& map, const IndexOptions& options
   std::ostringstream out;
   out << std::setprecision(17);
   out << "format: " << kFormatVersion << "\n";
-  out << "map: " << map.path() << "\n";
+  out << "map: " << MapKey(map.path()) << "\n";
   out << "map_size: " << map.width() << " x " << map.height() << "\n";
   out << "geotransform: " << Join(map.geo_transform().gdal(), " ") << "\n";
   out << "crs: " << map.crs().Name() << " " << map.crs().Authority() << "\n";
@@ -287,6 +323,34 @@ void PatchIndex::DescribePatch(std::size_t i, const cv::Mat& gray,
   }
 }
 
+void PatchIndex::DescribePatches(const GeoMap& map, const GlobalDescriptor& retriever,
+                                 const ProgressCallback& progress) {
+  std::mutex mutex;
+  std::size_t done = 0;
+  const auto describe = [&](const cv::Range& range) {
+    for (int r = range.start; r < range.end; ++r) {
+      const Entry& entry = entries_[r];
+      cv::Mat descriptor;
+      if (!entry.empty) {
+        const cv::Rect& window = entry.patch.window;
+        descriptor = retriever.Describe(
+            retriever.DescribesPixels() ? map.Read(window, geometry_.ReadSize(window)).Gray()
+                                        : cv::Mat(),
+            PatchFeatures(r));
+      }
+      std::lock_guard<std::mutex> lock(mutex);
+      descriptors_.Put(r, descriptor);
+      if (progress) progress(++done, entries_.size());
+    }
+  };
+  const cv::Range all(0, static_cast<int>(entries_.size()));
+  if (retriever.ConcurrentDescribe()) {
+    cv::parallel_for_(all, describe);
+  } else {
+    describe(all);
+  }
+}
+
 void PatchIndex::Finish(const GeoMap& map, const IndexOptions& options,
                         GlobalDescriptor* retriever, bool described,
                         const ProgressCallback& progress) {
@@ -296,17 +360,7 @@ void PatchIndex::Finish(const GeoMap& map, const IndexOptions& options,
   if (retriever->NeedsTraining()) {
     retriever->Train(TrainingFeatures(cells_, kTrainingCells), options.seed);
   }
-  if (!described) {
-    // Each patch described from its features and, for a retriever that describes pixels, its
-    // pixels, read again (the build holds no map pixels beyond the cell or patch at hand).
-    for (std::size_t i = 0; i < entries_.size(); ++i) {
-      const cv::Rect& window = entries_[i].patch.window;
-      const bool pixels = retriever->DescribesPixels() && !entries_[i].empty;
-      DescribePatch(i, pixels ? map.Read(window, geometry_.ReadSize(window)).Gray() : cv::Mat(),
-                    *retriever);
-      if (progress) progress(cells_.size() + i + 1, cells_.size() + entries_.size());
-    }
-  }
+  if (!described) DescribePatches(map, *retriever, progress);
   // The descriptors are kept whole (compact) as they came; a region's are then reduced
   // (IndexOptions::descriptor_dims) by a reduction learned from a sample of them.
   descriptors_.Finish(LearnReduction(options, entries_, descriptors_));
@@ -354,7 +408,8 @@ PatchIndex PatchIndex::Merge(const GeoMap& map, const IndexOptions& options,
       PatchDescriptors(index.entries_.size(), "retriever '" + retriever->Name() + "'");
   std::vector<std::string> seen;
   double shard_seconds = 0;
-  for (const std::string& path : shards) {
+  for (std::size_t read = 0; read < shards.size(); ++read) {
+    const std::string& path = shards[read];
     BinaryReader in(path);
     GLVL_CHECK_IO(in.ReadString() == kShardMagic, "'" << path << "' is not a glvl index shard");
     const std::uint32_t version = in.ReadU32();
@@ -377,8 +432,8 @@ PatchIndex PatchIndex::Merge(const GeoMap& map, const IndexOptions& options,
     const auto [begin, end] = ShardCells(index.cells_.size(), shard, count);
     index.cells_.LoadRange(&in, begin, end, "shard '" + path + "'");
     GLVL_CHECK_IO(in.AtEnd(), "shard '" << path << "' has trailing data; it is corrupt");
+    if (progress) progress(read + 1, shards.size());
   }
-  if (progress) progress(index.cells_.size(), index.cells_.size() + index.entries_.size());
   index.Finish(map, options, retriever, false, progress);
   index.build_seconds_ = shard_seconds + timer.Seconds();
   return index;
@@ -397,11 +452,10 @@ PatchIndex PatchIndex::Build(const GeoMap& map, const IndexOptions& options,
   // pass, after Train().
   const bool describe_as_read =
       cells.layout() == FeatureCells::Layout::kPatches && !retriever->NeedsTraining();
-  const std::size_t total = cells.size() + (describe_as_read ? 0 : index.entries_.size());
   DetectCells(map, index.geometry_, detector, 0, cells.size(), &cells,
               [&](std::size_t i, const cv::Mat& gray, std::size_t done) {
                 if (describe_as_read) index.DescribePatch(i, gray, *retriever);
-                if (progress) progress(done, total);
+                if (progress) progress(done, cells.size());
               });
   index.Finish(map, options, retriever, describe_as_read, progress);
   index.build_seconds_ = timer.Seconds();

@@ -57,9 +57,9 @@ struct IndexOptions {
   // a patch (32 KB: 6 GB at 1000 km2, all of it read per frame); 1024 is 1 KB. A smaller index
   // keeps its descriptors whole. 0: never reduced. Chosen on the 1,000 km2 benchmark row (1,936
   // mirrored copies of one map, PatchDescriptors): 1024 whitened components learned from 4096
-  // patches put the right patch in the top 5 for every frame; 256 learned from 1024, for 60%.
-  // Learning takes about a minute and a half on 2 cores, so maps below 4096 patches (about
-  // 25 km2 at 1 m/px) are not reduced.
+  // patches put the right patch in the top 5 for 18 to 20 of its 20 frames (every one of them
+  // localized within 5 m); 256 learned from 1024, for 60%. Learning takes about 40 s on 2 cores
+  // (LAPACK), so maps below 4096 patches (about 25 km2 at 1 m/px) are not reduced.
   int descriptor_dims = 1024;  // >= 0, below reduction_samples
   int reduction_samples = 4096;
   bool whiten = true;
@@ -94,6 +94,9 @@ struct IndexEstimate {
   std::size_t with_data = 0;  // cells GDAL does not know to be empty (GeoMap::MayHaveData)
   int sampled = 0;            // cells read and detected for the estimate
   double seconds = 0;         // reading and detecting every cell with data (in parallel), about
+  // Describing every patch with data, about (given a retriever: 0 without, or when the sample
+  // has too few features to train it on).
+  double describe_seconds = 0;
   double bytes = 0;           // the local features the index file holds, about
 };
 
@@ -110,8 +113,10 @@ class PatchIndex {
   // learns (on the features of at most kTrainingCells cells, evenly spread), then describes every
   // patch from its features and, for a retriever that describes pixels, its pixels read at the
   // index resolution (as they were read for detection, with the patches layout). `signature`
-  // names everything the index depends on (see Signature()). `progress` counts the cells, then
-  // the patches.
+  // names everything the index depends on (see Signature()). `progress` is told each stage
+  // as a count of its own, from 1: the cells detected (done, cells), then, unless each patch
+  // was described as its cell was read, the patches described (done, patches); a ProgressBar
+  // draws each stage on its line, with its own time left.
   static PatchIndex Build(const GeoMap& map, const IndexOptions& options, const Detector& detector,
                           GlobalDescriptor* retriever, const std::string& signature,
                           const ProgressCallback& progress = {});
@@ -125,7 +130,8 @@ class PatchIndex {
   // the cells as Build() does (up to IndexOptions::build_memory_mb of features). Throws
   // std::invalid_argument for a shard of another map or configuration or a shard given twice;
   // std::runtime_error for a damaged one, one of another version, or shards of another count.
-  // build_seconds() of a merged index adds the shards' and the merge's seconds.
+  // build_seconds() of a merged index adds the shards' and the merge's seconds. Merge()'s
+  // `progress` stages: the shards read (done, shards), then the patches described.
   static void BuildShard(const GeoMap& map, const IndexOptions& options, const Detector& detector,
                          const std::string& signature, int shard, int count,
                          const std::string& path, const ProgressCallback& progress = {});
@@ -137,11 +143,14 @@ class PatchIndex {
   static std::pair<std::size_t, std::size_t> ShardCells(std::size_t cells, int shard, int count);
 
   // Reads and detects up to `samples` feature cells, spread evenly over those that may have data,
-  // and extrapolates the build's time (the reading and detection, most of it; a learning
-  // retriever's training and the global descriptors come on top) and the size of its local
-  // features on disk. Costs `samples` cells of the build; nothing is kept.
+  // and extrapolates the build's time (the reading and detection, most of it) and the size of its
+  // local features on disk. Given a `retriever` (a fresh one: it is trained on the sampled cells),
+  // also the time to describe the patches, each sampled cell described as a patch (a patch
+  // gathers about a cell's features). A region's reduction (IndexOptions::descriptor_dims) comes
+  // on top. Costs `samples` cells of the build; nothing is kept.
   static IndexEstimate Estimate(const GeoMap& map, const IndexOptions& options,
-                                const Detector& detector, int samples = 8);
+                                const Detector& detector, int samples = 8,
+                                GlobalDescriptor* retriever = nullptr);
 
   // Loads an index saved by Save(), checking all of it, but keeps only its patches and global
   // descriptors in memory: the local features are read from the file when a patch's are asked
@@ -193,6 +202,13 @@ class PatchIndex {
                           const std::string& signature);
   // Patch i's descriptor from its features and `gray` (its pixels, or empty).
   void DescribePatch(std::size_t i, const cv::Mat& gray, const GlobalDescriptor& retriever);
+  // Every patch with data described from its features and, for a retriever that describes
+  // pixels, its pixels, read again (a build holds no map pixels beyond the cell or patch at
+  // hand): in parallel (OpenCV's threads) when the retriever allows it (ConcurrentDescribe()),
+  // each descriptor stored and `progress` told one call at a time. The index does not depend on
+  // the threads.
+  void DescribePatches(const GeoMap& map, const GlobalDescriptor& retriever,
+                       const ProgressCallback& progress);
   // Build()'s last part, once every cell is detected: the patches without data marked, the
   // retriever trained, every patch described (unless `described`), the descriptors reduced.
   void Finish(const GeoMap& map, const IndexOptions& options, GlobalDescriptor* retriever,

@@ -52,6 +52,7 @@ class Vlad : public GlobalDescriptor {
   std::string Name() const override { return "vlad"; }
   bool NeedsTraining() const override { return true; }
   bool DescribesPixels() const override { return false; }
+  bool ConcurrentDescribe() const override { return true; }
 
   void Train(const std::vector<Features>& patch_features, int seed) override {
     // Sample descriptors uniformly over all patches, reproducibly.
@@ -102,7 +103,11 @@ class Vlad : public GlobalDescriptor {
           const float score = 2 * dot[k] - centre_norms_[k];
           if (score > best_score) best_score = score, best = k;
         }
-        vlad.row(best) += descriptors.row(r) - centres_.row(best);
+        // The residual added in place (a row expression per feature would allocate twice).
+        const float* d = descriptors.ptr<float>(r);
+        const float* c = centres_.ptr<float>(best);
+        float* v = vlad.ptr<float>(best);
+        for (int j = 0; j < dims; ++j) v[j] += d[j] - c[j];
       }
     }
     for (int k = 0; k < options_.words; ++k) {  // intra-normalisation

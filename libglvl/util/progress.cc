@@ -17,13 +17,26 @@ ProgressBar::ProgressBar(std::ostream& out, std::string label, bool interactive,
 bool ProgressBar::IsTerminal(int fd) { return isatty(fd) != 0; }
 
 void ProgressBar::Update(std::size_t done, std::size_t total, const std::string& status) {
+  const bool new_stage = started_ && (total != last_total_ || done < last_done_);
+  if (new_stage && interactive_) out_ << "\n";
+  if (!started_ || new_stage) {
+    // The clock starts at a stage's first count: what ran before it (an estimate read ahead, a
+    // map opened) is not the stage's rate.
+    timer_ = Timer();
+    first_done_ = done;
+    last_decile_ = -1;
+  }
+  started_ = true;
+  last_done_ = done;
+  last_total_ = total;
   const double fraction = total == 0 ? 1.0 : std::min(1.0, static_cast<double>(done) / total);
   const double elapsed = timer_.Seconds();
-  const double eta = done == 0 ? 0.0 : elapsed / done * (total - std::min(done, total));
+  const std::size_t counted = done - std::min(first_done_, done);
+  const double eta = counted == 0 ? 0.0 : elapsed / counted * (total - std::min(done, total));
   char times[128];
   int length = std::snprintf(times, sizeof(times), "%.1fs elapsed, %.1fs left", elapsed, eta);
-  if (!unit_.empty() && done > 0 && elapsed > 0) {
-    std::snprintf(times + length, sizeof(times) - length, ", %.1f %s/s", done / elapsed,
+  if (!unit_.empty() && counted > 0 && elapsed > 0) {
+    std::snprintf(times + length, sizeof(times) - length, ", %.1f %s/s", counted / elapsed,
                   unit_.c_str());
   }
   if (interactive_) {

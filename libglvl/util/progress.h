@@ -24,6 +24,9 @@ class ProgressBar {
   ProgressBar(std::ostream& out, std::string label, bool interactive, std::string unit);
 
   // Redraws with `done` of `total` complete and an optional short status ("DJI_0018.JPG").
+  // A new total, or a count below the last, starts a new stage (an index build's cells, then its
+  // patches): the last stage's line is left as it stood and the new one's time is its own. A
+  // stage's clock starts at its first count, and its time left is at the rate since.
   void Update(std::size_t done, std::size_t total, const std::string& status = "");
   // Completes the line.
   void Finish();
@@ -37,6 +40,8 @@ class ProgressBar {
   std::string unit_;
   bool interactive_;
   int last_decile_ = -1;
+  bool started_ = false;
+  std::size_t first_done_ = 0, last_done_ = 0, last_total_ = 0;
   bool finished_ = false;
   Timer timer_;
 };

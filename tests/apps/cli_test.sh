@@ -89,7 +89,7 @@ case "$case_name" in
     ;;
   run_announce)
     # Before an index build, what it will do; none when the index file is loaded.
-    expect 0 "building the patch index: 1 patch of 150 m over 0.01 km2 \(212 x 212 px at 0.5 m/px\), features detected in 1 cell; about .* \(from 1 cell read ahead\)" \
+    expect 0 "building the patch index: 1 patch of 150 m over 0.01 km2 \(212 x 212 px at 0.5 m/px\), features detected in 1 cell and the patches described; about .* \(from 1 cell read ahead\)" \
       "$localize" run --map "$data/map/odm_orthophoto.tif" --frames "$data/frames" --preset sift \
       --index "$work/map.idx" --output "$work/o1"
     output="$("$localize" run --map "$data/map/odm_orthophoto.tif" --frames "$data/frames" \

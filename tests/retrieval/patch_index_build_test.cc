@@ -14,7 +14,7 @@
 namespace glvl {
 namespace {
 
-TEST_CASE("PatchIndex: the cells detected on one thread or two give the same index",
+TEST_CASE("PatchIndex: cells detected, patches described on one thread or two: one index",
           "[retrieval]") {
   IndexFixture f;
   const int threads = cv::getNumThreads();
@@ -22,17 +22,18 @@ TEST_CASE("PatchIndex: the cells detected on one thread or two give the same ind
   const PatchIndex one =
       PatchIndex::Build(f.map, f.options, *f.detector, f.retriever.get(), f.Signature());
   cv::setNumThreads(2);
-  std::size_t calls = 0, last = 0;
+  std::vector<std::pair<std::size_t, std::size_t>> calls;
   const PatchIndex two = PatchIndex::Build(
       f.map, f.options, *f.detector, f.retriever.get(), f.Signature(),
-      [&](std::size_t done, std::size_t total) {
-        ++calls;
-        CHECK(done == last + 1);  // in order, from whichever thread
-        last = done;
-        CHECK(total == 12 + 35);  // the cells, then the patches
-      });
+      [&](std::size_t done, std::size_t total) { calls.emplace_back(done, total); });
   cv::setNumThreads(threads);
-  CHECK(calls == 12 + 35);
+  // Two stages, each counted in order from 1 (from whichever thread): the 12 cells, then the 35
+  // patches.
+  REQUIRE(calls.size() == 12 + 35);
+  for (std::size_t k = 0; k < calls.size(); ++k) {
+    const bool cells = k < 12;
+    CHECK(calls[k] == std::make_pair(cells ? k + 1 : k - 11, std::size_t{cells ? 12u : 35u}));
+  }
   for (int i = 0; i < 35; ++i) {
     const Features a = one.PatchFeatures(i), b = two.PatchFeatures(i);
     REQUIRE(a.size() == b.size());
@@ -179,6 +180,18 @@ TEST_CASE("PatchIndex::Estimate: from every cell, the features' bytes of the bui
   CHECK(all.sampled == 12);  // no more than there are
   CHECK(all.bytes == Approx(bytes));
   CHECK(all.seconds > 0);
+  CHECK(all.describe_seconds == 0);  // no retriever given
+  // Given one (a fresh one: it learns from the sample), the patches' description too; one whose
+  // vocabulary the sample cannot train leaves it out.
+  Config block = Config::Parse("{name: vlad, words: 16}");
+  const auto vlad = GlobalDescriptorRegistry().Create(block);
+  CHECK(PatchIndex::Estimate(f.map, f.options, *f.detector, 100, vlad.get()).describe_seconds > 0);
+  Config big = Config::Parse("{name: vlad, words: 50000, training_samples: 50000}");
+  const auto untrainable = GlobalDescriptorRegistry().Create(big);
+  const IndexEstimate untrained =
+      PatchIndex::Estimate(f.map, f.options, *f.detector, 3, untrainable.get());
+  CHECK(untrained.describe_seconds == 0);
+  CHECK(untrained.sampled == 3);
   const IndexEstimate few = PatchIndex::Estimate(f.map, f.options, *f.detector, 3);
   CHECK(few.sampled == 3);
   CHECK(few.bytes == Approx(bytes).epsilon(0.3));  // the map's texture is uniform

@@ -156,11 +156,12 @@ TEST_CASE("PatchIndex: a region's global descriptors are reduced and ranked as r
     for (int k = 0; k < 5; ++k) REQUIRE(top[k].score == Approx(whole_score(top[k].patch, raw)));
     self_first += top[0].patch == i;
     // A patch's own reduced descriptor ranks by the reduced ones alone.
-    // The compact rows are scored without decoding them, as decoded.
+    // The compact rows are scored without decoding them, as decoded but for the query's
+    // rounding (CompactDescriptors::Prepare).
     const std::vector<Candidate> reduced = index.TopK(ranked, 5);
     REQUIRE(reduced.size() == 5);
     for (const Candidate& c : reduced) {
-      REQUIRE(c.score == Approx(descriptors.Ranked(c.patch).dot(ranked)).margin(1e-5));
+      REQUIRE(c.score == Approx(descriptors.Ranked(c.patch).dot(ranked)).margin(1e-4));
     }
     if (i % 50 == 0) {
       // The shortlist misses nothing: the best by the whole descriptors over every patch.
@@ -368,6 +369,25 @@ TEST_CASE("PatchIndex: refuses an index made for another map, tiling or detector
       PatchIndex::Signature(f.map, f.options, "{name: orb}\n", f.retriever_block.ToYaml());
   GLVL_CHECK_THROWS(PatchIndex::Load(path, f.map, f.options, f.retriever.get(), detector_signature),
                     std::invalid_argument, "another map or configuration");
+}
+
+TEST_CASE("PatchIndex: a map is keyed by its file, however its path is written", "[retrieval]") {
+  IndexFixture f;
+  const auto signature = [&](const GeoMap& map) {
+    return PatchIndex::Signature(map, f.options, f.detector_block.ToYaml(),
+                                 f.retriever_block.ToYaml());
+  };
+  // A run in the map's folder, naming it relatively.
+  const std::filesystem::path cwd = std::filesystem::current_path();
+  std::filesystem::current_path(f.dir.File(""));
+  const std::string relative = signature(GeoMap::Open("./map.tif"));
+  std::filesystem::current_path(cwd);
+  CHECK(relative == f.Signature());
+  std::filesystem::create_symlink(f.dir.File("map.tif"), f.dir.File("link.tif"));
+  CHECK(signature(GeoMap::Open(f.dir.File("link.tif"))) == f.Signature());
+  // Another file with the same pixels and georeference is another map.
+  std::filesystem::copy_file(f.dir.File("map.tif"), f.dir.File("copy.tif"));
+  CHECK(signature(GeoMap::Open(f.dir.File("copy.tif"))) != f.Signature());
 }
 
 TEST_CASE("PatchIndex: a corrupt or foreign file is an I/O error", "[retrieval]") {

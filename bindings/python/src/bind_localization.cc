@@ -430,7 +430,8 @@ void BindLocalizer(py::module_& m) {
            "config file path, or a dict such as {'preset': 'orb', 'detector': {'max_features': "
            "2000}}; a config is merged over its 'preset' key (or `preset`, or the default). "
            "index_path: the patch index is loaded from there when it matches the map and config, "
-           "else built and saved there. progress(done, total) is called while the index builds. "
+           "else built and saved there. progress(done, total) is called while the index builds, "
+           "each stage counted from 1 (the feature cells detected, then the patches described). "
            "ValueError for a bad config (unknown key, wrong type, unknown plugin or preset), "
            "RuntimeError when a file cannot be read.")
       .def(
