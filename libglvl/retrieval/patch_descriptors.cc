@@ -1,6 +1,15 @@
 #include "libglvl/retrieval/patch_descriptors.h"
 
+#include <faiss/IndexFlatCodes.h>
+#include <faiss/IndexPQ.h>
+#include <faiss/impl/AuxIndexStructures.h>
+#include <faiss/impl/FaissException.h>
+#include <faiss/impl/io.h>
+#include <faiss/index_factory.h>
+#include <faiss/index_io.h>
+
 #include <algorithm>
+#include <numeric>
 
 #include "libglvl/util/check.h"
 
@@ -30,7 +39,34 @@ cv::Mat DecodeUnit(const CompactDescriptors& row) {
   return decoded;
 }
 
+// The FAISS index FAISS's index_factory makes from `description` for rows of `dims` values, by
+// inner product; std::invalid_argument naming the option when it cannot, or when the index does
+// not keep flat codes (whose distance computer scores any patch alone).
+std::unique_ptr<faiss::IndexFlatCodes> MakeFlatCodesIndex(int dims,
+                                                           const std::string& description) {
+  const auto wanted = [&] {
+    return GLVL_MESSAGE("IndexOptions.descriptor_index = " << description << ", must be a FAISS "
+                        "index_factory string of a flat-codes index (PQ128, SQ8, Flat) for "
+                        << dims << " values");
+  };
+  std::unique_ptr<faiss::Index> made;
+  try {
+    made.reset(faiss::index_factory(dims, description.c_str(), faiss::METRIC_INNER_PRODUCT));
+  } catch (const faiss::FaissException& e) {
+    GLVL_THROW_ARG(wanted() << " (FAISS: " << e.msg << ")");
+  }
+  auto* flat = dynamic_cast<faiss::IndexFlatCodes*>(made.get());
+  GLVL_CHECK_ARG(flat != nullptr, wanted() << " (this one is not flat codes, which score a "
+                                              "prior's patches alone)");
+  made.release();
+  return std::unique_ptr<faiss::IndexFlatCodes>(flat);
+}
+
 }  // namespace
+
+void PatchDescriptors::CheckDescriptorIndex(int dims, const std::string& description) {
+  MakeFlatCodesIndex(dims, description);
+}
 
 PatchDescriptors::PatchDescriptors(std::size_t patches, std::string where)
     : patches_(patches), where_(std::move(where)), whole_(patches) {}
@@ -46,14 +82,33 @@ void PatchDescriptors::Put(std::size_t i, const cv::Mat& descriptor) {
   whole_[i] = CompactDescriptors(descriptor, DescriptorNorm::kL2);
 }
 
-void PatchDescriptors::Finish(DescriptorReduction reduction) {
+void PatchDescriptors::Finish(DescriptorReduction reduction, const std::string& descriptor_index,
+                              const std::vector<std::size_t>& training) {
   reduction_ = std::move(reduction);
   if (dims_ == 0) return;
   GLVL_CHECK(reduction_.empty() || reduction_.input_dims() == dims_);
-  Decode();
+  Decode(descriptor_index, training);
 }
 
-void PatchDescriptors::Decode() {
+cv::Mat PatchDescriptors::Reduce(const std::vector<std::size_t>& patches) const {
+  // In batches, so that the projection is one matrix product per batch (a product per patch
+  // reads the whole projection, 32 MB for VLAD's 8192 x 1024, once per patch) and only the
+  // batch's whole rows are held.
+  constexpr std::size_t kBatch = 1024;
+  cv::Mat reduced;
+  for (std::size_t first = 0; first < patches.size(); first += kBatch) {
+    const std::size_t count = std::min(kBatch, patches.size() - first);
+    cv::Mat batch = cv::Mat::zeros(static_cast<int>(count), dims_, CV_32F);
+    for (std::size_t i = 0; i < count; ++i) {
+      if (Has(patches[first + i])) Whole(patches[first + i]).copyTo(batch.row(static_cast<int>(i)));
+    }
+    reduced.push_back(reduction_.Apply(batch));
+  }
+  return reduced;
+}
+
+void PatchDescriptors::Decode(const std::string& descriptor_index,
+                              const std::vector<std::size_t>& training) {
   if (reduction_.empty()) {
     ranked_ = cv::Mat::zeros(static_cast<int>(patches_), dims_, CV_32F);
     for (std::size_t i = 0; i < patches_; ++i) {
@@ -61,19 +116,38 @@ void PatchDescriptors::Decode() {
     }
     return;
   }
-  // In batches, so that the projection is one matrix product per batch (a product per patch
-  // reads the whole projection, 32 MB for VLAD's 8192 x 1024, once per patch) and only the
-  // compact rows are held for all of them.
-  constexpr std::size_t kBatch = 1024;
-  reduced_ = CompactDescriptors();
-  for (std::size_t first = 0; first < patches_; first += kBatch) {
-    const std::size_t count = std::min(kBatch, patches_ - first);
-    cv::Mat batch = cv::Mat::zeros(static_cast<int>(count), dims_, CV_32F);
-    for (std::size_t i = 0; i < count; ++i) {
-      if (Has(first + i)) Whole(first + i).copyTo(batch.row(static_cast<int>(i)));
-    }
-    reduced_.Append(CompactDescriptors(reduction_.Apply(batch), DescriptorNorm::kL2));
+  std::unique_ptr<faiss::IndexFlatCodes> index =
+      MakeFlatCodesIndex(reduction_.output_dims(), descriptor_index);
+  if (auto* pq = dynamic_cast<faiss::IndexPQ*>(index.get())) {
+    // A region's sample is of 16,384 patches at most: FAISS asks 39 a centroid (9,984 for 8-bit
+    // codes) and warns once per sub-quantizer below that.
+    pq->pq.cp.min_points_per_centroid = 1;
   }
+  std::vector<std::size_t> described;
+  for (std::size_t i : training) {
+    if (Has(i)) described.push_back(i);
+  }
+  GLVL_CHECK_ARG(!described.empty(), where_ << ": no patch to train the descriptor index on");
+  const int trained_on = static_cast<int>(described.size());
+  try {
+    index->train(trained_on, Reduce(described).ptr<float>());
+    // Every patch (a zero row for one without a descriptor, so that a row is its patch), a
+    // batch at a time: only the codes are held for all of them.
+    constexpr std::size_t kBatch = 16384;
+    std::vector<std::size_t> batch;
+    for (std::size_t first = 0; first < patches_; first += kBatch) {
+      batch.resize(std::min(kBatch, patches_ - first));
+      std::iota(batch.begin(), batch.end(), first);
+      index->add(static_cast<faiss::Index::idx_t>(batch.size()), Reduce(batch).ptr<float>());
+    }
+  } catch (const faiss::FaissException& e) {
+    GLVL_THROW_ARG("IndexOptions.descriptor_index = " << descriptor_index << ": FAISS could not "
+                   "train it on " << trained_on << " patches (" << e.msg << ")");
+  }
+  faiss::VectorIOWriter writer;
+  faiss::write_index(index.get(), &writer);
+  reduced_bytes_ = writer.data.size();
+  reduced_ = std::move(index);
 }
 
 bool PatchDescriptors::Has(std::size_t i) const {
@@ -91,8 +165,8 @@ cv::Mat PatchDescriptors::Ranked(std::size_t i) const {
   GLVL_CHECK(i < patches_);
   if (!Has(i)) return cv::Mat();
   if (reduction_.empty()) return ranked_.row(static_cast<int>(i));
-  cv::Mat row(1, reduced_.cols(), CV_32F);
-  reduced_.DecodeRow(static_cast<int>(i), row);
+  cv::Mat row(1, reduction_.output_dims(), CV_32F);
+  reduced_->reconstruct(static_cast<faiss::Index::idx_t>(i), row.ptr<float>());
   return row;
 }
 
@@ -102,7 +176,7 @@ cv::Mat PatchDescriptors::Whole(std::size_t i) const {
 }
 
 std::size_t PatchDescriptors::bytes() const {
-  std::size_t total = ranked_.total() * ranked_.elemSize() + reduced_.bytes();
+  std::size_t total = ranked_.total() * ranked_.elemSize() + reduced_bytes_;
   for (const CompactDescriptors& row : whole_) total += row.bytes();
   return total;
 }
@@ -110,24 +184,56 @@ std::size_t PatchDescriptors::bytes() const {
 std::vector<Candidate> PatchDescriptors::Score(const cv::Mat& query,
                                                const std::vector<int>& patches) const {
   std::vector<Candidate> candidates(patches.size());
-  if (reduction_.empty() && patches.size() * 2 > patches_) {  // most of them: one product
+  if (patches.size() * 2 > patches_) {  // most of them: one product
     const cv::Mat scores = ranked_ * query.t();
     for (std::size_t c = 0; c < patches.size(); ++c) {
       candidates[c] = {patches[c], scores.at<float>(patches[c])};
     }
     return candidates;
   }
-  // A prior's few patches alone, so that a frame's time does not grow with the map; or every
-  // reduced row, scored compact, in parallel.
-  const CompactDescriptors::Query prepared =
-      reduction_.empty() ? CompactDescriptors::Query() : reduced_.Prepare(query.ptr<float>());
+  // A prior's few patches alone, so that a frame's time does not grow with the map.
   cv::parallel_for_(cv::Range(0, static_cast<int>(patches.size())), [&](const cv::Range& range) {
     for (int c = range.start; c < range.end; ++c) {
-      const int p = patches[c];
-      candidates[c] = {p, reduction_.empty() ? static_cast<float>(ranked_.row(p).dot(query))
-                                             : reduced_.Dot(p, prepared)};
+      candidates[c] = {patches[c], ranked_.row(patches[c]).dot(query)};
     }
   }, 16);
+  return candidates;
+}
+
+std::vector<Candidate> PatchDescriptors::Search(const cv::Mat& query,
+                                                const std::vector<int>& patches,
+                                                std::size_t count) const {
+  count = std::min(count, patches.size());
+  std::vector<Candidate> candidates;
+  if (count == 0) return candidates;
+  if (patches.size() * 2 > patches_) {
+    // Most of them: FAISS's search over every row, for as many more as there are patches left
+    // out (a hole, a prior's), which are dropped.
+    std::vector<char> listed(patches_, 0);
+    for (int p : patches) listed[p] = 1;
+    const std::size_t want = std::min(patches_, count + (patches_ - patches.size()));
+    std::vector<float> scores(want);
+    std::vector<faiss::Index::idx_t> labels(want);
+    reduced_->search(1, query.ptr<float>(), static_cast<faiss::Index::idx_t>(want), scores.data(),
+                     labels.data());
+    for (std::size_t j = 0; j < want && candidates.size() < count; ++j) {
+      if (labels[j] >= 0 && listed[labels[j]]) {
+        candidates.push_back({static_cast<int>(labels[j]), scores[j]});
+      }
+    }
+    std::sort(candidates.begin(), candidates.end(), Better);  // equal scores in patch order
+    return candidates;
+  }
+  // A prior's few patches alone, so that a frame's time does not grow with the map: FAISS's
+  // distance computer (the codes' inner products with the query) over those, a computer a thread.
+  candidates.resize(patches.size());
+  cv::parallel_for_(cv::Range(0, static_cast<int>(patches.size())), [&](const cv::Range& range) {
+    const std::unique_ptr<faiss::FlatCodesDistanceComputer> scorer(
+        reduced_->get_FlatCodesDistanceComputer());
+    scorer->set_query(query.ptr<float>());
+    for (int c = range.start; c < range.end; ++c) candidates[c] = {patches[c], (*scorer)(patches[c])};
+  }, 16);
+  KeepBest(&candidates, static_cast<int>(count));
   return candidates;
 }
 
@@ -142,29 +248,27 @@ std::vector<Candidate> PatchDescriptors::Rank(const cv::Mat& query, const std::v
                                                  ? ""
                                                  : GLVL_MESSAGE(" (reduced to " << ranked_cols
                                                                                 << ")")));
-  const bool refine = !reduction_.empty() && whole_query;
-  std::vector<Candidate> candidates = Score(refine ? reduction_.Apply(query) : query, patches);
-  if (!refine) {
+  if (reduction_.empty()) {
+    std::vector<Candidate> candidates = Score(query, patches);
     KeepBest(&candidates, k);
     return candidates;
   }
-  // The shortlist by the reduced scores, then by the whole descriptors.
-  std::vector<Candidate> rest = candidates;
-  KeepBest(&candidates, std::max(k, kShortlist));
-  for (Candidate& c : candidates) {
-    const cv::Mat whole = Whole(c.patch);  // none: a patch the retriever did not describe
-    c.score = whole.empty() ? 0.0 : whole.dot(query);
+  const std::size_t all = patches.size();
+  if (!whole_query) {  // a reduced row: by the reduced rows alone
+    return Search(query, patches, k > 0 ? static_cast<std::size_t>(k) : all);
   }
-  KeepBest(&candidates, k);
-  if (k > 0 && static_cast<int>(candidates.size()) >= k) return candidates;
-  // k <= 0 (all), or fewer patches than k: the others after, by their reduced scores.
-  std::vector<char> listed(patches_, 0);
-  for (const Candidate& c : candidates) listed[c.patch] = 1;
-  rest.erase(std::remove_if(rest.begin(), rest.end(),
-                            [&](const Candidate& c) { return listed[c.patch] != 0; }),
-             rest.end());
-  KeepBest(&rest, k > 0 ? k - static_cast<int>(candidates.size()) : 0);
-  candidates.insert(candidates.end(), rest.begin(), rest.end());
+  // The shortlist by the reduced scores, then by the whole descriptors; for k <= 0 (all), the
+  // others after it by their reduced scores.
+  const std::size_t shortlist = std::max(k, kShortlist);
+  std::vector<Candidate> candidates =
+      Search(reduction_.Apply(query), patches, k > 0 ? shortlist : all);
+  const std::size_t refined = std::min(shortlist, candidates.size());
+  for (std::size_t c = 0; c < refined; ++c) {
+    const cv::Mat whole = Whole(candidates[c].patch);  // none: a patch the retriever did not describe
+    candidates[c].score = whole.empty() ? 0.0 : whole.dot(query);
+  }
+  std::sort(candidates.begin(), candidates.begin() + refined, Better);
+  if (k > 0) candidates.resize(std::min<std::size_t>(k, candidates.size()));
   return candidates;
 }
 
@@ -172,7 +276,10 @@ void PatchDescriptors::Save(BinaryWriter* out) const {
   out->WriteI32(dims_);
   reduction_.Save(out);
   for (std::size_t i = 0; i < patches_; ++i) Compact(i).Save(out);  // held, or as the file has it
-  if (!reduction_.empty()) reduced_.Save(out);
+  if (reduction_.empty()) return;
+  faiss::VectorIOWriter writer;
+  faiss::write_index(reduced_.get(), &writer);
+  out->WriteMat(cv::Mat(1, static_cast<int>(writer.data.size()), CV_8U, writer.data.data()));
 }
 
 void PatchDescriptors::Load(BinaryReader* in, const std::string& path) {
@@ -208,15 +315,33 @@ void PatchDescriptors::Load(BinaryReader* in, const std::string& path) {
                 where_ << ": global descriptors of " << dims_ << " values, but " << described
                        << " of its " << patches_ << " patches have one; it is corrupt");
   if (!reduced) {
-    if (dims_ > 0) Decode();
+    if (dims_ > 0) Decode("", {});
     return;
   }
-  reduced_ = CompactDescriptors::Load(in, DescriptorNorm::kL2, where_);
-  GLVL_CHECK_IO(reduced_.rows() == static_cast<int>(patches_) &&
-                    reduced_.cols() == reduction_.output_dims(),
-                where_ << ": its reduced global descriptors are corrupt (" << reduced_.rows()
-                       << " x " << reduced_.cols() << " for " << patches_ << " patches of "
-                       << reduction_.output_dims() << " values)");
+  const cv::Mat bytes = in->ReadMat();
+  GLVL_CHECK_IO(bytes.type() == CV_8U && bytes.rows == 1 && bytes.isContinuous(),
+                where_ << ": its descriptor index is corrupt (" << bytes.rows << " x "
+                       << bytes.cols << " of type " << bytes.type() << ", one row of bytes "
+                       << "expected)");
+  faiss::VectorIOReader reader;
+  reader.data.assign(bytes.data, bytes.data + bytes.cols);
+  std::unique_ptr<faiss::Index> index;
+  try {
+    index.reset(faiss::read_index(&reader));
+  } catch (const faiss::FaissException& e) {
+    GLVL_THROW_IO(where_ << ": its descriptor index is corrupt (FAISS: " << e.msg << ")");
+  }
+  auto* flat = dynamic_cast<faiss::IndexFlatCodes*>(index.get());
+  GLVL_CHECK_IO(flat != nullptr && flat->d == reduction_.output_dims() &&
+                    flat->ntotal == static_cast<faiss::Index::idx_t>(patches_) &&
+                    flat->metric_type == faiss::METRIC_INNER_PRODUCT && flat->is_trained &&
+                    flat->codes.size() == patches_ * flat->code_size,
+                where_ << ": its descriptor index is corrupt (" << (flat ? "" : "not flat codes, ")
+                       << index->ntotal << " rows of " << index->d << " values for " << patches_
+                       << " patches of " << reduction_.output_dims() << ")");
+  index.release();
+  reduced_.reset(flat);
+  reduced_bytes_ = static_cast<std::size_t>(bytes.cols);
 }
 
 }  // namespace glvl
