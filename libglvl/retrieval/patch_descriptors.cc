@@ -1,15 +1,16 @@
 #include "libglvl/retrieval/patch_descriptors.h"
 
+#include <faiss/IndexFlat.h>
 #include <faiss/IndexFlatCodes.h>
 #include <faiss/IndexPQ.h>
+#include <faiss/IndexScalarQuantizer.h>
 #include <faiss/impl/AuxIndexStructures.h>
 #include <faiss/impl/FaissException.h>
-#include <faiss/impl/io.h>
 #include <faiss/index_factory.h>
-#include <faiss/index_io.h>
 
 #include <algorithm>
 #include <numeric>
+#include <regex>
 
 #include "libglvl/util/check.h"
 
@@ -39,16 +40,35 @@ cv::Mat DecodeUnit(const CompactDescriptors& row) {
   return decoded;
 }
 
-// The FAISS index FAISS's index_factory makes from `description` for rows of `dims` values, by
-// inner product; std::invalid_argument naming the option when it cannot, or when the index does
-// not keep flat codes (whose distance computer scores any patch alone).
+// Why `description` is not an IndexOptions::descriptor_index for rows of `dims` values, or "".
+// Parsed here before FAISS sees it: index_factory takes "PQ0" to a division by zero and
+// "PQ8x40" to 2^40 centroids, unchecked.
+std::string DescriptorIndexProblem(int dims, const std::string& description) {
+  static const std::regex kProduct("PQ([0-9]{1,5})(x([0-9]{1,2}))?");
+  static const std::regex kOther("SQ4|SQ6|SQ8|SQfp16|Flat");
+  std::smatch product;
+  if (std::regex_match(description, product, kProduct)) {
+    const int m = std::stoi(product[1]);
+    const int bits = product[3].matched ? std::stoi(product[3]) : 8;
+    if (m < 1 || dims % m != 0) return GLVL_MESSAGE(m << " sub-quantizers do not divide them");
+    if (bits < 1 || bits > 12) return GLVL_MESSAGE(bits << " bits a code");
+    return "";
+  }
+  return std::regex_match(description, kOther) ? "" : "not one of those";
+}
+
+// The FAISS index made by its index_factory from `description` for rows of `dims` values, by
+// inner product; std::invalid_argument naming the option when it is not one glvl keeps.
 std::unique_ptr<faiss::IndexFlatCodes> MakeFlatCodesIndex(int dims,
                                                            const std::string& description) {
   const auto wanted = [&] {
     return GLVL_MESSAGE("IndexOptions.descriptor_index = " << description << ", must be a FAISS "
-                        "index_factory string of a flat-codes index (PQ128, SQ8, Flat) for "
-                        << dims << " values");
+                        "index_factory string for " << dims << " values: PQ<M> or PQ<M>x<bits> "
+                        "(product codes of M sub-quantizers dividing them, 1 to 12 bits, 8 "
+                        "unless given), SQ4, SQ6, SQ8, SQfp16 (a code a value) or Flat (floats)");
   };
+  const std::string problem = DescriptorIndexProblem(dims, description);
+  GLVL_CHECK_ARG(problem.empty(), wanted() << " (" << problem << ")");
   std::unique_ptr<faiss::Index> made;
   try {
     made.reset(faiss::index_factory(dims, description.c_str(), faiss::METRIC_INNER_PRODUCT));
@@ -56,10 +76,38 @@ std::unique_ptr<faiss::IndexFlatCodes> MakeFlatCodesIndex(int dims,
     GLVL_THROW_ARG(wanted() << " (FAISS: " << e.msg << ")");
   }
   auto* flat = dynamic_cast<faiss::IndexFlatCodes*>(made.get());
-  GLVL_CHECK_ARG(flat != nullptr, wanted() << " (this one is not flat codes, which score a "
-                                              "prior's patches alone)");
+  GLVL_CHECK(flat != nullptr);  // each of those keeps a code a patch
   made.release();
   return std::unique_ptr<faiss::IndexFlatCodes>(flat);
+}
+
+// What training taught an index of those kinds: PQ's centroids, SQ's ranges (Flat learns
+// nothing: null). The index file keeps these and the codes, not FAISS's own serialization,
+// whose reader allocates whatever sizes a corrupt file states.
+const std::vector<float>* TrainedValues(const faiss::IndexFlatCodes& index) {
+  if (const auto* pq = dynamic_cast<const faiss::IndexPQ*>(&index)) return &pq->pq.centroids;
+  if (const auto* sq = dynamic_cast<const faiss::IndexScalarQuantizer*>(&index)) {
+    return &sq->sq.trained;
+  }
+  GLVL_CHECK(dynamic_cast<const faiss::IndexFlat*>(&index) != nullptr);
+  return nullptr;
+}
+std::vector<float>* TrainedValues(faiss::IndexFlatCodes* index) {
+  return const_cast<std::vector<float>*>(TrainedValues(*index));
+}
+
+// How many values TrainedValues() holds once `fresh`, untrained, is trained: PQ sizes its
+// centroids when made; SQ's ranges are counted on a copy of its quantizer trained on two rows.
+std::size_t TrainedSize(const faiss::IndexFlatCodes& fresh) {
+  if (const auto* sq = dynamic_cast<const faiss::IndexScalarQuantizer*>(&fresh)) {
+    faiss::ScalarQuantizer probe = sq->sq;
+    std::vector<float> rows(2 * fresh.d, 0.f);
+    std::fill(rows.begin() + fresh.d, rows.end(), 1.f);
+    probe.train(2, rows.data());
+    return probe.trained.size();
+  }
+  const std::vector<float>* trained = TrainedValues(fresh);
+  return trained ? trained->size() : 0;
 }
 
 }  // namespace
@@ -122,6 +170,10 @@ void PatchDescriptors::Decode(const std::string& descriptor_index,
     // A region's sample is of 16,384 patches at most: FAISS asks 39 a centroid (9,984 for 8-bit
     // codes) and warns once per sub-quantizer below that.
     pq->pq.cp.min_points_per_centroid = 1;
+    // The factory's "PQ128" also orders the centroids for polysemous (Hamming) search, which
+    // glvl never does (its search is by inner product with the codes' centroids): a simulated
+    // annealing that took longer than the rest of the training at 1,000 km2.
+    pq->do_polysemous_training = false;
   }
   std::vector<std::size_t> described;
   for (std::size_t i : training) {
@@ -144,9 +196,7 @@ void PatchDescriptors::Decode(const std::string& descriptor_index,
     GLVL_THROW_ARG("IndexOptions.descriptor_index = " << descriptor_index << ": FAISS could not "
                    "train it on " << trained_on << " patches (" << e.msg << ")");
   }
-  faiss::VectorIOWriter writer;
-  faiss::write_index(index.get(), &writer);
-  reduced_bytes_ = writer.data.size();
+  descriptor_index_ = descriptor_index;
   reduced_ = std::move(index);
 }
 
@@ -176,7 +226,11 @@ cv::Mat PatchDescriptors::Whole(std::size_t i) const {
 }
 
 std::size_t PatchDescriptors::bytes() const {
-  std::size_t total = ranked_.total() * ranked_.elemSize() + reduced_bytes_;
+  std::size_t total = ranked_.total() * ranked_.elemSize();
+  if (reduced_) {
+    const std::vector<float>* trained = TrainedValues(*reduced_);
+    total += reduced_->codes.size() + (trained ? trained->size() * sizeof(float) : 0);
+  }
   for (const CompactDescriptors& row : whole_) total += row.bytes();
   return total;
 }
@@ -277,9 +331,14 @@ void PatchDescriptors::Save(BinaryWriter* out) const {
   reduction_.Save(out);
   for (std::size_t i = 0; i < patches_; ++i) Compact(i).Save(out);  // held, or as the file has it
   if (reduction_.empty()) return;
-  faiss::VectorIOWriter writer;
-  faiss::write_index(reduced_.get(), &writer);
-  out->WriteMat(cv::Mat(1, static_cast<int>(writer.data.size()), CV_8U, writer.data.data()));
+  out->WriteString(descriptor_index_);
+  const std::vector<float>* trained = TrainedValues(*reduced_);
+  out->WriteMat(trained && !trained->empty()
+                    ? cv::Mat(1, static_cast<int>(trained->size()), CV_32F,
+                              const_cast<float*>(trained->data()))
+                    : cv::Mat());
+  out->WriteMat(cv::Mat(static_cast<int>(patches_), static_cast<int>(reduced_->code_size), CV_8U,
+                        const_cast<std::uint8_t*>(reduced_->codes.data())));
 }
 
 void PatchDescriptors::Load(BinaryReader* in, const std::string& path) {
@@ -318,30 +377,35 @@ void PatchDescriptors::Load(BinaryReader* in, const std::string& path) {
     if (dims_ > 0) Decode("", {});
     return;
   }
-  const cv::Mat bytes = in->ReadMat();
-  GLVL_CHECK_IO(bytes.type() == CV_8U && bytes.rows == 1 && bytes.isContinuous(),
-                where_ << ": its descriptor index is corrupt (" << bytes.rows << " x "
-                       << bytes.cols << " of type " << bytes.type() << ", one row of bytes "
-                       << "expected)");
-  faiss::VectorIOReader reader;
-  reader.data.assign(bytes.data, bytes.data + bytes.cols);
-  std::unique_ptr<faiss::Index> index;
+  // The index made again from its kind, then given what the file says training taught it and
+  // the patches' codes, each checked against what that kind holds for this many patches.
+  descriptor_index_ = in->ReadString();
+  std::unique_ptr<faiss::IndexFlatCodes> index;
   try {
-    index.reset(faiss::read_index(&reader));
-  } catch (const faiss::FaissException& e) {
-    GLVL_THROW_IO(where_ << ": its descriptor index is corrupt (FAISS: " << e.msg << ")");
+    index = MakeFlatCodesIndex(reduction_.output_dims(), descriptor_index_);
+  } catch (const std::invalid_argument& e) {
+    GLVL_THROW_IO(where_ << ": its descriptor index is corrupt (" << e.what() << ")");
   }
-  auto* flat = dynamic_cast<faiss::IndexFlatCodes*>(index.get());
-  GLVL_CHECK_IO(flat != nullptr && flat->d == reduction_.output_dims() &&
-                    flat->ntotal == static_cast<faiss::Index::idx_t>(patches_) &&
-                    flat->metric_type == faiss::METRIC_INNER_PRODUCT && flat->is_trained &&
-                    flat->codes.size() == patches_ * flat->code_size,
-                where_ << ": its descriptor index is corrupt (" << (flat ? "" : "not flat codes, ")
-                       << index->ntotal << " rows of " << index->d << " values for " << patches_
-                       << " patches of " << reduction_.output_dims() << ")");
-  index.release();
-  reduced_.reset(flat);
-  reduced_bytes_ = static_cast<std::size_t>(bytes.cols);
+  const cv::Mat trained = in->ReadMat();
+  const std::size_t trained_size = TrainedSize(*index);
+  GLVL_CHECK_IO(trained.total() == trained_size &&
+                    (trained_size == 0 || (trained.rows == 1 && trained.type() == CV_32F)),
+                where_ << ": its descriptor index (" << descriptor_index_ << ") is corrupt ("
+                       << trained.rows << " x " << trained.cols << " trained values of type "
+                       << trained.type() << ", 1 x " << trained_size << " floats expected)");
+  const cv::Mat codes = in->ReadMat();
+  GLVL_CHECK_IO(codes.type() == CV_8U && codes.rows == static_cast<int>(patches_) &&
+                    codes.cols == static_cast<int>(index->code_size),
+                where_ << ": its descriptor index (" << descriptor_index_ << ") is corrupt ("
+                       << codes.rows << " x " << codes.cols << " codes of type " << codes.type()
+                       << ", " << patches_ << " x " << index->code_size << " bytes expected)");
+  if (std::vector<float>* values = TrainedValues(index.get())) {
+    values->assign(trained.ptr<float>(), trained.ptr<float>() + trained_size);
+  }
+  index->codes.assign(codes.data, codes.data + codes.total());
+  index->ntotal = static_cast<faiss::Index::idx_t>(patches_);
+  index->is_trained = true;
+  reduced_ = std::move(index);
 }
 
 }  // namespace glvl

@@ -43,8 +43,9 @@ class PatchDescriptors {
   // Patches a descriptor index is trained on, at most: 64 a centroid of 8-bit product codes.
   static constexpr std::size_t kTrainingPatches = 16384;
 
-  // Throws std::invalid_argument, naming index.descriptor_index, when FAISS cannot make a
-  // flat-codes index from `description` for rows of `dims` values (Finish() would).
+  // Throws std::invalid_argument, naming index.descriptor_index, when `description` is not one
+  // of the FAISS indexes glvl keeps for rows of `dims` values (Finish() would): PQ<M>[x<bits>],
+  // SQ4, SQ6, SQ8, SQfp16 or Flat, each a code a patch (faiss::IndexFlatCodes).
   static void CheckDescriptorIndex(int dims, const std::string& description);
 
   PatchDescriptors() = default;
@@ -73,7 +74,7 @@ class PatchDescriptors {
   // Patch i's whole descriptor, decoded and L2-normalised again (read from the file for a loaded
   // index).
   cv::Mat Whole(std::size_t i) const;
-  // Bytes held in memory for ranking (a FAISS index: as serialized, its codes and codebooks) and
+  // Bytes held in memory for ranking (a FAISS index: its codes and trained values) and
   // for the whole descriptors.
   std::size_t bytes() const;
 
@@ -84,10 +85,13 @@ class PatchDescriptors {
   std::vector<Candidate> Rank(const cv::Mat& query, const std::vector<int>& patches, int k) const;
 
   // Saved after the patches: the whole descriptors (each a compact row), the reduction and, with
-  // one, the FAISS index of the reduced rows (faiss::write_index's bytes). Load() checks all of
-  // it (a FAISS index that is not flat codes, or not of the reduction's length and the patches'
-  // count, is corrupt), and for a reduced index keeps the whole descriptors in the file
-  // (`path`), to be read when ranked.
+  // one, the FAISS index of the reduced rows as its kind (the index_factory string), what its
+  // training taught it (PQ's centroids, SQ's ranges) and the patches' codes: not FAISS's own
+  // serialization, whose reader allocates whatever sizes a corrupt file states. Load() checks
+  // all of it (a kind glvl does not keep, or values and codes not of the sizes that kind has for
+  // the reduction's length and the patches' count, is corrupt), makes the index again from its
+  // kind, and for a reduced index keeps the whole descriptors in the file (`path`), to be read
+  // when ranked.
   void Save(BinaryWriter* out) const;
   void Load(BinaryReader* in, const std::string& path);
 
@@ -117,7 +121,7 @@ class PatchDescriptors {
   cv::Mat ranked_;                          // without a reduction: patches x dims, CV_32F
   // With one: a row per patch, of its output_dims(), encoded (immutable once made or loaded).
   std::shared_ptr<const faiss::IndexFlatCodes> reduced_;
-  std::size_t reduced_bytes_ = 0;           // reduced_ serialized
+  std::string descriptor_index_;            // reduced_'s kind, as index_factory takes it
   std::shared_ptr<const PositionalFile> file_;  // a loaded reduced index's whole descriptors:
   std::vector<std::pair<std::uintmax_t, std::uintmax_t>> spans_;  // offset and size per patch
 };

@@ -23,7 +23,9 @@ constexpr char kMagic[] = "GLVLINDX";
 // descriptors in PatchDescriptors (compact, and reduced for a region); 4: local
 // features in FeatureCells (grid or per patch); 3: per patch, compact descriptors; 2: per patch,
 // descriptors as detected.
-constexpr std::uint32_t kFormatVersion = 8;  // 8: a region's reduced rows in a FAISS index
+// 9: a region's reduced rows in a FAISS index, saved as its kind, trained values and codes
+// (8, for a day: FAISS's own serialization, which trusts its input).
+constexpr std::uint32_t kFormatVersion = 9;
 // Shards hold feature cells alone, as they were at index format 7.
 constexpr std::uint32_t kShardFormatVersion = 7;
 constexpr char kShardMagic[] = "glvl-index-shard";

@@ -63,10 +63,11 @@ struct IndexOptions {
   int descriptor_dims = 1024;  // >= 0, below reduction_samples
   int reduction_samples = 4096;
   bool whiten = true;
-  // The FAISS index the reduced descriptors are kept and searched in: a faiss::index_factory
-  // string of a flat-codes index, by inner product. "PQ128": product quantization, 128 bytes a
-  // patch (8 values a byte), trained on up to 16,384 of the patches; "SQ8": a byte a value
-  // (1 KB a patch); "Flat": floats (4 KB). Checked when the options are read.
+  // The FAISS index the reduced descriptors are kept and searched in, by inner product: a
+  // faiss::index_factory string of one that keeps a code a patch. "PQ128": product
+  // quantization, 128 bytes a patch (8 values a byte), trained on up to 16,384 of the patches;
+  // "PQ<M>" or "PQ<M>x<bits>" likewise; "SQ8" (also SQ4, SQ6, SQfp16): a byte a value (1 KB a
+  // patch); "Flat": floats (4 KB). Checked when the options are read.
   std::string descriptor_index = "PQ128";
   // How the map's local float descriptors are kept (CompactDescriptors): "bytes", a byte per
   // value (RootSIFT loses nothing that matters, as in COLMAP), or "half", two (learned ones:

@@ -101,14 +101,20 @@ class ThumbnailRetriever : public GlobalDescriptor {
   }
 };
 
+// A region's options on the fixture's small map: 20 m patches every 10 m, 39 x 29 = 1131 of
+// them, more than the 1024 the reduction to 16 values is learned from; the reduced rows kept in
+// the FAISS index `descriptor_index`.
+void UseRegionOptions(IndexOptions* options, const std::string& descriptor_index) {
+  options->tiling = {20, 10, TileUnit::kMeters};
+  options->descriptor_dims = 16;
+  options->reduction_samples = 1024;
+  options->descriptor_index = descriptor_index;
+}
+
 TEST_CASE("PatchIndex: a region's global descriptors are reduced and ranked as reduced",
           "[retrieval]") {
   IndexFixture f;
-  // 20 m patches every 10 m: 39 x 29 = 1131 of them, more than the 1024 learned from.
-  f.options.tiling = {20, 10, TileUnit::kMeters};
-  f.options.descriptor_dims = 16;
-  f.options.reduction_samples = 1024;
-  f.options.descriptor_index = "SQ8";  // a byte a value, to bound each value below
+  UseRegionOptions(&f.options, "SQ8");  // a byte a value, to bound each value below
   const ThumbnailRetriever retriever;
   Config orb = Config::Parse("{name: orb, max_features: 50}");
   const std::unique_ptr<Detector> orb_detector = DetectorRegistry().Create(orb);
@@ -191,8 +197,7 @@ TEST_CASE("PatchIndex: a region's global descriptors are reduced and ranked as r
   ThumbnailRetriever loaded_retriever;
   const PatchIndex loaded = PatchIndex::Load(f.dir.File("reduced.idx"), f.map, f.options,
                                              &loaded_retriever, "thumbnails");
-  CHECK(loaded.descriptors().bytes() > 1131 * 16);
-  CHECK(loaded.descriptors().bytes() < 1131 * 16 + 512);
+  CHECK(loaded.descriptors().bytes() == 1131 * 16 + 2 * 16 * 4);  // the codes, each value's range
   const cv::Mat raw = retriever.Describe(f.map.Read({100, 100, 40, 40}).Gray(), {});
   const std::vector<Candidate> a = index.TopK(raw, 3), b = loaded.TopK(raw, 3);
   for (int k = 0; k < 3; ++k) CHECK((a[k].patch == b[k].patch && a[k].score == b[k].score));
@@ -223,10 +228,7 @@ TEST_CASE("PatchIndex: a region's global descriptors are reduced and ranked as r
 TEST_CASE("PatchIndex: product-quantized reduced descriptors, and bad descriptor indexes refused",
           "[retrieval]") {
   IndexFixture f;
-  f.options.tiling = {20, 10, TileUnit::kMeters};
-  f.options.descriptor_dims = 16;
-  f.options.reduction_samples = 1024;
-  f.options.descriptor_index = "PQ4";
+  UseRegionOptions(&f.options, "PQ4");
   ThumbnailRetriever retriever;
   const PatchIndex index = PatchIndex::Build(f.map, f.options, *f.detector, &retriever, "pq");
   const PatchDescriptors& descriptors = index.descriptors();
@@ -255,26 +257,54 @@ TEST_CASE("PatchIndex: product-quantized reduced descriptors, and bad descriptor
     }
   }
   CHECK(self_top5 >= 155);  // 160 of 162: 4 bytes keep most patches apart
-  // Saved and loaded: the same codes, 4 bytes a patch and the codebooks.
+  // Saved and loaded: the same codes, 4 bytes a patch, and the codebooks (4 sub-quantizers of
+  // 256 centroids of 4 values: 16 x 256 floats); the same ranking.
   index.Save(f.dir.File("pq.idx"), retriever);
   ThumbnailRetriever again;
   const PatchIndex loaded = PatchIndex::Load(f.dir.File("pq.idx"), f.map, f.options, &again, "pq");
-  CHECK(loaded.descriptors().bytes() > 1131 * 4 + 256 * 16 * 4);
-  CHECK(loaded.descriptors().bytes() < 1131 * 4 + 256 * 16 * 4 + 512);
+  CHECK(loaded.descriptors().bytes() == 1131 * 4 + 16 * 256 * 4);
   for (int i : {0, 500, 1130}) {
     CHECK(cv::norm(loaded.descriptors().Ranked(i), descriptors.Ranked(i), cv::NORM_INF) == 0);
+    const cv::Mat query = descriptors.Ranked(i);
+    const std::vector<Candidate> before = index.TopK(query, 10), after = loaded.TopK(query, 10);
+    REQUIRE(after.size() == before.size());
+    for (std::size_t c = 0; c < before.size(); ++c) {
+      CHECK(after[c].patch == before[c].patch);
+      CHECK(after[c].score == before[c].score);
+    }
   }
-  // Options FAISS cannot make, or that do not keep flat codes, are refused when read.
+  // Kinds glvl does not keep, or that FAISS's factory would take to a division by zero or 2^40
+  // centroids, are refused when the options are read, before FAISS sees them.
   for (const auto& [description, why] :
-       {std::pair<std::string, std::string>{"PQ5", "FAISS: "},
-        {"nonsense", "FAISS: "},
-        {"IVF4,Flat", "this one is not flat codes, which score a prior's patches alone"}}) {
+       {std::pair<std::string, std::string>{"PQ5", "(5 sub-quantizers do not divide them)"},
+        {"PQ0", "(0 sub-quantizers do not divide them)"},
+        {"PQ4x40", "(40 bits a code)"},
+        {"nonsense", "(not one of those)"},
+        {"IVF4,Flat", "(not one of those)"}}) {
     Config block = Config::Parse("{descriptor_dims: 16, reduction_samples: 1024, "
                                  "descriptor_index: '" + description + "'}\n", "run.yaml");
     GLVL_CHECK_THROWS(IndexOptions::FromConfig(block), std::invalid_argument,
                       "IndexOptions.descriptor_index = " + description +
-                          ", must be a FAISS index_factory string of a flat-codes index (PQ128, "
-                          "SQ8, Flat) for 16 values (" + why);
+                          ", must be a FAISS index_factory string for 16 values: PQ<M> or "
+                          "PQ<M>x<bits> (product codes of M sub-quantizers dividing them, 1 to 12 "
+                          "bits, 8 unless given), SQ4, SQ6, SQ8, SQfp16 (a code a value) or Flat "
+                          "(floats) " + why);
+  }
+  // A file whose descriptor index names another kind: refused as corrupt, by what it holds.
+  const std::string saved = test::ReadText(f.dir.File("pq.idx"));
+  const std::size_t kind = saved.rfind("PQ4");
+  REQUIRE(kind != std::string::npos);
+  for (const auto& [other, why] :
+       {std::pair<std::string, std::string>{"PQ3", "must be a FAISS index_factory string for 16 "
+                                                   "values"},
+        {"PQ8", "(PQ8) is corrupt (1131 x 4 codes of type 0, 1131 x 8 bytes expected)"},
+        {"SQ8", "(SQ8) is corrupt (1 x 4096 trained values of type 5, 1 x 32 floats expected)"}}) {
+    std::string edited = saved;
+    edited.replace(kind, 3, other);
+    test::WriteText(f.dir.File("edited.idx"), edited);
+    ThumbnailRetriever third;
+    GLVL_CHECK_THROWS(PatchIndex::Load(f.dir.File("edited.idx"), f.map, f.options, &third, "pq"),
+                      std::runtime_error, why);
   }
 }
 
