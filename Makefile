@@ -17,7 +17,7 @@ PYTHON ?= /usr/bin/python3
 DEBIAN_PACKAGES = cmake ninja-build g++ make pkg-config python3-distributed \
   libopencv-dev libeigen3-dev libceres-dev libgeographiclib-dev libgdal-dev libyaml-cpp-dev \
   libcli11-dev pybind11-dev catch2 python3-dev python3-numpy python3-pytest python3-venv \
-  libmatio-dev python3-opencv python3-yaml nlohmann-json3-dev libfaiss-dev
+  libmatio-dev python3-opencv python3-yaml nlohmann-json3-dev
 
 .PHONY: all deps configure build test sanitize fuzz demo bench train-deps train export-xfeat export-lighterglue clean
 
@@ -72,8 +72,7 @@ sanitize: deps
 # JOBS at a time. A finding fails the run and is kept in build-fuzz/fuzz-findings.
 FUZZ_BUILD ?= build-fuzz
 FUZZ_SECONDS ?= 60
-# libomp: the OpenMP that FAISS (PatchDescriptors) links, for clang.
-FUZZ_DEBIAN_PACKAGES = clang-14 libclang-rt-14-dev libomp-14-dev
+FUZZ_DEBIAN_PACKAGES = clang-14 libclang-rt-14-dev
 FUZZ_FLAGS = -fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer \
   -fno-sanitize-recover=undefined
 fuzz: deps

@@ -6,10 +6,6 @@ find_package(Ceres 2 REQUIRED)
 find_package(GDAL REQUIRED CONFIG)  # its version file accepts only exact minor versions
 find_package(yaml-cpp 0.6 REQUIRED)
 find_package(LAPACK REQUIRED)  # DescriptorReduction's eigensolver (Debian: via libceres-dev's ATLAS)
-# A region's reduced global descriptors (PatchDescriptors). Debian's libfaiss-dev is a static
-# library whose link interface names OpenMP::OpenMP_CXX without finding it: found here first.
-find_package(OpenMP REQUIRED COMPONENTS CXX)
-find_package(faiss 1.7 REQUIRED CONFIG)
 
 # GeographicLib ships a find module, not a package config, under /usr/share/cmake/geographiclib.
 if(NOT TARGET glvl_GeographicLib)

@@ -65,6 +65,41 @@ void CompactDescriptors::DecodeRow(int row, cv::Mat out) const {
   for (int c = 0; c < codes_.cols; ++c) values[c] = low + step * codes[c];
 }
 
+CompactDescriptors::Query CompactDescriptors::Prepare(const float* query) const {
+  GLVL_CHECK(norm_ == DescriptorNorm::kL2 && precision_ == DescriptorPrecision::kBytes);
+  const int cols = codes_.cols;
+  Query prepared;
+  prepared.values.assign(cols, 0);
+  float largest = 0;
+  double sum = 0;
+  for (int c = 0; c < cols; ++c) {
+    largest = std::max(largest, std::abs(query[c]));
+    sum += query[c];
+  }
+  prepared.sum = static_cast<float>(sum);
+  if (largest == 0) return prepared;
+  const double levels =
+      std::min(32767.0, std::floor(2147483647.0 / (255.0 * std::max(cols, 1))));
+  prepared.step = static_cast<float>(largest / levels);
+  for (int c = 0; c < cols; ++c) {
+    prepared.values[c] = static_cast<std::int16_t>(std::lround(query[c] / prepared.step));
+  }
+  return prepared;
+}
+
+float CompactDescriptors::Dot(int row, const Query& query) const {
+  GLVL_CHECK(norm_ == DescriptorNorm::kL2 && precision_ == DescriptorPrecision::kBytes &&
+             row >= 0 && row < codes_.rows &&
+             static_cast<int>(query.values.size()) == codes_.cols);
+  const uchar* codes = codes_.ptr<uchar>(row);
+  const std::int16_t* values = query.values.data();
+  // A plain integer sum, which the compiler vectorises (pmaddwd); Prepare() bounds it.
+  std::int32_t dot = 0;
+  for (int c = 0; c < codes_.cols; ++c) dot += static_cast<std::int16_t>(codes[c]) * values[c];
+  return ranges_.at<float>(row, 0) * query.sum +
+         ranges_.at<float>(row, 1) * (static_cast<float>(dot) * query.step);
+}
+
 cv::Mat CompactDescriptors::Decode() const {
   cv::Mat decoded(codes_.rows, codes_.cols, DescriptorType(norm_));
   if (precision_ == DescriptorPrecision::kHalf) {
@@ -73,6 +108,20 @@ cv::Mat CompactDescriptors::Decode() const {
   }
   for (int r = 0; r < codes_.rows; ++r) DecodeRow(r, decoded.row(r));
   return decoded;
+}
+
+void CompactDescriptors::Append(const CompactDescriptors& more) {
+  if (more.rows() == 0) return;
+  if (rows() == 0) {
+    norm_ = more.norm_;
+    precision_ = more.precision_;
+    codes_ = more.codes_.clone();  // a copy: push_back below must never write into `more`
+    ranges_ = more.ranges_.clone();
+    return;
+  }
+  GLVL_CHECK(more.cols() == cols() && more.norm_ == norm_ && more.precision_ == precision_);
+  codes_.push_back(more.codes_);
+  if (!ranges_.empty() || !more.ranges_.empty()) ranges_.push_back(more.ranges_);
 }
 
 void CompactDescriptors::Save(BinaryWriter* out) const {

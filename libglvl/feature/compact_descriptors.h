@@ -49,6 +49,25 @@ class CompactDescriptors {
   void DecodeRow(int row, cv::Mat out) const;
   // Every row, decoded: rows() x cols() of DescriptorType(norm()).
   cv::Mat Decode() const;
+  // A float query (cols() values) prepared for Dot() against kL2 rows in bytes: its values
+  // rounded to integers of one step, as many levels as a row's integer sum allows without
+  // overflow (2^31 / (255 x cols()), at most 32,767: 8,224 for 1,024 values), and its sum.
+  struct Query {
+    std::vector<std::int16_t> values;
+    float step = 0;  // a query value is about values[i] * step, within step / 2
+    float sum = 0;   // of the query as given
+  };
+  Query Prepare(const float* query) const;
+  // kL2 in bytes: the dot product of row `row`, decoded, with a prepared query, without decoding
+  // it: low * sum + range step * (codes . values) * query step, the inner product in integers
+  // (2.4 times faster than in floats on SSE2; on a region's 1,024 values within about 1e-4 of
+  // the float product). This is how a region's index scores its reduced global descriptors
+  // (PatchDescriptors::Rank).
+  float Dot(int row, const Query& query) const;
+
+  // `more`'s rows after these (the same cols(), norm() and precision(), or this one empty).
+  void Append(const CompactDescriptors& more);
+
   // The codes and, for kL2 in bytes, the ranges (otherwise none), as two matrices.
   void Save(BinaryWriter* out) const;
   // Reads what Save() wrote for `norm`, in either precision (the codes' type says which); throws

@@ -4,4 +4,4 @@ glvl_add_library(retrieval
   HEADERS descriptor_reduction.h feature_cells.h global_descriptor.h index_geometry.h
     patch_descriptors.h patch_index.h vlad.h
   PUBLIC_DEPS glvl_feature glvl_georef glvl_util opencv_core
-  PRIVATE_DEPS opencv_imgproc LAPACK::LAPACK faiss)
+  PRIVATE_DEPS opencv_imgproc LAPACK::LAPACK)

@@ -23,11 +23,7 @@ constexpr char kMagic[] = "GLVLINDX";
 // descriptors in PatchDescriptors (compact, and reduced for a region); 4: local
 // features in FeatureCells (grid or per patch); 3: per patch, compact descriptors; 2: per patch,
 // descriptors as detected.
-// 9: a region's reduced rows in a FAISS index, saved as its kind, trained values and codes
-// (8, for a day: FAISS's own serialization, which trusts its input).
-constexpr std::uint32_t kFormatVersion = 9;
-// Shards hold feature cells alone, as they were at index format 7.
-constexpr std::uint32_t kShardFormatVersion = 7;
+constexpr std::uint32_t kFormatVersion = 7;
 constexpr char kShardMagic[] = "glvl-index-shard";
 
 // The feature cells of a detector of context `context_px` (Detector::ContextPx()) on `map` cut
@@ -122,12 +118,16 @@ std::vector<Features> TrainingFeatures(const FeatureCells& cells, std::size_t ma
 }
 
 // The reduction of an index's global descriptors (IndexOptions::descriptor_dims), learned from
-// the whole descriptors of IndexOptions::reduction_samples of the patches `with_data`, evenly
+// the whole descriptors of IndexOptions::reduction_samples of the patches with data, evenly
 // spread; none (empty) when it is off, the patches are too few, or the descriptors are no longer
 // than descriptor_dims.
 DescriptorReduction LearnReduction(const IndexOptions& options,
-                                   const std::vector<std::size_t>& with_data,
+                                   const std::vector<PatchIndex::Entry>& entries,
                                    const PatchDescriptors& descriptors) {
+  std::vector<std::size_t> with_data;
+  for (std::size_t i = 0; i < entries.size(); ++i) {
+    if (!entries[i].empty) with_data.push_back(i);
+  }
   const std::size_t samples = options.reduction_samples;
   if (options.descriptor_dims == 0 || with_data.size() < samples ||
       descriptors.dims() <= options.descriptor_dims) {
@@ -157,14 +157,6 @@ bool IndexOptions::IsValid(std::string* error) const {
                "IndexOptions.descriptor_dims", descriptor_dims,
                ">= 0 (0: never reduced) and below reduction_samples ("
                    << reduction_samples << ", the descriptors it is learned from)");
-  if (descriptor_dims > 0) {
-    try {
-      PatchDescriptors::CheckDescriptorIndex(descriptor_dims, descriptor_index);
-    } catch (const std::invalid_argument& e) {
-      if (error) *error = e.what();
-      return false;
-    }
-  }
   return true;
 }
 
@@ -179,7 +171,6 @@ void Bind(Config& block, IndexOptions* o) {
   block.Read("descriptor_dims", &o->descriptor_dims);
   block.Read("reduction_samples", &o->reduction_samples);
   block.Read("whiten", &o->whiten);
-  block.Read("descriptor_index", &o->descriptor_index);
   ReadEnum(block, "local_descriptors", &o->local_descriptors, kDescriptorPrecisionNames);
   block.Read("build_memory_mb", &o->build_memory_mb);
 }
@@ -289,7 +280,7 @@ std::string PatchIndex::Signature(const GeoMap& map, const IndexOptions& options
   out << "upsample: " << options.upsample << "\n";
   out << "seed: " << options.seed << "\n";
   out << "descriptor_dims: " << options.descriptor_dims << " from " << options.reduction_samples
-      << " whiten: " << options.whiten << " index: " << options.descriptor_index << "\n";
+      << " whiten: " << options.whiten << "\n";
   out << "feature_context_px: " << feature_context_px << "\n";
   out << "local_descriptors: " << NameOf(options.local_descriptors, kDescriptorPrecisionNames)
       << "\n";
@@ -371,14 +362,8 @@ void PatchIndex::Finish(const GeoMap& map, const IndexOptions& options,
   }
   if (!described) DescribePatches(map, *retriever, progress);
   // The descriptors are kept whole (compact) as they came; a region's are then reduced
-  // (IndexOptions::descriptor_dims) by a reduction learned from a sample of them, and encoded
-  // by a FAISS index (IndexOptions::descriptor_index) trained on a larger one.
-  std::vector<std::size_t> with_data;
-  for (std::size_t i = 0; i < entries_.size(); ++i) {
-    if (!entries_[i].empty) with_data.push_back(i);
-  }
-  descriptors_.Finish(LearnReduction(options, with_data, descriptors_), options.descriptor_index,
-                      EvenlySpread(with_data, PatchDescriptors::kTrainingPatches));
+  // (IndexOptions::descriptor_dims) by a reduction learned from a sample of them.
+  descriptors_.Finish(LearnReduction(options, entries_, descriptors_));
 }
 
 std::pair<std::size_t, std::size_t> PatchIndex::ShardCells(std::size_t cells, int shard,
@@ -403,7 +388,7 @@ void PatchIndex::BuildShard(const GeoMap& map, const IndexOptions& options,
               });
   BinaryWriter out(path);
   out.WriteString(kShardMagic);
-  out.WriteU32(kShardFormatVersion);
+  out.WriteU32(kFormatVersion);
   out.WriteString(signature);
   out.WriteI32(shard);
   out.WriteI32(count);
@@ -428,9 +413,9 @@ PatchIndex PatchIndex::Merge(const GeoMap& map, const IndexOptions& options,
     BinaryReader in(path);
     GLVL_CHECK_IO(in.ReadString() == kShardMagic, "'" << path << "' is not a glvl index shard");
     const std::uint32_t version = in.ReadU32();
-    GLVL_CHECK_IO(version == kShardFormatVersion, "shard '" << path << "' has format version "
+    GLVL_CHECK_IO(version == kFormatVersion, "shard '" << path << "' has format version "
                                                        << version << ", this glvl reads "
-                                                       << kShardFormatVersion << "; build it again");
+                                                       << kFormatVersion << "; build it again");
     const std::string shard_signature = in.ReadString();
     GLVL_CHECK_ARG(shard_signature == signature,
                    "shard '" << path << "' was built for another map or configuration: "

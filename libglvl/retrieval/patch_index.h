@@ -53,8 +53,8 @@ struct IndexOptions {
   // A region's global descriptors reduced (DescriptorReduction): with at least
   // `reduction_samples` patches with data and descriptors longer than `descriptor_dims`, each is
   // projected onto that many principal components, learned from `reduction_samples` patches'
-  // descriptors, whitened when `whiten`, and encoded by a FAISS index (`descriptor_index`). VLAD
-  // over SIFT is 8192 floats a patch (32 KB: 6 GB at 1000 km2, all of it read per frame). A smaller index
+  // descriptors, whitened when `whiten`, and kept a byte per value. VLAD over SIFT is 8192 floats
+  // a patch (32 KB: 6 GB at 1000 km2, all of it read per frame); 1024 is 1 KB. A smaller index
   // keeps its descriptors whole. 0: never reduced. Chosen on the 1,000 km2 benchmark row (1,936
   // mirrored copies of one map, PatchDescriptors): 1024 whitened components learned from 4096
   // patches put the right patch in the top 5 for 18 to 20 of its 20 frames (every one of them
@@ -63,12 +63,6 @@ struct IndexOptions {
   int descriptor_dims = 1024;  // >= 0, below reduction_samples
   int reduction_samples = 4096;
   bool whiten = true;
-  // The FAISS index the reduced descriptors are kept and searched in, by inner product: a
-  // faiss::index_factory string of one that keeps a code a patch. "PQ128": product
-  // quantization, 128 bytes a patch (8 values a byte), trained on up to 16,384 of the patches;
-  // "PQ<M>" or "PQ<M>x<bits>" likewise; "SQ8" (also SQ4, SQ6, SQfp16): a byte a value (1 KB a
-  // patch); "Flat": floats (4 KB). Checked when the options are read.
-  std::string descriptor_index = "PQ128";
   // How the map's local float descriptors are kept (CompactDescriptors): "bytes", a byte per
   // value (RootSIFT loses nothing that matters, as in COLMAP), or "half", two (learned ones:
   // XFeat's lost fits as bytes; the XFeat presets set it). Binary descriptors stay as they are.

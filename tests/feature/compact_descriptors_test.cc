@@ -42,6 +42,36 @@ TEST_CASE("CompactDescriptors: float rows within half a step, binary rows exact"
                     "L2 descriptors must be of type 5, got 0");
 }
 
+// The rows' products with a query, as a region's index scores its reduced global descriptors:
+// those of the decoded rows, within the query's rounding; and with the largest codes and query
+// values, no overflow.
+TEST_CASE("CompactDescriptors: a prepared query's products, as the decoded rows'", "[feature]") {
+  cv::Mat rows(40, 1024, CV_32F), query(1, 1024, CV_32F);
+  cv::randu(rows, -0.1, 0.1);
+  cv::randn(query, 0, 0.03);
+  const CompactDescriptors compact(rows, DescriptorNorm::kL2);
+  const CompactDescriptors::Query prepared = compact.Prepare(query.ptr<float>());
+  double largest = 0;
+  cv::minMaxLoc(cv::abs(query), nullptr, &largest);
+  CHECK(prepared.step == Approx(largest / 8224));  // 2^31 / (255 x 1,024) levels
+  CHECK(prepared.sum == Approx(cv::sum(query)[0]));
+  const cv::Mat decoded = compact.Decode();
+  for (int r = 0; r < rows.rows; ++r) {
+    const double want = decoded.row(r).dot(query);
+    // Each query value within half a step; each decoded value at most 0.1 + its range's step.
+    REQUIRE(compact.Dot(r, prepared) == Approx(want).margin(1024 * 0.11 * prepared.step / 2));
+  }
+  // Codes of 255 everywhere against the largest query values: 1,024 x 255 x 8,224 fits.
+  cv::Mat high(1, 1024, CV_32F, cv::Scalar(1));
+  high.at<float>(0) = 0;  // the row's range: codes 255 but for this one
+  const cv::Mat ones(1, 1024, CV_32F, cv::Scalar(1));
+  const CompactDescriptors top(high, DescriptorNorm::kL2);
+  CHECK(top.Dot(0, top.Prepare(ones.ptr<float>())) == Approx(1023).epsilon(1e-5));
+  // An all-zero query scores every row 0.
+  const cv::Mat zeros = cv::Mat::zeros(1, 1024, CV_32F);
+  CHECK(compact.Dot(5, compact.Prepare(zeros.ptr<float>())) == 0);
+}
+
 TEST_CASE("CompactDescriptors: save and load round trip exactly; damage is refused", "[feature]") {
   test::TempDir dir;
   cv::Mat floats(10, 64, CV_32F);
@@ -96,6 +126,12 @@ TEST_CASE("CompactDescriptors: half floats within 2^-11 of each value, saved exa
   cv::Mat row(1, 64, CV_32F);
   half.DecodeRow(5, row);
   CHECK(cv::norm(row, decoded.row(5), cv::NORM_INF) == 0);
+  // Appended to an empty store, and to itself.
+  CompactDescriptors all;
+  all.Append(half);
+  all.Append(half);
+  CHECK(all.rows() == 80);
+  CHECK(cv::norm(all.Decode().rowRange(40, 80), decoded, cv::NORM_INF) == 0);
   {
     BinaryWriter out(dir.File("h.bin"));
     half.Save(&out);

@@ -101,20 +101,13 @@ class ThumbnailRetriever : public GlobalDescriptor {
   }
 };
 
-// A region's options on the fixture's small map: 20 m patches every 10 m, 39 x 29 = 1131 of
-// them, more than the 1024 the reduction to 16 values is learned from; the reduced rows kept in
-// the FAISS index `descriptor_index`.
-void UseRegionOptions(IndexOptions* options, const std::string& descriptor_index) {
-  options->tiling = {20, 10, TileUnit::kMeters};
-  options->descriptor_dims = 16;
-  options->reduction_samples = 1024;
-  options->descriptor_index = descriptor_index;
-}
-
 TEST_CASE("PatchIndex: a region's global descriptors are reduced and ranked as reduced",
           "[retrieval]") {
   IndexFixture f;
-  UseRegionOptions(&f.options, "SQ8");  // a byte a value, to bound each value below
+  // 20 m patches every 10 m: 39 x 29 = 1131 of them, more than the 1024 learned from.
+  f.options.tiling = {20, 10, TileUnit::kMeters};
+  f.options.descriptor_dims = 16;
+  f.options.reduction_samples = 1024;
   const ThumbnailRetriever retriever;
   Config orb = Config::Parse("{name: orb, max_features: 50}");
   const std::unique_ptr<Detector> orb_detector = DetectorRegistry().Create(orb);
@@ -142,16 +135,16 @@ TEST_CASE("PatchIndex: a region's global descriptors are reduced and ranked as r
     const PatchIndex::Entry& entry = index.entries()[i];
     const cv::Mat ranked = descriptors.Ranked(i);
     REQUIRE(ranked.cols == 16);
-    // The reduction of its whole descriptor, as FAISS's 8-bit scalar quantizer keeps it: within
-    // 1/510 of each value's range over the patches it was trained on (at most 2 for unit rows).
-    // Zero for a patch whose thumbnail is flat (a zero row stays zero).
+    // The reduction of its whole descriptor, kept compact: within 1/510 of the row's range (at
+    // most 2 for unit rows). Zero for a patch whose thumbnail is flat (a zero row stays zero).
     const cv::Mat exact = descriptors.reduction().Apply(descriptors.Whole(i));
     REQUIRE(cv::norm(ranked, exact, cv::NORM_INF) <= 2.0 / 510 + 1e-6);
     const bool flat = cv::countNonZero(descriptors.Whole(i)) == 0;
     REQUIRE(cv::norm(exact) == Approx(flat ? 0 : 1).margin(1e-5));
+    if (flat) REQUIRE(cv::norm(ranked) == 0);
     flats += flat;
-    // The same reduction and descriptor index learned either way (codes may differ by a step
-    // where a value falls on a rounding boundary).
+    // The same reduction learned either way (codes may differ by a step where a value falls on
+    // a rounding boundary).
     REQUIRE(cv::norm(ranked, indexes[1].descriptors().Ranked(i), cv::NORM_INF) <= 2.0 / 255);
     // A frame's descriptor, as the retriever gives it: its shortlist by the reduced descriptors,
     // ranked by the whole ones.
@@ -162,12 +155,13 @@ TEST_CASE("PatchIndex: a region's global descriptors are reduced and ranked as r
     REQUIRE(top.size() == 5);
     for (int k = 0; k < 5; ++k) REQUIRE(top[k].score == Approx(whole_score(top[k].patch, raw)));
     self_first += top[0].patch == i;
-    // A patch's own reduced descriptor ranks by the reduced ones alone: FAISS's scores, those
-    // of the rows it reconstructs.
+    // A patch's own reduced descriptor ranks by the reduced ones alone.
+    // The compact rows are scored without decoding them, as decoded but for the query's
+    // rounding (CompactDescriptors::Prepare).
     const std::vector<Candidate> reduced = index.TopK(ranked, 5);
     REQUIRE(reduced.size() == 5);
     for (const Candidate& c : reduced) {
-      REQUIRE(c.score == Approx(descriptors.Ranked(c.patch).dot(ranked)).margin(1e-5));
+      REQUIRE(c.score == Approx(descriptors.Ranked(c.patch).dot(ranked)).margin(1e-4));
     }
     if (i % 50 == 0) {
       // The shortlist misses nothing: the best by the whole descriptors over every patch.
@@ -191,13 +185,12 @@ TEST_CASE("PatchIndex: a region's global descriptors are reduced and ranked as r
   CHECK(exact_top == 23);  // of 23
   GLVL_CHECK_THROWS(index.TopK(cv::Mat::zeros(1, 32, CV_32F), 5), std::invalid_argument,
                     "global descriptor of 32 values, the index has 64 (reduced to 16)");
-  // Saved and loaded with its reduction; the whole descriptors are read from the file. In
-  // memory, the FAISS index alone: its codes (a byte a value) and a little more (its ranges).
+  // Saved and loaded with its reduction; the whole descriptors are read from the file.
   index.Save(f.dir.File("reduced.idx"), retriever);
   ThumbnailRetriever loaded_retriever;
   const PatchIndex loaded = PatchIndex::Load(f.dir.File("reduced.idx"), f.map, f.options,
                                              &loaded_retriever, "thumbnails");
-  CHECK(loaded.descriptors().bytes() == 1131 * 16 + 2 * 16 * 4);  // the codes, each value's range
+  CHECK(loaded.descriptors().bytes() == 1131 * (16 + 2 * sizeof(float)));  // codes and range
   const cv::Mat raw = retriever.Describe(f.map.Read({100, 100, 40, 40}).Gray(), {});
   const std::vector<Candidate> a = index.TopK(raw, 3), b = loaded.TopK(raw, 3);
   for (int k = 0; k < 3; ++k) CHECK((a[k].patch == b[k].patch && a[k].score == b[k].score));
@@ -221,92 +214,6 @@ TEST_CASE("PatchIndex: a region's global descriptors are reduced and ranked as r
   }
 }
 
-
-// The region default's kind of descriptor index, product codes, on the same map: 4 bytes a patch
-// (4 values a byte). A frame's shortlist comes from FAISS's search over every patch, a prior's
-// from its distance computer over the allowed ones alone: the same scores either way.
-TEST_CASE("PatchIndex: product-quantized reduced descriptors, and bad descriptor indexes refused",
-          "[retrieval]") {
-  IndexFixture f;
-  UseRegionOptions(&f.options, "PQ4");
-  ThumbnailRetriever retriever;
-  const PatchIndex index = PatchIndex::Build(f.map, f.options, *f.detector, &retriever, "pq");
-  const PatchDescriptors& descriptors = index.descriptors();
-  REQUIRE(descriptors.reduction().output_dims() == 16);
-  std::vector<char> allowed(index.entries().size(), 0);
-  for (std::size_t i = 0; i < allowed.size(); i += 10) allowed[i] = 1;
-  int self_top5 = 0;
-  for (std::size_t i = 0; i < index.entries().size(); i += 7) {
-    const cv::Mat ranked = descriptors.Ranked(i);
-    const std::vector<Candidate> all = index.TopK(ranked, 0);
-    REQUIRE(all.size() == index.entries().size());
-    for (std::size_t c = 0; c < all.size(); ++c) {
-      REQUIRE(all[c].score == Approx(descriptors.Ranked(all[c].patch).dot(ranked)).margin(1e-5));
-      if (c > 0) REQUIRE(all[c].score <= all[c - 1].score);
-    }
-    for (int c = 0; c < 5; ++c) self_top5 += all[c].patch == static_cast<int>(i);
-    // A prior's patches alone, scored as the search scored them, in its order.
-    const std::vector<Candidate> prior = index.TopK(ranked, 0, allowed);
-    std::vector<Candidate> expected;
-    for (const Candidate& c : all) {
-      if (allowed[c.patch]) expected.push_back(c);
-    }
-    REQUIRE(prior.size() == expected.size());
-    for (std::size_t c = 0; c < prior.size(); ++c) {
-      REQUIRE(prior[c].score == Approx(expected[c].score).margin(1e-6));
-    }
-  }
-  CHECK(self_top5 >= 155);  // 160 of 162: 4 bytes keep most patches apart
-  // Saved and loaded: the same codes, 4 bytes a patch, and the codebooks (4 sub-quantizers of
-  // 256 centroids of 4 values: 16 x 256 floats); the same ranking.
-  index.Save(f.dir.File("pq.idx"), retriever);
-  ThumbnailRetriever again;
-  const PatchIndex loaded = PatchIndex::Load(f.dir.File("pq.idx"), f.map, f.options, &again, "pq");
-  CHECK(loaded.descriptors().bytes() == 1131 * 4 + 16 * 256 * 4);
-  for (int i : {0, 500, 1130}) {
-    CHECK(cv::norm(loaded.descriptors().Ranked(i), descriptors.Ranked(i), cv::NORM_INF) == 0);
-    const cv::Mat query = descriptors.Ranked(i);
-    const std::vector<Candidate> before = index.TopK(query, 10), after = loaded.TopK(query, 10);
-    REQUIRE(after.size() == before.size());
-    for (std::size_t c = 0; c < before.size(); ++c) {
-      CHECK(after[c].patch == before[c].patch);
-      CHECK(after[c].score == before[c].score);
-    }
-  }
-  // Kinds glvl does not keep, or that FAISS's factory would take to a division by zero or 2^40
-  // centroids, are refused when the options are read, before FAISS sees them.
-  for (const auto& [description, why] :
-       {std::pair<std::string, std::string>{"PQ5", "(5 sub-quantizers do not divide them)"},
-        {"PQ0", "(0 sub-quantizers do not divide them)"},
-        {"PQ4x40", "(40 bits a code)"},
-        {"nonsense", "(not one of those)"},
-        {"IVF4,Flat", "(not one of those)"}}) {
-    Config block = Config::Parse("{descriptor_dims: 16, reduction_samples: 1024, "
-                                 "descriptor_index: '" + description + "'}\n", "run.yaml");
-    GLVL_CHECK_THROWS(IndexOptions::FromConfig(block), std::invalid_argument,
-                      "IndexOptions.descriptor_index = " + description +
-                          ", must be a FAISS index_factory string for 16 values: PQ<M> or "
-                          "PQ<M>x<bits> (product codes of M sub-quantizers dividing them, 1 to 12 "
-                          "bits, 8 unless given), SQ4, SQ6, SQ8, SQfp16 (a code a value) or Flat "
-                          "(floats) " + why);
-  }
-  // A file whose descriptor index names another kind: refused as corrupt, by what it holds.
-  const std::string saved = test::ReadText(f.dir.File("pq.idx"));
-  const std::size_t kind = saved.rfind("PQ4");
-  REQUIRE(kind != std::string::npos);
-  for (const auto& [other, why] :
-       {std::pair<std::string, std::string>{"PQ3", "must be a FAISS index_factory string for 16 "
-                                                   "values"},
-        {"PQ8", "(PQ8) is corrupt (1131 x 4 codes of type 0, 1131 x 8 bytes expected)"},
-        {"SQ8", "(SQ8) is corrupt (1 x 4096 trained values of type 5, 1 x 32 floats expected)"}}) {
-    std::string edited = saved;
-    edited.replace(kind, 3, other);
-    test::WriteText(f.dir.File("edited.idx"), edited);
-    ThumbnailRetriever third;
-    GLVL_CHECK_THROWS(PatchIndex::Load(f.dir.File("edited.idx"), f.map, f.options, &third, "pq"),
-                      std::runtime_error, why);
-  }
-}
 
 TEST_CASE("PatchIndex: the empty blocks of a sparse map are not read", "[retrieval]") {
   // 8192 x 8192 px (16 km2 at 0.5 m/px), data in one 256 px block: 256 patches of 512 px, of
