@@ -3,7 +3,8 @@
 #    a bounded time from its committed corpus;
 #  - otherwise, in the test build: the same target with replay_main.cc, one CTest test
 #    fuzz/<target> that replays the committed corpus (and so under `make sanitize`).
-set(GLVL_FUZZ_TARGETS config camera meta_csv truth_csv tiles_csv image_meta index dnn_sidecar)
+# One line: tests/fuzz/run_fuzzers.sh reads the list from it.
+set(GLVL_FUZZ_TARGETS config camera meta_csv truth_csv tiles_csv image_meta index reduced_index dnn_sidecar)
 set(GLVL_FUZZ_DEPS_config glvl::localization glvl::tracking glvl::plugins)
 set(GLVL_FUZZ_DEPS_camera glvl::camera)
 set(GLVL_FUZZ_DEPS_meta_csv glvl::camera)
@@ -11,6 +12,7 @@ set(GLVL_FUZZ_DEPS_truth_csv glvl::localization)
 set(GLVL_FUZZ_DEPS_tiles_csv glvl::georef opencv_imgcodecs)
 set(GLVL_FUZZ_DEPS_image_meta glvl::camera)
 set(GLVL_FUZZ_DEPS_index glvl::retrieval glvl::testing glvl::plugins)
+set(GLVL_FUZZ_DEPS_reduced_index ${GLVL_FUZZ_DEPS_index})
 set(GLVL_FUZZ_DEPS_dnn_sidecar glvl::dnn)
 
 add_library(glvl_fuzz_util STATIC fuzz_util.cc)
