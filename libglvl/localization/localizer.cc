@@ -303,9 +303,12 @@ std::vector<Candidate> Localizer::Retrieve(const cv::Mat& image, const FrameInpu
                                            int k) const {
   const FrameSetup setup = impl_->Setup(image, frame);
   if (!setup.failure.empty()) return {};
-  return setup.level->index.TopK(
-      impl_->Prepare(setup, setup.resizes.front(), setup.rotations.front()).descriptor, k,
-      setup.allowed);
+  return setup.level->index.TopK(impl_->Query(setup), k, setup.allowed);
+}
+
+cv::Mat Localizer::Describe(const cv::Mat& image, const FrameInput& frame) const {
+  const FrameSetup setup = impl_->Setup(image, frame);
+  return setup.failure.empty() ? impl_->Query(setup) : cv::Mat();
 }
 
 }  // namespace glvl

@@ -218,6 +218,10 @@ class Localizer {
   // hypothesis), best first; empty for a frame Localize() would reject before matching. For
   // measuring retrieval recall.
   std::vector<Candidate> Retrieve(const cv::Mat& image, const FrameInput& frame, int k) const;
+  // The frame's global descriptor, as Retrieve() ranks the patches by it (at its first scale
+  // hypothesis); empty where Retrieve() returns none. For studying retrieval offline
+  // (glvl-bench --dump-retrieval).
+  cv::Mat Describe(const cv::Mat& image, const FrameInput& frame) const;
 
   const GeoMap& map() const;
   // The patch index, and its fine level when the index options have one (else null).

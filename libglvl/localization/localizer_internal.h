@@ -154,13 +154,17 @@ struct Localizer::Impl {
 
   explicit Impl(const GeoMap& map_in) : map(map_in) {}
 
-
   FrameSetup Setup(const cv::Mat& image, const FrameInput& frame) const;
   // The frame at `resize`, turned by `rotation_deg` for what is not rotation invariant. With
   // `same_scale`, a frame prepared at the same resize, its scaled image (and a rotation-invariant
   // detector's features) are taken from it rather than computed again.
   PreparedFrame Prepare(const FrameSetup& setup, double resize, double rotation_deg,
                         const PreparedFrame* same_scale = nullptr) const;
+  // The retrieval query: the frame's global descriptor at its first scale hypothesis and rotation
+  // (Localizer::Retrieve and Describe).
+  cv::Mat Query(const FrameSetup& setup) const {
+    return Prepare(setup, setup.resizes.front(), setup.rotations.front()).descriptor;
+  }
   // The frame against one candidate patch with `with` (its features from `patches`, a cache of
   // the frame's level): matches, robust homography and the plausibility checks (scale against
   // altitude, heading against the prior). With `max_features` > 0, only that many of each side's

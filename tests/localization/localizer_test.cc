@@ -152,6 +152,25 @@ TEST_CASE("Localizer: sigma_m adds the map's accuracy; a fit below min_confidenc
   CHECK_FALSE(blank.rejected);
 }
 
+TEST_CASE("Localizer: Describe() is the query Retrieve() ranks the patches by", "[localization]") {
+  Scene scene;
+  const cv::Mat frame = scene.View();
+  const cv::Mat query = scene.localizer.Describe(frame, Scene::Frame(0.2));
+  REQUIRE_FALSE(query.empty());
+  CHECK(query.cols == scene.localizer.index().descriptors().dims());
+  const std::vector<Candidate> ranked = scene.localizer.index().TopK(query, 0);
+  const std::vector<Candidate> retrieved = scene.localizer.Retrieve(frame, Scene::Frame(0.2), 0);
+  REQUIRE(ranked.size() == retrieved.size());
+  REQUIRE(ranked.size() > 1);
+  for (std::size_t i = 0; i < ranked.size(); ++i) {
+    CHECK(ranked[i].patch == retrieved[i].patch);
+    CHECK(ranked[i].score == retrieved[i].score);
+  }
+  // A frame Retrieve() ranks nothing for (an empty image) has no query.
+  CHECK(scene.localizer.Describe(cv::Mat(), Scene::Frame(0.2)).empty());
+  CHECK(scene.localizer.Retrieve(cv::Mat(), Scene::Frame(0.2), 0).empty());
+}
+
 TEST_CASE("Localizer: a position prior limits the search; a fit outside it is rejected",
           "[localization]") {
   Scene scene;
