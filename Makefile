@@ -19,7 +19,8 @@ DEBIAN_PACKAGES = cmake ninja-build g++ make pkg-config python3-distributed \
   libcli11-dev pybind11-dev catch2 python3-dev python3-numpy python3-pytest python3-venv \
   libmatio-dev python3-opencv python3-yaml nlohmann-json3-dev
 
-.PHONY: all deps configure build test sanitize fuzz demo bench train-deps train export-xfeat export-lighterglue clean
+.PHONY: all deps configure build test sanitize fuzz demo bench retrieval-study train-deps train \
+  export-xfeat export-lighterglue clean
 
 all: build
 
@@ -100,6 +101,18 @@ demo: build
 BENCH_ARGS ?=
 bench: build
 	$(BUILD)/bench/glvl-bench $(BENCH_ARGS)
+
+# The FAISS study of a row's retrieval (bench/README.md, "Region: why the reduced rows are scanned
+# exactly"): glvl-bench dumps the row's retrieval stage (--dump-retrieval), then
+# bench/retrieval_study.py ranks it with FAISS's indexes (Debian's python3-faiss). STUDY_ROW names
+# the row: the region's by default, whose map and index take about 40 min to write the first time.
+STUDY_ROW ?= scale-1936x:sift
+STUDY_DIR ?= $(BUILD)/retrieval-dump
+retrieval-study: build
+	$(call install-debian,python3-faiss)
+	$(BUILD)/bench/glvl-bench --region --only '$(STUDY_ROW)$$' --dump-retrieval $(STUDY_DIR) \
+	  --results $(STUDY_DIR)/results
+	$(PYTHON) bench/retrieval_study.py $(STUDY_DIR)/$(subst :,-,$(STUDY_ROW))
 
 # The learned models of plugins/dnn (plugins/dnn/README.md): never part of `make test`, which only
 # runs the committed ONNX files. `train-deps` installs Debian's CPU PyTorch (PyPI's torch is a CUDA

@@ -10,7 +10,7 @@ find_package(nlohmann_json 3 REQUIRED)
 
 add_executable(glvl-bench calibration.cc glvl_bench.cc integrity_report.cc matcher_table.cc
                           methods.cc naive_baseline.cc plots.cc report.cc report_json.cc report_util.cc
-                          rows.cc scene_file.cc scene_maps.cc scenes.cc targets.cc
+                          retrieval_dump.cc rows.cc scene_file.cc scene_maps.cc scenes.cc targets.cc
                           tracking_report.cc)
 target_link_libraries(glvl-bench PRIVATE glvl glvl_plugins glvl_app_common CLI11::CLI11 PkgConfig::MATIO
                                          nlohmann_json::nlohmann_json)

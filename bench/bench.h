@@ -39,6 +39,9 @@ struct SuiteOptions {
   std::vector<std::string> only;  // run only rows whose "scene:method" contains one of these
   std::string notes;  // hand-written closing note appended to the results (may be empty)
   std::string scenes;  // the scene file (default ROOT/bench/scenes.yaml)
+  // --dump-retrieval: where the rows run write their retrieval stage (retrieval_dump.h); not
+  // part of Signature(): it changes no figure
+  std::string dump_retrieval;
 
   // Folder of the simulated scenes (separate for --quick, which has fewer frames).
   std::string SimDir() const;

@@ -211,6 +211,12 @@ void AddOptions(CLI::App& app, CommandLine* cl) {
   app.add_option("--scenes", options.scenes,
                  "Scene file: the scenes, their flights and methods (default "
                  "ROOT/bench/scenes.yaml)");
+  app.add_option("--dump-retrieval", options.dump_retrieval,
+                 "Write each row's retrieval stage, for the rows that run and rank by global "
+                 "descriptors, into DIR/<scene>-<method>/: patches.npy and queries.npy (float32, "
+                 "as the index ranks), frames.json (the patches holding each frame's centre, the "
+                 "ranking); bench/retrieval_study.py ranks a dump with FAISS's indexes")
+      ->type_name("DIR");
   app.add_flag("--list", cl->list,
                "Print the scenes (every field, as YAML) and the methods each runs, and exit; "
                "a scene whose flight was not simulated yet may be missing");
@@ -223,7 +229,9 @@ void AddOptions(CLI::App& app, CommandLine* cl) {
       "  make bench                               # the whole suite (about 90 min on 2 cores)\n"
       "  build/bench/glvl-bench --quick           # a smaller run for development\n"
       "  build/bench/glvl-bench --only turku-native:sift,turku-native:naive  # rerun rows\n"
-      "  build/bench/glvl-bench --only 'scale-64x:sift$'  # that row, not sift-exhaustive\n");
+      "  build/bench/glvl-bench --only 'scale-64x:sift$'  # that row, not sift-exhaustive\n"
+      "  build/bench/glvl-bench --region --only 'scale-1936x:sift$' --dump-retrieval /tmp/dump\n"
+      "  /usr/bin/python3 bench/retrieval_study.py /tmp/dump/scale-1936x-sift  # FAISS on it\n");
 }
 
 // Parses the command line into *cl and fills the defaults; an exit code when it is done (help,

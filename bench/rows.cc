@@ -1,5 +1,6 @@
 // One row of the benchmark, run in its own process: a method localizing a scene's frames.
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -12,6 +13,7 @@
 
 #include "bench/bench.h"
 #include "bench/naive_baseline.h"
+#include "bench/retrieval_dump.h"
 #include "libglvl/camera/camera.h"
 #include "libglvl/camera/frame_meta.h"
 #include "libglvl/localization/localizer.h"
@@ -233,12 +235,17 @@ void ScoreRecords(const std::vector<Fix>& fixes, const std::map<std::string, Lat
 }
 
 // Retrieval alone: each record's rank of the first patch whose window holds the frame-centre
-// truth, among the RecallK().back() best.
+// truth, among the RecallK().back() best. With `dump_dir`, the queries, the patches holding each
+// centre and the rankings are written there as well, into `dump_name` (retrieval_dump.h).
 void MeasureRecall(const Localizer& localizer, const Flight& flight,
                    const std::vector<std::string>& frames, const GeoMap& map,
                    const std::map<std::string, LatLon>& truth, const std::string& label,
+                   const std::string& dump_dir, const std::string& dump_name,
                    std::vector<FrameRecord>* records) {
   const int k = RecallK().back();
+  const std::vector<PatchIndex::Entry>& entries = localizer.index().entries();
+  const bool dump = !dump_dir.empty() && !localizer.index().descriptors().empty();
+  std::vector<DumpedFrame> dumped;
   ProgressBar recall_bar(std::cerr, label + " recall", ProgressBar::IsTerminal(2));
   for (std::size_t i = 0; i < frames.size(); ++i) {
     recall_bar.Update(i, frames.size());
@@ -248,15 +255,44 @@ void MeasureRecall(const Localizer& localizer, const Flight& flight,
     const cv::Point2d truth_pixel = map.Wgs84ToPixel(truth.at(frames[i]));
     int rank = 0;
     for (std::size_t c = 0; c < candidates.size(); ++c) {
-      if (localizer.index().entries()[candidates[c].patch].patch.Contains(truth_pixel)) {
+      if (entries[candidates[c].patch].patch.Contains(truth_pixel)) {
         rank = static_cast<int>(c) + 1;
         break;
       }
     }
     (*records)[i].correct_rank = rank;
+    if (dump) {
+      DumpedFrame frame{frames[i], localizer.Describe(image, FlightFrame(flight, i)), {},
+                        candidates};
+      for (std::size_t p = 0; p < entries.size(); ++p) {
+        if (entries[p].patch.Contains(truth_pixel)) {
+          frame.truth_patches.push_back(static_cast<int>(p));
+        }
+      }
+      dumped.push_back(std::move(frame));
+    }
   }
   recall_bar.Update(frames.size(), frames.size());
   recall_bar.Finish();
+  if (dump) {
+    const std::string folder =
+        DumpRetrieval(dump_dir, dump_name, label, localizer.index(), dumped);
+    std::cerr << "glvl-bench: " << label << ": the retrieval of " << dumped.size()
+              << " frames written to " << folder << "\n";
+  }
+}
+
+// A dump folder's name for a row's label ("scale-1936x / sift") and part prefix ("tile/"):
+// "scale-1936x-sift", "xbd-sift-tile"; a character other than [A-Za-z0-9._-] becomes '_'.
+std::string DumpName(const std::string& label, const std::string& prefix) {
+  std::string name;
+  for (const char c : label + (prefix.empty() ? "" : "/" + prefix)) {
+    if (c == ' ') continue;
+    const bool plain = std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '-';
+    name += c == '/' ? '-' : plain ? c : '_';
+  }
+  while (!name.empty() && name.back() == '-') name.pop_back();
+  return name;
 }
 
 // Localizes `frames` (all of part `part`) with `method` and appends them to `row`, `results` and
@@ -283,7 +319,8 @@ void RunPart(const SuiteOptions& options, const Scene& part, const Method& metho
   std::vector<FrameRecord> records = Records(frames, fixes, tracked, truth, method);
   ScoreRecords(fixes, truth, truth_alt, &records, row, results, alt);
   if (with.localizer && method.retrieval && method.altitude && !method.tracking) {
-    MeasureRecall(*with.localizer, flight, frames, map, truth, label, &records);
+    MeasureRecall(*with.localizer, flight, frames, map, truth, label, options.dump_retrieval,
+                  DumpName(label, prefix), &records);
   }
   for (FrameRecord& record : records) {
     record.frame = prefix + record.frame;

@@ -246,6 +246,13 @@ scenes:
     description: \${parts} tile, \${flight_frames} frames
     tiles: {dir: '', of: tiled, first: 1}
     flight: {dir: 'first/\${part}'}
+  mosaic:
+    like: mini
+    description: mini's frames on 2 x 2 copies of its map
+    copies: 4
+    map: $work/own/maps/mini-x4.tif
+    map_from: {name: mosaic, from: '\${root}/data/brighton/map/odm_orthophoto.tif'}
+    index_key: mini-x4
 SCENES
     own=(--scenes "$work/scenes.yaml" --work "$work/own" --frames 2 --sequential-frames 1)
     expect 0 "" "$bench" "${own[@]}" --child-prepare
@@ -267,7 +274,7 @@ PY
     python3 - "$work/own.yaml" "$work/own" <<'PY' || fail "the listed scenes"
 import sys, yaml
 scenes, own = yaml.safe_load(open(sys.argv[1])), sys.argv[2]
-assert list(scenes) == ["mini", "tiled", "first"], list(scenes)
+assert list(scenes) == ["mini", "tiled", "first", "mosaic"], list(scenes)
 assert scenes["mini"]["description"] == "2 frames over brighton", scenes["mini"]
 assert scenes["mini"]["meta"] == own + "/sim/mini/meta-gnss.csv", scenes["mini"]
 tiled = scenes["tiled"]
@@ -279,6 +286,27 @@ assert tiled["methods"] == ["sift", "orb"]
 first = scenes["first"]
 assert first["description"] == "1 tile, 2 frames", first["description"]
 assert list(first["parts"]) == [1] and first["parts"][1]["frames"] == own + "/sim/first/1/frames"
+PY
+    # --dump-retrieval: the row that runs writes its retrieval stage (the mosaic's 4 patches); the
+    # ranking it records is the dumped queries' dot products with the dumped patch rows, best first.
+    expect 0 "mosaic / sift: the retrieval of 2 frames written to $work/dump/mosaic-sift" \
+      "$bench" "${own[@]}" --only 'mosaic:sift$' --results "$work/own-results" \
+      --dump-retrieval "$work/dump"
+    /usr/bin/python3 - "$work/dump/mosaic-sift" <<'PY' || fail "the retrieval dump"
+import json, sys
+import numpy as np
+folder = sys.argv[1]
+info = json.load(open(folder + "/frames.json"))
+patches, queries = np.load(folder + "/patches.npy"), np.load(folder + "/queries.npy")
+assert info["row"] == "mosaic / sift" and not info["reduced"] and info["shortlist"] == 0, info
+assert info["patches"] == 4 and patches.dtype == np.float32, info
+assert patches.shape == (4, info["dims"]) and queries.shape == (2, info["dims"]), patches.shape
+assert [f["name"] for f in info["frames"]] == ["frame_0000.jpg", "frame_0001.jpg"], info["frames"]
+for query, frame in zip(queries, info["frames"]):
+    ranked, scores = frame["ranked"], np.array(frame["scores"])
+    assert np.any(query) and frame["truth_patches"] and sorted(ranked) == list(range(4)), frame
+    assert np.all(np.diff(scores) <= 0), frame
+    assert np.allclose(patches[ranked] @ query, scores, atol=1e-5), (patches @ query, scores)
 PY
     # Errors name the file, the scene and the key.
     bad() {  # bad PATTERN YAML: glvl-bench --list on a scene file holding YAML fails with PATTERN
