@@ -24,8 +24,8 @@ if(TARGET glvl-simulate)
   list(APPEND environment "GLVL_SIMULATE=$<TARGET_FILE:glvl-simulate>")
 endif()
 
-set(files camera config errors feature georef gil localize_vs_cli numpy readme_example simulation
-          stubs training)
+set(files camera config errors feature georef gil localize_vs_cli numpy readme_example retrieval
+          simulation stubs training)
 foreach(file ${files})
   add_test(NAME python/${file}
            COMMAND "${Python_EXECUTABLE}" -m pytest -q -rs -p no:cacheprovider

@@ -441,6 +441,16 @@ class Localizer:
         camera: Optional[_CameraLike] = None,
         name: str = "",
     ) -> Fix: ...
+    def retrieve(
+        self,
+        image: _Image,
+        meta: Optional[_MetaLike] = None,
+        camera: Optional[_CameraLike] = None,
+        k: int = 10,
+    ) -> List[Tuple[int, float]]: ...
+    def describe(
+        self, image: _Image, meta: Optional[_MetaLike] = None, camera: Optional[_CameraLike] = None
+    ) -> npt.NDArray[np.float32]: ...
     def localize_file(
         self, path: _Path, meta: Optional[_MetaLike] = None, camera: Optional[_CameraLike] = None
     ) -> Fix: ...

@@ -100,6 +100,16 @@ std::optional<FrameMeta> OptionalMeta(const py::object& meta) {
   return FrameMetaFromPython(meta);
 }
 
+// One frame's input from localize()'s, retrieve()'s and describe()'s arguments.
+FrameInput FrameFromPython(const py::object& meta, const py::object& camera,
+                           const std::string& name) {
+  FrameInput input;
+  input.name = name;
+  input.camera = OptionalCamera(camera);
+  if (std::optional<FrameMeta> frame_meta = OptionalMeta(meta)) input.meta = *frame_meta;
+  return input;
+}
+
 std::map<std::string, LatLon> TruthFromPython(const py::object& truth) {
   if (truth.is_none()) return {};
   if (py::isinstance<py::dict>(truth)) return truth.cast<std::map<std::string, LatLon>>();
@@ -439,10 +449,7 @@ void BindLocalizer(py::module_& m) {
           [](const Localizer& localizer, const py::object& image, const py::object& meta,
              const py::object& camera, const std::string& name) {
             const NumpyImage pixels = ImageFromNumpy(image, "image");
-            FrameInput input;
-            input.name = name;
-            input.camera = OptionalCamera(camera);
-            if (auto frame_meta = OptionalMeta(meta)) input.meta = *frame_meta;
+            const FrameInput input = FrameFromPython(meta, camera, name);
             py::gil_scoped_release release;
             return localizer.Localize(pixels.mat, input);
           },
@@ -452,6 +459,43 @@ void BindLocalizer(py::module_& m) {
           "dict (altitude, heading, ...); camera: Camera, dict or camera file path. Returns a "
           "Fix; a frame that cannot be localized gives success=False with a reason, never an "
           "exception. ValueError for an array that is not such an image.")
+      .def(
+          "retrieve",
+          [](const Localizer& localizer, const py::object& image, const py::object& meta,
+             const py::object& camera, int k) {
+            const NumpyImage pixels = ImageFromNumpy(image, "image");
+            const FrameInput input = FrameFromPython(meta, camera, "");
+            std::vector<Candidate> candidates;
+            {
+              py::gil_scoped_release release;
+              candidates = localizer.Retrieve(pixels.mat, input, k);
+            }
+            py::list ranked;
+            for (const Candidate& c : candidates) ranked.append(py::make_tuple(c.patch, c.score));
+            return ranked;
+          },
+          "image"_a, "meta"_a = py::none(), "camera"_a = py::none(), "k"_a = 10,
+          "The retrieval stage alone, as localize() begins: the k best patches for the frame (at "
+          "its first scale hypothesis; k <= 0: all), best first, as (patch, score) pairs: "
+          "patch indexes Localizer.patches, score is the cosine similarity of the global "
+          "descriptors. Empty for a frame localize() rejects before matching. For measuring "
+          "retrieval recall.")
+      .def(
+          "describe",
+          [](const Localizer& localizer, const py::object& image, const py::object& meta,
+             const py::object& camera) {
+            const NumpyImage pixels = ImageFromNumpy(image, "image");
+            const FrameInput input = FrameFromPython(meta, camera, "");
+            cv::Mat query;
+            {
+              py::gil_scoped_release release;
+              query = localizer.Describe(pixels.mat, input);
+            }
+            return NumpyFromMat(query.empty() ? cv::Mat(1, 0, CV_32F) : query).attr("ravel")();
+          },
+          "image"_a, "meta"_a = py::none(), "camera"_a = py::none(),
+          "The frame's global descriptor (float32, 1-D), as retrieve() ranks the patches by it; "
+          "empty where retrieve() returns none. For studying retrieval offline.")
       .def(
           "localize_file",
           [](const Localizer& localizer, const fs::path& path, const py::object& meta,
